@@ -59,31 +59,37 @@ def backend_from_args(args: argparse.Namespace) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fleet.study.experiment import load_experiment
-    from fleet.study.runner import run_study, tqdm_progress
+    from fleet.study.engine import Engine
 
-    experiment = load_experiment(args.file)
-    backend = backend_from_args(args)
-    where = backend.kind if backend.kind != "processes" else f"{backend.workers} processes"
-    print(
-        f"study {experiment.name}: {len(experiment.configurations)} configurations × "
-        f"{experiment.replications} replications = {experiment.n_runs} runs ({where})"
-    )
-    earlier = args.results / experiment.name / "runs"
-    n_earlier = len(list(earlier.glob("*.json"))) if earlier.is_dir() else 0
-    if n_earlier and not args.resume:
+    # Open the engine first: its workers start (and import the simulator) in the background while
+    # this process imports the study code, reads the study and builds the route tables.
+    with Engine(backend_from_args(args)) as engine:
+        from fleet.study.experiment import load_experiment
+        from fleet.study.runner import run_study, tqdm_progress
+
+        backend = engine.backend
+        experiment = load_experiment(args.file)
+        where = backend.kind if backend.kind != "processes" else f"{backend.workers} processes"
         print(
-            f"starting afresh: {n_earlier} earlier run files in {earlier} are removed "
-            "(--resume keeps them)"
+            f"study {experiment.name}: {len(experiment.configurations)} configurations × "
+            f"{experiment.replications} replications = {experiment.n_runs} runs ({where})"
         )
-    result = run_study(
-        experiment,
-        backend,
-        args.results,
-        resume=args.resume,
-        cache_path=args.cache,
-        progress=None if args.no_progress else tqdm_progress,
-    )
+        earlier = args.results / experiment.name / "runs"
+        n_earlier = len(list(earlier.glob("*.json"))) if earlier.is_dir() else 0
+        if n_earlier and not args.resume:
+            print(
+                f"starting afresh: {n_earlier} earlier run files in {earlier} are removed "
+                "(--resume keeps them)"
+            )
+        result = run_study(
+            experiment,
+            backend,
+            args.results,
+            resume=args.resume,
+            cache_path=args.cache,
+            progress=None if args.no_progress else tqdm_progress,
+            engine=engine,
+        )
     if result.resumed:
         print(f"resumed: {result.resumed} runs kept from earlier, {result.executed} run now")
     _print_summary(result.summary, experiment.sweep_keys)

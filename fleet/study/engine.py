@@ -10,7 +10,14 @@ large, shared part) travels to each worker once, not once per task:
   simulator, so a worker starts in milliseconds;
 - ``dask``: a :class:`distributed.Client` (an existing scheduler's address, or a ``LocalCluster``
   of processes); the context is scattered to every worker once (``broadcast=True``) and tasks
-  refer to it.
+  refer to it. A ``LocalCluster``'s workers are forked from the same preloaded forkserver (instead
+  of Dask's default ``spawn``, where each worker imports Dask, then the simulator on its first
+  task, and takes most of a second to shut down).
+
+Opening an :class:`Engine` starts its workers in the background (the forkserver imports the
+simulator, a Dask cluster starts in a thread) and returns at once, so a caller that opens it first
+overlaps the start-up with its own imports, file loading and route tables; :meth:`Engine.map`
+waits for the workers only when it needs them.
 
 Results come back as they finish (the caller writes each one at once); their values never depend on
 the backend, the number of workers or the completion order.
@@ -23,7 +30,13 @@ import os
 import threading
 import time
 from collections.abc import Callable, Generator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from types import TracebackType
@@ -37,6 +50,8 @@ TaskFn = Callable[[T, Any], R]
 
 #: Modules a forkserver imports once, so that forked workers start with them loaded.
 PRELOAD = ("numpy", "pandas", "simpy", "fleet.sim", "fleet.routes", "fleet.study.tasks")
+#: What a forkserver for Dask workers imports as well.
+DASK_PRELOAD = (*PRELOAD, "distributed")
 
 
 @dataclass(frozen=True)
@@ -65,14 +80,25 @@ class Backend:
 
 
 class Engine(AbstractContextManager["Engine"]):
-    """An open backend: :meth:`map` runs tasks and yields ``(task, result)`` as each finishes."""
+    """An open backend: :meth:`map` runs tasks and yields ``(task, result)`` as each finishes.
+
+    Opening it starts the workers in the background and returns at once (see the module doc); an
+    error while starting them (an unreachable Dask scheduler) is raised by the first :meth:`map`.
+    """
 
     def __init__(self, backend: Backend) -> None:
         self.backend = backend
-        self._client: Any = None
-        self._cluster: Any = None
-        if backend.kind == "dask":
-            self._client, self._cluster = _dask_client(backend.address or "local")
+        self._mp_context: Any = None
+        self._starter: ThreadPoolExecutor | None = None
+        self._dask: Future[tuple[Any, Any]] | None = None
+        if backend.kind == "processes":
+            self._mp_context = _process_context(PRELOAD)
+        elif backend.kind == "dask":
+            address = backend.address or "local"
+            if address == "local":
+                self._mp_context = _process_context(DASK_PRELOAD)
+            self._starter = ThreadPoolExecutor(1, thread_name_prefix="fleet-dask-start")
+            self._dask = self._starter.submit(_dask_client, address)
 
     def map(
         self, fn: Callable[[T, Any], R], tasks: Sequence[T], context: Any
@@ -86,17 +112,27 @@ class Engine(AbstractContextManager["Engine"]):
         if not tasks or self.backend.kind == "serial":
             return ((task, fn(task, context)) for task in tasks)
         if self.backend.kind == "processes":
-            return _map_processes(fn, tasks, context, self.backend.workers)
-        return _map_dask(self._client, fn, tasks, context)
+            return _map_processes(fn, tasks, context, self.backend.workers, self._mp_context)
+        return _map_dask(self.client(), fn, tasks, context)
+
+    def client(self) -> Any:
+        """The Dask client (waits until the cluster has started); None for other backends."""
+        if self._dask is None:
+            return None
+        return self._dask.result()[0]
 
     def close(self) -> None:
         """Shut the Dask client and the local cluster it started (if any) down."""
-        if self._client is not None:
-            self._client.close()
-            self._client = None
-        if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
+        starting, self._dask = self._dask, None
+        if starting is not None:
+            if starting.exception() is None:
+                client, cluster = starting.result()
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+        if self._starter is not None:
+            self._starter.shutdown(wait=True)
+            self._starter = None
 
     def __exit__(
         self,
@@ -141,14 +177,19 @@ def _call_in_worker(fn: Callable[[Any, Any], Any], task: Any) -> Any:
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def _process_context() -> Any:
-    """A forkserver context whose server has imported :data:`PRELOAD` single-threaded."""
+def _process_context(preload: Sequence[str]) -> Any:
+    """A forkserver context whose server imports ``preload`` single-threaded.
+
+    Starting the server returns at once; it imports ``preload`` in the background, and the first
+    worker it forks waits for that. The server is shared by the whole process: when it is already
+    running (an earlier engine), its modules stay as they are.
+    """
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     from multiprocessing import forkserver
 
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(list(PRELOAD))
+    ctx.set_forkserver_preload(list(preload))
     saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
     os.environ.update(SINGLE_THREAD_ENV)
     try:
@@ -163,11 +204,11 @@ def _process_context() -> Any:
 
 
 def _map_processes(
-    fn: Callable[[T, Any], R], tasks: Sequence[T], context: Any, workers: int
+    fn: Callable[[T, Any], R], tasks: Sequence[T], context: Any, workers: int, mp_context: Any
 ) -> Generator[tuple[T, R], None, None]:
     pool = ProcessPoolExecutor(
         max_workers=min(workers, len(tasks)),
-        mp_context=_process_context(),
+        mp_context=mp_context,
         initializer=_install_context,
         initargs=(context, os.getpid()),
     )
@@ -188,12 +229,18 @@ def _map_processes(
 
 
 def _dask_client(address: str) -> tuple[Any, Any]:
+    """A client of the scheduler at ``address``, or of a new ``LocalCluster`` (and the cluster)."""
+    import dask
     from distributed import Client, LocalCluster
 
     if address == "local":
-        cluster = LocalCluster(
-            n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
-        )
+        # Workers forked from the preloaded forkserver (see the module doc).
+        forkserver = "forkserver" in multiprocessing.get_all_start_methods()
+        method = "forkserver" if forkserver else "spawn"
+        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+            cluster = LocalCluster(
+                n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+            )
         return Client(cluster), cluster
     try:
         return Client(address, timeout="10s"), None
