@@ -227,6 +227,35 @@ def load_experiment(path: Path | str) -> Experiment:
     )
 
 
+def portable_study(path: Path | str) -> dict[str, Any]:
+    """A study file's raw mapping with its file references made absolute.
+
+    The returned mapping, written anywhere, loads to the same configurations as ``path`` (used by
+    ``fleet bench study`` to run a changed copy of a study file from a temporary folder). The name
+    is made explicit (the file's stem by default), and only the references that are relative to
+    the study file's folder change: the ``scenario`` file, or, for an inline scenario, its own file
+    keys and file values under ``set`` and ``sweep``.
+    """
+    path = Path(path)
+    raw = read_yaml(path)
+    if not isinstance(raw, dict) or not isinstance(raw.get("study"), dict):
+        raise InputFileError(path, "study", "a study file must hold a 'study:' mapping")
+    study = copy.deepcopy(raw["study"])
+    study.setdefault("name", path.stem)
+    here = path.resolve().parent
+    scenario = study.get("scenario")
+    if isinstance(scenario, str):
+        study["scenario"] = str((here / scenario).resolve())
+    elif isinstance(scenario, dict):
+        study["scenario"] = _absolute_paths(scenario, here)
+        for key, value in (study.get("set") or {}).items():
+            study["set"][key] = _absolute(key, value, here)
+        for key, values in (study.get("sweep") or {}).items():
+            if isinstance(values, list):
+                study["sweep"][key] = [_absolute(key, v, here) for v in values]
+    return {"study": study}
+
+
 def _split(path: Path, where: str, key: str) -> list[str | int]:
     """``a.b[2].c`` -> ``["a", "b", 2, "c"]``."""
     parts: list[str | int] = []

@@ -120,6 +120,26 @@ def test_grid_expansion_and_common_random_numbers(tmp_path: Path) -> None:
     assert seeds == ref == [replication_seed(99, r) for r in range(4)]
 
 
+def test_portable_study_loads_elsewhere_to_the_same_configurations(tmp_path: Path) -> None:
+    from fleet.study.experiment import portable_study
+
+    sweep = {"fleet.agvs.rbk": [1, 2], "layout": ["line.yaml", "other/line-b.yaml"]}
+    by_file = _write_study(tmp_path, {"sweep": sweep, "replications": 2})
+    inline = tmp_path / "inline.yaml"
+    inline.write_text(
+        yaml.safe_dump({"study": {"scenario": _scenario(), "sweep": sweep, "replications": 2}})
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for path in (by_file, inline):
+        copy = elsewhere / "copy.yaml"
+        copy.write_text(yaml.safe_dump(portable_study(path), sort_keys=False))
+        original, moved = load_experiment(path), load_experiment(copy)
+        assert moved.name == original.name == path.stem
+        assert [c.data for c in moved.configurations] == [c.data for c in original.configurations]
+        assert moved.configurations[1].data["layout"] == str(tmp_path / "other" / "line-b.yaml")
+
+
 @pytest.mark.parametrize(
     ("study", "key", "reason"),
     [
