@@ -403,11 +403,25 @@ def test_erlang_c_against_closed_forms() -> None:
 
 
 def test_public_api() -> None:
+    import importlib
+    import subprocess
+    import sys
+
     import fleet.study
 
-    assert sorted(fleet.study.__all__) == fleet.study.__all__
+    assert sorted(fleet.study.__all__) == fleet.study.__all__ == sorted(fleet.study._WHERE)
     for name in fleet.study.__all__:
-        assert hasattr(fleet.study, name)
+        module = importlib.import_module(f"fleet.study.{fleet.study._WHERE[name]}")
+        assert getattr(fleet.study, name) is getattr(module, name)
+    with pytest.raises(AttributeError):
+        _ = fleet.study.no_such_name
+    # Names load on first use: a worker importing the task module does not import SciPy's
+    # statistics or YAML with the package.
+    probe = (
+        "import sys, fleet.study.tasks; print('scipy.stats' in sys.modules, 'yaml' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
 
 
 def test_inline_scenario_paths_are_relative_to_the_study_file(tmp_path: Path) -> None:
