@@ -234,10 +234,15 @@ def _dask_client(address: str) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster
 
     if address == "local":
-        # Workers forked from the preloaded forkserver (see the module doc).
+        # Workers forked from the preloaded forkserver (see the module doc), without Dask's
+        # statistical profiler (a thread sampling each worker's stack every 10 ms: about 2% of a
+        # run's CPU, measured; a study never reads the profiles).
         forkserver = "forkserver" in multiprocessing.get_all_start_methods()
-        method = "forkserver" if forkserver else "spawn"
-        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        config = {
+            "distributed.worker.multiprocessing-method": "forkserver" if forkserver else "spawn",
+            "distributed.worker.profile.enabled": False,
+        }
+        with dask.config.set(config):
             cluster = LocalCluster(
                 n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
             )
@@ -257,8 +262,9 @@ def _map_dask(
     futures = client.map(fn, list(tasks), context=shared, pure=False)
     owner = {future.key: task for future, task in zip(futures, tasks, strict=True)}
     try:
-        for future in as_completed(futures):
-            yield owner[future.key], future.result()
+        # with_results: finished results are gathered as they arrive, not one request per future.
+        for future, result in as_completed(futures, with_results=True):
+            yield owner[future.key], result
     finally:
         client.cancel(futures)
         client.cancel([shared])
