@@ -2,23 +2,47 @@
 
 The study is ``experiments/fleet-size.yaml`` with its replications set so that the grid gives 40
 runs, each of 24 simulated hours (``--horizon-s``; the study's own 4 h runs take tens of
-milliseconds, too short to time parallel execution), optionally with another travel model. The
-route cache is warmed first, so no mode plans anything; each mode then runs the whole study (route
-lookup, runs, per-run files, tables) into its own results folder, in this process. Times are wall
-times of :func:`fleet.study.runner.run_study`, and of its runs phase alone (after the route
-tables); for Dask the cluster is started before the clock starts (its start-up is reported on its
-own line). All modes must give identical tables.
+milliseconds, too short to time parallel execution), optionally with another travel model. It is
+written to a temporary study file (file references made absolute) and the route cache is warmed
+first, so no mode plans anything.
+
+Each mode is timed as a user pays for it: a fresh ``fleet study FILE`` command, wall clock from
+launch to exit, so interpreter start, imports, worker or cluster start-up, route tables from the
+cache, every run, the per-run files and the tables are all inside (the dashboard is not:
+``--no-dashboard``). Modes:
+
+- ``serial`` (``--serial``);
+- ``processes`` (``--workers N``);
+- ``dask LocalCluster`` (``--dask local``): the command starts and stops a 2-process cluster;
+- ``dask running cluster`` (``--dask ADDRESS``): a 2-process ``LocalCluster`` the benchmark
+  started before the clock, as for a user whose cluster is already up (skip with
+  ``--no-running-cluster``).
+
+The repeats interleave the modes, so that a change of machine load falls on all of them; the table
+shows median wall times, speed-up = median serial wall / median wall of the mode, the time
+``run_study`` reported inside the command, the sum of the runs' own wall times (the compute a mode
+did; from ``runs/*.json``) and the overhead, wall - Σ run / workers (interpreter start, imports,
+worker start-up, waiting for the last run, writing tables). The load average is printed before and
+after. Every mode must give tables identical to serial.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import re
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 DEFAULT_STUDY = Path(__file__).resolve().parents[2] / "experiments" / "fleet-size.yaml"
+_TOTAL = re.compile(r"^routes [0-9.]+ s, total ([0-9.]+) s$", re.MULTILINE)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,82 +62,170 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--workers", type=int, default=2, help="local worker processes")
     parser.add_argument("--cache", type=Path, default=None, help="route cache (SQLite file)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed repeats of every mode")
+    parser.add_argument(
+        "--no-running-cluster",
+        action="store_true",
+        help="skip the mode on a Dask cluster started before the clock",
+    )
+
+
+@dataclass(frozen=True)
+class Timing:
+    """One timed ``fleet study`` command.
+
+    Attributes
+    ----------
+    wall_s : float
+        Launch to exit (s).
+    study_s : float
+        ``run_study``'s own wall time, as the command printed it (s).
+    runs_s : float
+        Sum of the wall times of the runs, from the per-run files (s).
+    out_dir : Path
+        The study's results folder.
+    """
+
+    wall_s: float
+    study_s: float
+    runs_s: float
+    out_dir: Path
 
 
 def run(args: argparse.Namespace) -> int:
-    import dataclasses
-
-    import pandas as pd
+    import yaml
 
     from fleet.errors import FleetError
     from fleet.study.engine import Backend, Engine
-    from fleet.study.experiment import load_experiment
+    from fleet.study.experiment import load_experiment, portable_study
     from fleet.study.routing import plan_route_tables
-    from fleet.study.runner import load_scenarios, run_study
+    from fleet.study.runner import load_scenarios
 
-    exp = load_experiment(args.study)
-    n_configs = len(exp.configurations)
+    if args.repeats < 1:
+        raise FleetError(f"--repeats must be >= 1, got {args.repeats}")
+    n_configs = len(load_experiment(args.study).configurations)
     if args.runs % n_configs:
         raise FleetError(f"--runs {args.runs} is not a multiple of {n_configs} configurations")
-    exp = dataclasses.replace(exp, replications=args.runs // n_configs)
-    changes: dict[str, Any] = {}
-    if args.horizon_s is not None:
-        changes["horizon_s"] = args.horizon_s
+    study = portable_study(args.study)
+    spec = study["study"]
+    spec["replications"] = args.runs // n_configs
+    changes = {"horizon_s": args.horizon_s}
+    spec["horizon_s"] = args.horizon_s
     if args.travel_model is not None:
+        spec["set"] = {**(spec.get("set") or {}), "travel_model": args.travel_model}
         changes["travel_model"] = args.travel_model
-    if changes:
-        configs = [dataclasses.replace(c, data={**c.data, **changes}) for c in exp.configurations]
-        exp = dataclasses.replace(exp, configurations=tuple(configs))
-    print(
-        f"study {exp.name}: {n_configs} configurations × {exp.replications} = {exp.n_runs} runs"
-        + (f" ({', '.join(f'{k}={v}' for k, v in changes.items())})" if changes else "")
-    )
 
     with tempfile.TemporaryDirectory(prefix="fleet-bench-study-") as tmp:
         root = Path(tmp)
+        study_file = root / f"{args.study.stem}.yaml"
+        study_file.write_text(yaml.safe_dump(study, sort_keys=False), encoding="utf-8")
+        exp = load_experiment(study_file)
+        print(
+            f"study {exp.name}: {n_configs} configurations × {exp.replications} = {exp.n_runs} runs"
+            f" ({', '.join(f'{k}={v}' for k, v in changes.items())})"
+        )
         warm = time.perf_counter()
         with Engine(Backend("processes", workers=args.workers)) as engine:
             plan_route_tables(load_scenarios(exp, root / "warm"), engine, args.cache)
         print(f"route cache warm ({time.perf_counter() - warm:.1f} s)")
 
-        rows: list[dict[str, Any]] = []
-        results = {}
-        serial = run_study(exp, Backend("serial"), root / "serial", cache_path=args.cache)
-        results["serial"] = serial
-        rows.append(_row("serial", serial, serial))
-        procs = Backend("processes", workers=args.workers)
-        res = run_study(exp, procs, root / "processes", cache_path=args.cache)
-        results["processes"] = res
-        rows.append(_row(f"processes ({args.workers})", res, serial))
-        started = time.perf_counter()
-        dask = Backend("dask", address="local")
-        with Engine(dask) as engine:
-            startup = time.perf_counter() - started
-            res = run_study(exp, dask, root / "dask", cache_path=args.cache, engine=engine)
-        results["dask"] = res
-        rows.append(_row("dask LocalCluster (2)", res, serial))
+        modes: dict[str, list[str]] = {
+            "serial": ["--serial"],
+            f"processes ({args.workers})": ["--workers", str(args.workers)],
+            "dask LocalCluster (2)": ["--dask", "local"],
+        }
+        parallel = {"serial": 1, f"processes ({args.workers})": args.workers}
+        cluster = None if args.no_running_cluster else Engine(Backend("dask", address="local"))
+        with contextlib.nullcontext() if cluster is None else cluster:
+            if cluster is not None:
+                modes["dask running cluster (2)"] = ["--dask", cluster.client().scheduler.address]
+            parallel.update({mode: 2 for mode in modes if mode.startswith("dask")})
+            load_before = os.getloadavg()
+            timings: dict[str, list[Timing]] = {mode: [] for mode in modes}
+            for repeat in range(args.repeats):
+                for i, (mode, flags) in enumerate(modes.items()):
+                    results = root / f"r{repeat}-m{i}"
+                    timings[mode].append(_time_study(mode, study_file, results, args.cache, flags))
+            load_after = os.getloadavg()
 
-    for name in ("processes", "dask"):
-        pd.testing.assert_frame_equal(results[name].runs, serial.runs)
-    print(f"{'mode':<24}{'wall s':>9}{'speed-up':>10}{'runs phase s':>14}{'speed-up':>10}")
-    for r in rows:
-        print(
-            f"{r['mode']:<24}{r['wall_s']:>9.2f}{r['speedup']:>9.2f}×"
-            f"{r['runs_s']:>14.2f}{r['runs_speedup']:>9.2f}×"
-        )
-    print(f"Dask LocalCluster start-up (not in its wall time): {startup:.1f} s")
+        _check_identical(timings)
+    _print_table(timings, parallel, args.repeats)
+    print(
+        f"load average (1, 5, 15 min) before {_load(load_before)}, after {_load(load_after)}; "
+        f"{os.cpu_count()} CPUs"
+    )
     print("tables identical across modes: yes")
     return 0
 
 
-def _row(mode: str, res: Any, serial: Any) -> dict[str, Any]:
-    """Wall times (s) of the whole study and of its runs phase (after the route tables)."""
-    runs_s = res.wall_s - res.route_wall_s
-    serial_runs_s = serial.wall_s - serial.route_wall_s
-    return {
-        "mode": mode,
-        "wall_s": res.wall_s,
-        "speedup": serial.wall_s / res.wall_s,
-        "runs_s": runs_s,
-        "runs_speedup": serial_runs_s / runs_s,
-    }
+def _time_study(
+    mode: str, study_file: Path, results: Path, cache: Path | None, flags: list[str]
+) -> Timing:
+    """Run ``fleet study`` in a fresh interpreter and time it."""
+    from fleet.errors import FleetError
+
+    command = [sys.executable, "-m", "fleet.cli", "study", str(study_file), "--no-progress"]
+    command += ["--no-dashboard", "--results", str(results), *flags]
+    if cache is not None:
+        command += ["--cache", str(cache)]
+    start = time.perf_counter()
+    proc = subprocess.run(command, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        tail = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
+        raise FleetError(f"{mode}: fleet study exited with {proc.returncode}: {tail}")
+    match = _TOTAL.search(proc.stdout)
+    if match is None:
+        raise FleetError(f"{mode}: fleet study printed no 'routes …, total … s' line")
+    (out_dir,) = [p for p in results.iterdir() if p.is_dir()]
+    return Timing(wall, float(match.group(1)), _sum_run_walls(out_dir), out_dir)
+
+
+def _sum_run_walls(out_dir: Path) -> float:
+    import json
+
+    return sum(
+        float(json.loads(p.read_text(encoding="utf-8"))["wall_s"])
+        for p in (out_dir / "runs").glob("*.json")
+    )
+
+
+def _check_identical(timings: dict[str, list[Timing]]) -> None:
+    """Every mode's runs and summary tables equal serial's (first repeat)."""
+    import pandas as pd
+
+    from fleet.errors import FleetError
+
+    reference = next(iter(timings.values()))[0].out_dir
+    for mode, runs in timings.items():
+        for timing in runs:
+            for table in ("runs.parquet", "summary.parquet"):
+                try:
+                    pd.testing.assert_frame_equal(
+                        pd.read_parquet(timing.out_dir / table), pd.read_parquet(reference / table)
+                    )
+                except AssertionError as exc:
+                    raise FleetError(f"{mode}: {table} differs from serial: {exc}") from None
+
+
+def _print_table(timings: dict[str, list[Timing]], parallel: dict[str, int], repeats: int) -> None:
+    """Medians per mode; overhead = wall - Σ run / workers (start-up, imports, tail, writing)."""
+    serial = statistics.median(t.wall_s for t in next(iter(timings.values())))
+    print(f"fleet study commands, median of {repeats} (wall: launch to exit, start-up included)")
+    print(
+        f"{'mode':<28}{'wall s':>8}{'min-max s':>13}{'speed-up':>10}"
+        f"{'run_study s':>13}{'Σ run s':>9}{'overhead s':>12}"
+    )
+    for mode, runs in timings.items():
+        wall = statistics.median(t.wall_s for t in runs)
+        spread = f"{min(t.wall_s for t in runs):.1f}-{max(t.wall_s for t in runs):.1f}"
+        overhead = statistics.median(t.wall_s - t.runs_s / parallel[mode] for t in runs)
+        print(
+            f"{mode:<28}{wall:>8.2f}{spread:>13}{serial / wall:>9.2f}×"
+            f"{statistics.median(t.study_s for t in runs):>13.2f}"
+            f"{statistics.median(t.runs_s for t in runs):>9.2f}{overhead:>12.2f}"
+        )
+
+
+def _load(values: Any) -> str:
+    return ", ".join(f"{v:.2f}" for v in values)
