@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from scipy import stats
+from study_cases import line_study
 
 from fleet.errors import InputFileError
 from fleet.study.compare import compare_configurations
@@ -191,65 +192,6 @@ def test_compare_separates_only_real_differences() -> None:
 
 # --- execution: backends and resume -------------------------------------------------------------
 
-LINE_LAYOUT = """
-name: line
-bounds: [0, 0, 30, 12]
-obstacles:
-  - {name: M1, kind: machine, polygon: [[13, 7], [17, 7], [17, 10], [13, 10]]}
-stations:
-  - {name: load, kind: load, pose: [3, 3, 0.0]}
-  - {name: M1-in, kind: machine-input, machine: M1, pose: [14, 5.5, 0.0]}
-  - {name: M1-out, kind: machine-output, machine: M1, pose: [18.5, 5.5, 0.0]}
-  - {name: unload, kind: unload, pose: [26, 3, 0.0]}
-  - {name: park-1, kind: parking, pose: [5, 10, 3.14159]}
-  - {name: park-2, kind: parking, pose: [9, 10, 3.14159]}
-"""
-
-
-def _line_study(tmp: Path, replications: int = 3) -> Path:
-    """A small constant-speed study: 2 fleet sizes x 2 rules, one machine, 1 h after 5 min."""
-    (tmp / "line.yaml").write_text(LINE_LAYOUT)
-    scenario = {
-        "name": "line",
-        "layout": "line.yaml",
-        "fleet": {
-            "agvs": {"rbk": 1},
-            "home_stations": ["park-1", "park-2"],
-            "parking_stations": ["park-1", "park-2"],
-            "load_time_s": 10,
-            "unload_time_s": 10,
-        },
-        "machines": {"M1": {"input_station": "M1-in", "output_station": "M1-out"}},
-        "part_types": {
-            "box": {
-                "mass_kg": 50,
-                "source": "load",
-                "sink": "unload",
-                "release": {"kind": "poisson", "rate_per_h": 40},
-                "routing": [{"station": "M1", "time": {"dist": "exponential", "mean_s": 60}}],
-            },
-        },
-        "horizon_s": 3600,
-        "warmup_s": 300,
-        "travel_model": "constant_speed",
-    }
-    (tmp / "base.yaml").write_text(yaml.safe_dump(scenario, sort_keys=False))
-    study = {
-        "study": {
-            "name": "line-study",
-            "scenario": "base.yaml",
-            "sweep": {
-                "fleet.agvs.rbk": [1, 2],
-                "dispatching": ["nearest_vehicle", "random_vehicle"],
-            },
-            "replications": replications,
-            "seed": 11,
-        }
-    }
-    path = tmp / "study.yaml"
-    path.write_text(yaml.safe_dump(study, sort_keys=False))
-    return path
-
 
 @pytest.fixture(scope="module")
 def serial_study(tmp_path_factory: pytest.TempPathFactory) -> Any:
@@ -257,7 +199,7 @@ def serial_study(tmp_path_factory: pytest.TempPathFactory) -> Any:
     from fleet.study.runner import run_study
 
     tmp = tmp_path_factory.mktemp("serial")
-    exp = load_experiment(_line_study(tmp))
+    exp = load_experiment(line_study(tmp))
     return exp, run_study(exp, Backend("serial"), tmp / "results", cache_path=tmp / "c.sqlite")
 
 
@@ -352,7 +294,7 @@ def test_resume_reruns_runs_of_a_changed_configuration(tmp_path: Path) -> None:
     from fleet.study.engine import Backend
     from fleet.study.runner import run_study
 
-    path = _line_study(tmp_path, replications=2)
+    path = line_study(tmp_path, replications=2)
     first = run_study(
         load_experiment(path), Backend("serial"), tmp_path / "res", cache_path=tmp_path / "c.sqlite"
     )
@@ -379,7 +321,7 @@ def test_a_sweep_value_the_scenario_rejects_names_the_study(tmp_path: Path) -> N
     from fleet.study.engine import Backend
     from fleet.study.runner import run_study
 
-    path = _line_study(tmp_path, replications=1)
+    path = line_study(tmp_path, replications=1)
     data = yaml.safe_load(path.read_text())
     data["study"]["sweep"] = {"part_types.box.release.rate_per_h": [10, -5]}
     path.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -438,7 +380,7 @@ def test_inline_scenario_paths_are_relative_to_the_study_file(tmp_path: Path) ->
 def test_study_and_compare_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from fleet.cli import main
 
-    path = _line_study(tmp_path, replications=2)
+    path = line_study(tmp_path, replications=2)
     results = tmp_path / "results"
     args = ["--results", str(results)]
     assert main(["study", str(path), "--serial", "--no-progress", *args]) == 0
