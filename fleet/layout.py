@@ -4,7 +4,17 @@ A layout file holds the floor ``bounds``, named ``obstacles`` (a ``polygon`` or 
 each) and named ``stations`` (a docked ``pose`` and a ``kind``). Every mistake is an
 :class:`InputFileError` naming the file and the item: unknown keys, wrong types, a
 self-intersecting polygon, duplicate names, a station whose docked footprint hits an obstacle or
-leaves the floor.
+leaves the floor, two stations whose docked footprints come closer than the clearance (plus the
+keep-out margin) so that an AGV docked at one blocks the other.
+
+Routes keep clear of other stations (``station_keep_out``, on by default): a trip from station A
+to station B is planned in :meth:`Layout.route_world`, the layout's obstacles plus the docked
+footprint of every other station (the vehicle rectangle at the station pose, grown by
+``margin_m`` on every side; the planner adds the clearance), so an AGV standing at any station
+is never in the way of a trip that neither starts nor ends there::
+
+    station_keep_out: {enabled: true, margin_m: 0.05}   # the default; enabled: false plans
+                                                        # among the static obstacles only
 """
 
 from __future__ import annotations
@@ -16,11 +26,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, get_args
 
+import shapely
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from shapely.geometry import Polygon
 
 from fleet.errors import InputFileError
 from fleet.vehicles import read_yaml
-from planner.collision import pose_obstacles
+from planner.collision import Footprint, pose_obstacles
 from planner.errors import WorldError
 from planner.vehicle import Vehicle
 from planner.world import Bounds, CircleObstacle, Obstacle, PolygonObstacle, World
@@ -41,6 +53,8 @@ STATION_KINDS: tuple[str, ...] = get_args(StationKind)
 ObstacleKind = Literal["machine", "pillar", "wall", "rack", "building", "fixture", "obstacle"]
 
 Pose = tuple[float, float, float]
+#: Obstacles of :meth:`Layout.route_world` that keep routes off a station are named like this.
+KEEP_OUT_PREFIX = "station:"
 
 
 @dataclass(frozen=True)
@@ -75,23 +89,86 @@ class Layout:
     clearance_m: float
     obstacle_kinds: dict[str, str]
     path: str = ""
+    keep_out: bool = True
+    keep_out_margin_m: float = 0.05
 
     def world(self) -> World:
         """The planner's world: floor, obstacles and the safety clearance."""
         return World(self.bounds, self.obstacles, self.clearance_m)
 
+    def docked_footprint(self, station: str, vehicle: Vehicle, grow_m: float = 0.0) -> Polygon:
+        """The rectangle of ``vehicle`` docked at ``station``, grown by ``grow_m`` (m) per side."""
+        fp = Footprint.of(vehicle)
+        grown = Footprint(fp.front_m + grow_m, fp.rear_m + grow_m, fp.half_width_m + grow_m)
+        x, y, theta = self.stations[station].pose
+        return grown.polygon(x, y, theta)
+
+    def keep_out_obstacles(
+        self, vehicle: Vehicle, *, exclude: tuple[str, ...] = ()
+    ) -> tuple[PolygonObstacle, ...]:
+        """Docked footprints (grown by the margin) of every station not in ``exclude``.
+
+        Each is named ``station:<name>``; empty when the layout switches the keep-out off.
+        """
+        if not self.keep_out:
+            return ()
+        out = []
+        for name in self.stations:
+            if name in exclude:
+                continue
+            poly = self.docked_footprint(name, vehicle, self.keep_out_margin_m)
+            verts = tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])
+            out.append(PolygonObstacle(KEEP_OUT_PREFIX + name, verts))
+        return tuple(out)
+
+    def route_world(
+        self, from_station: str | None, to_station: str | None, vehicle: Vehicle
+    ) -> World:
+        """The world of a trip between two stations: obstacles plus every other station.
+
+        Parameters
+        ----------
+        from_station, to_station : str or None
+            The stations the trip leaves and reaches. A route from or to a free pose (None)
+            is planned in :meth:`world` (a pose is not known to keep clear of the stations).
+        vehicle : Vehicle
+            Its rectangle is the docked footprint kept out (payload irrelevant).
+
+        Returns
+        -------
+        World
+            With a ``station:<name>`` polygon obstacle per other station; :meth:`world` when the
+            layout's ``station_keep_out`` is off. The same world both ways (A to B, B to A).
+        """
+        if from_station is None or to_station is None or not self.keep_out:
+            return self.world()
+        for name in (from_station, to_station):
+            if name not in self.stations:
+                raise KeyError(name)
+        extra = self.keep_out_obstacles(vehicle, exclude=(from_station, to_station))
+        return World(self.bounds, (*self.obstacles, *extra), self.clearance_m)
+
     def content_hash(self) -> str:
-        """Stable SHA-256 of the geometry (floor, obstacles, clearance) and the station poses."""
+        """Stable SHA-256 of the geometry (floor, obstacles, clearance), the station poses and
+        the keep-out setting."""
         stations = sorted([s.name, [round(v, 9) for v in s.pose]] for s in self.stations.values())
-        data = {"world": self.world().content_hash(), "stations": stations}
+        data: dict[str, Any] = {"world": self.world().content_hash(), "stations": stations}
+        if self.keep_out:
+            data["keep_out_margin_m"] = round(self.keep_out_margin_m, 9)
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     def stations_of_kind(self, *kinds: str) -> list[Station]:
         return [s for s in self.stations.values() if s.kind in kinds]
 
     def check_stations(self, vehicle: Vehicle) -> None:
-        """Raise :class:`InputFileError` if a docked footprint of ``vehicle`` is not free."""
+        """Raise :class:`InputFileError` if a docked footprint of ``vehicle`` is not free.
+
+        Free means: clear of the obstacles and the floor edge by the clearance, and clear of
+        every other station's docked footprint by the clearance plus the keep-out margin (an AGV
+        docked at one station would otherwise block the other, and no route could leave it).
+        """
         world = self.world()
+        names = list(self.stations)
         for i, st in enumerate(self.stations.values()):
             hits = pose_obstacles(world, vehicle, st.pose)
             if hits:
@@ -101,6 +178,26 @@ class Layout:
                     f"the docked footprint of vehicle '{vehicle.name}' "
                     + ("leaves the floor" if hits[0] == "floor edge" else f"hits '{hits[0]}'")
                     + f" (clearance {self.clearance_m} m)",
+                )
+        margin = self.keep_out_margin_m if self.keep_out else 0.0
+        need = self.clearance_m + margin
+        polys = [self.docked_footprint(n, vehicle) for n in names]
+        tree = shapely.STRtree(polys)
+        near_a, near_b = tree.query(polys, predicate="dwithin", distance=need)
+        for i, j in sorted(zip(near_a.tolist(), near_b.tolist(), strict=True)):
+            if i >= j:
+                continue
+            gap = float(polys[i].distance(polys[j]))
+            if gap < need:
+                what = "overlap" if gap == 0.0 else f"are {gap:.2f} m apart"
+                raise InputFileError(
+                    self.path,
+                    f"stations[{i}] ({names[i]}) and stations[{j}] ({names[j]})",
+                    f"the docked footprints of vehicle '{vehicle.name}' at stations "
+                    f"'{names[i]}' and '{names[j]}' {what}; they must keep {need:g} m "
+                    f"(clearance {self.clearance_m:g} m"
+                    + (f" + keep-out margin {margin:g} m)" if margin else ")")
+                    + ", or an AGV docked at one blocks the other",
                 )
 
     def resolve(
@@ -170,11 +267,17 @@ class _StationSpec(_Strict):
     machine: str | None = None
 
 
+class _KeepOutSpec(_Strict):
+    enabled: bool = True
+    margin_m: float = Field(default=0.05, ge=0, le=1.0)
+
+
 class _LayoutSpec(_Strict):
     name: str = Field(min_length=1)
     description: str = ""
     bounds: tuple[float, float, float, float]
     clearance_m: float = Field(default=0.1, ge=0)
+    station_keep_out: _KeepOutSpec = _KeepOutSpec()
     obstacles: list[_ObstacleSpec] = []
     stations: list[_StationSpec] = []
 
@@ -214,6 +317,10 @@ def parse_layout(
         key = f"obstacles[{i}] ({o.name})"
         if o.name in kinds:
             raise InputFileError(path, key, f"duplicate obstacle name '{o.name}'")
+        if o.name.startswith(KEEP_OUT_PREFIX):
+            raise InputFileError(
+                path, key, f"obstacle names starting with '{KEEP_OUT_PREFIX}' are reserved"
+            )
         try:
             if o.polygon is not None:
                 obstacles.append(PolygonObstacle(o.name, tuple(o.polygon)))
@@ -245,6 +352,8 @@ def parse_layout(
         clearance_m=spec.clearance_m,
         obstacle_kinds=kinds,
         path=path,
+        keep_out=spec.station_keep_out.enabled,
+        keep_out_margin_m=spec.station_keep_out.margin_m,
     )
     layout.check_stations(vehicle if vehicle is not None else Vehicle())
     return layout

@@ -7,6 +7,12 @@ where it can become free to where it can be sent). :func:`build_route_table` pla
 are missing), or, with ``travel_model: constant_speed``, drives the shortest collision-free path
 with a trapezoidal speed profile. A station no route can reach is a :class:`RouteTableError`
 naming it.
+
+Every route between two stations is planned in the layout's route world
+(:meth:`fleet.layout.Layout.route_world`): the obstacles plus the docked footprints of all the
+other stations, so an AGV standing at a station is never in the way of another station's trips.
+The route cache key holds that world, so switching the layout's ``station_keep_out`` (or moving a
+station) plans the routes again.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ if TYPE_CHECKING:
     from planner.search import RouteSettings
     from planner.trajectory import Trajectory
     from planner.vehicle import Vehicle
+    from planner.world import World
 
 ROUTE_COLUMNS = (
     "vehicle_type",
@@ -281,6 +288,8 @@ def build_route_table(
         (or left).
     """
     specs = required_routes(scenario)
+    for vehicle in scenario.vehicles.values():
+        scenario.layout.check_stations(vehicle)  # every type fits its stations and their gaps
     constant = scenario.spec.travel_model == "constant_speed"
     if constant and cache_path is None:
         distances = _shortest_distances(scenario, specs, progress)
@@ -336,7 +345,11 @@ def _cached_distances(
 def _shortest_distances(
     scenario: Scenario, specs: list[RouteSpec], progress: Progress | None = None
 ) -> dict[RouteSpec, float]:
-    """Length (m) of the shortest collision-free CG path of every trip (disc of the half width)."""
+    """Length (m) of the shortest collision-free CG path of every trip (disc of the half width).
+
+    The naive model's path: among the static obstacles only (the docked footprints of the other
+    stations are not kept out; one roadmap serves every trip).
+    """
     from planner.errors import PlannerError
     from planner.lower_bound import lower_bound_roadmap
 
@@ -361,11 +374,18 @@ def _shortest_distances(
     return out
 
 
+def _route_world(scenario: Scenario, spec: RouteSpec) -> World:
+    """The world a trip is planned in: the layout's obstacles and the other stations' docks."""
+    return scenario.layout.route_world(
+        spec.from_station, spec.to_station, scenario.vehicles[spec.vehicle_type]
+    )
+
+
 def _route_task(scenario: Scenario, spec: RouteSpec) -> dict[str, Any]:
     layout: Layout = scenario.layout
     vehicle: Vehicle = scenario.vehicles[spec.vehicle_type].with_payload(spec.payload_kg)
     return {
-        "world": layout.world(),
+        "world": _route_world(scenario, spec),
         "vehicle": vehicle,
         "start": tuple(float(v) for v in layout.stations[spec.from_station].pose),
         "goal": tuple(float(v) for v in layout.stations[spec.to_station].pose),
@@ -386,19 +406,23 @@ def route_settings(scenario: Scenario) -> RouteSettings:
 def route_tasks(scenario: Scenario) -> dict[str, dict[str, Any]]:
     """Cache key -> planning task (for :func:`plan_one`) of every route of the scenario.
 
-    The key (:func:`planner.route_cache.route_key`) covers the layout geometry, the vehicle with
-    its payload, the start and goal poses, the search method, the planner settings and the
-    planner version (a hash of the planner's source).
+    The key (:func:`planner.route_cache.route_key`) covers the route's world (the layout
+    geometry and the other stations' docked footprints), the vehicle with its payload, the start
+    and goal poses, the search method, the planner settings and the planner version (a hash of
+    the planner's source).
     """
     from planner.route_cache import route_key
 
-    world_hash = scenario.layout.world().content_hash()
     version = _planner_version()
+    hashes: dict[World, str] = {}
     out: dict[str, dict[str, Any]] = {}
     for s in required_routes(scenario):
         task = _route_task(scenario, s)
+        world = task["world"]
+        if world not in hashes:
+            hashes[world] = world.content_hash()
         key = route_key(
-            world=world_hash,
+            world=hashes[world],
             vehicle=task["vehicle"],
             payload_kg=s.payload_kg,
             start=task["start"],

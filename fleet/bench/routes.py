@@ -82,7 +82,6 @@ def run(args: argparse.Namespace) -> int:
     print("-" * len(header))
     for path in paths:
         layout = load_layout(path)
-        world = layout.world()
         pairs = list(itertools.permutations(layout.stations.values(), 2))
         if args.max_pairs and len(pairs) > args.max_pairs:
             rng = np.random.default_rng(args.seed)
@@ -90,15 +89,25 @@ def run(args: argparse.Namespace) -> int:
             pairs = [pairs[i] for i in sorted(pick)]
         for payload in payloads:
             vehicle = base.with_payload(payload)
-            lb_map = lower_bound_roadmap(world, vehicle)
+            # Each pair in its route world: the other stations' docked footprints kept out.
+            worlds = {
+                (a.name, b.name): layout.route_world(a.name, b.name, vehicle) for a, b in pairs
+            }
             bounds = {
-                (a.name, b.name): lower_bound(world, vehicle, a.pose[:2], b.pose[:2], lb_map).time_s
+                (a.name, b.name): lower_bound(
+                    (w := worlds[(a.name, b.name)]),
+                    vehicle,
+                    a.pose[:2],
+                    b.pose[:2],
+                    lower_bound_roadmap(w, vehicle),
+                ).time_s
                 for a, b in pairs
             }
             for method in methods:
                 a0, b0 = pairs[0]
+                w0 = worlds[(a0.name, b0.name)]
                 try:  # warm-up: builds the solvers of the common sizes
-                    plan_route(world, vehicle, a0.pose, b0.pose, method=method, settings=settings)
+                    plan_route(w0, vehicle, a0.pose, b0.pose, method=method, settings=settings)
                 except RouteError:
                     pass
                 found, times, route_times, ratios = 0, [], [], []
@@ -106,7 +115,12 @@ def run(args: argparse.Namespace) -> int:
                     began = time.perf_counter()
                     try:
                         r = plan_route(
-                            world, vehicle, a.pose, b.pose, method=method, settings=settings
+                            worlds[(a.name, b.name)],
+                            vehicle,
+                            a.pose,
+                            b.pose,
+                            method=method,
+                            settings=settings,
                         )
                         ok = r.ok
                     except RouteError:

@@ -6,7 +6,9 @@ positions (no obstacles).
 Layout form: ``--layout FILE --from STATION|X,Y,THETA --to STATION|X,Y[,THETA] [--method
 seed|graph]`` plans a collision-free route among the layout's obstacles (:func:`plan_layout_route`);
 a station name means its docked pose, so the route leaves with the station's heading and arrives
-with the destination's heading.
+with the destination's heading. Between two stations the route also keeps clear of the docked
+footprints of all the other stations (:meth:`fleet.layout.Layout.route_world`), as the route
+table of a run does; from or to a free pose it is planned among the obstacles only.
 """
 
 from __future__ import annotations
@@ -89,6 +91,8 @@ def plan_layout_route(
 ) -> tuple[Any, Any, Any, tuple[float, float, float], tuple[float, float, float | None]]:
     """Plan a route in a layout between stations or poses.
 
+    Between two stations the world is the layout's route world (the other stations kept out).
+
     Returns
     -------
     (layout, vehicle, RouteResult, start pose, goal pose)
@@ -103,7 +107,12 @@ def plan_layout_route(
     assert sh is not None
     gx, gy, gh = layout.resolve(destination, heading_optional=True)
     start, goal = (sx, sy, sh), (gx, gy, gh)
-    result = plan_route(layout.world(), vehicle, start, goal, method=method)  # type: ignore[arg-type]
+    world = layout.route_world(
+        origin if origin in layout.stations else None,
+        destination if destination in layout.stations else None,
+        vehicle,
+    )
+    result = plan_route(world, vehicle, start, goal, method=method)  # type: ignore[arg-type]
     return layout, vehicle, result, start, goal
 
 
@@ -136,6 +145,7 @@ def _run_layout(args: argparse.Namespace) -> int:
             "layout_hash": layout.content_hash(),
             "from": args.from_,
             "to": args.to,
+            "stations_kept_out": _kept_out(layout, args.from_, args.to),
             "method": result.method,
             "expansions": result.expansions,
             "solves": result.solves,
@@ -149,6 +159,13 @@ def _run_layout(args: argparse.Namespace) -> int:
         f"{result.solves} solves)"
     )
     return 0
+
+
+def _kept_out(layout: Any, origin: str, destination: str) -> list[str]:
+    """The stations a layout route kept clear of (none unless both ends are stations)."""
+    if not layout.keep_out or origin not in layout.stations or destination not in layout.stations:
+        return []
+    return [n for n in layout.stations if n not in (origin, destination)]
 
 
 def run(args: argparse.Namespace) -> int:
