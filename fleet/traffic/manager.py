@@ -3,19 +3,28 @@
 When an AGV starts a trip, :meth:`TrafficManager.drive` looks for the earliest departure at which
 its planned trajectory (footprint over time, plus the clearance) meets neither the trajectories
 other AGVs have committed nor the footprints of AGVs standing still, and the AGV waits at its start
-(state ``blocked``) until then. When no departure within the look-ahead is free (an AGV standing
-in the way, open-ended), it waits until one of the AGVs in its way commits a trip (which ends that
-AGV's standing) or ``retry_s`` passes, and searches again.
+(state ``blocked``) until then. The trip also holds its goal from its arrival on, so a trip waits
+while its goal station is taken, or will be when it arrives.
 
-An idle AGV standing in the way (away from a parking station) is sent to park at once, instead of
-after its idle delay. No wait lasts for ever. An empty AGV that is part of a cycle of waits (A
-waits on B, B on A), or that has waited ``max_wait_s``, first drives to a free parking station
-and continues from there.
-Otherwise, in a cycle of two (A waits for B's pose, B for A's), A goes first when B can then leave
-its pose, on the trip it waits to drive and clear of A's new trajectory, before A reaches it. An
-AGV that still finds no slot after ``max_wait_s`` departs anyway: the run records this as a
-forced departure naming the AGVs it waited on (and :func:`fleet.traffic.check_no_overlap` will
-report the overlap), so a traffic jam is never hidden.
+Routes between stations keep clear of every other station's docked footprint
+(:meth:`fleet.layout.Layout.route_world`), and an AGV that stands still (parked, loading,
+unloading, idle, blocked) always stands at a station: a standing AGV is in the way of a trip only
+at that trip's own start or goal. So a wait ends when the AGVs it waits on drive away: a moving
+AGV's trip ends, a standing AGV commits its next trip. The waiting AGV searches again whenever one
+of the AGVs it waits on commits a trip or starts waiting itself, or after ``retry_s``.
+
+What could keep a wait from ending is handled at once:
+
+- an idle AGV standing at the goal of a trip is sent to a free parking station;
+- a cycle of waits (A waits for B's station, B for A's, possibly through more AGVs): an empty
+  AGV of the cycle first drives to a free parking station and continues from there (so does an
+  empty AGV that has waited ``max_wait_s``); in a cycle of two where neither can, one goes first
+  when the other can then leave its station, on the trip it waits to drive and clear of the first
+  one's new trajectory, before the first one arrives there.
+
+An AGV that still finds no slot after ``max_wait_s`` departs anyway: the run records this as a
+forced departure naming the chain of AGVs it waited on (and :func:`fleet.traffic.check_no_overlap`
+will report the overlap), so a traffic jam is never hidden.
 
 Every wait is recorded (which AGV, which trip, how long, on which AGVs, how it ended).
 """
@@ -26,8 +35,6 @@ from collections.abc import Generator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from fleet.errors import FleetError
 from fleet.traffic.reservations import ReservationTable
 from planner.spacetime import (
@@ -35,7 +42,6 @@ from planner.spacetime import (
     Placed,
     earliest_conflict_free_departure,
     first_conflict,
-    footprints_intersect,
     grown_footprint,
 )
 
@@ -49,7 +55,6 @@ if TYPE_CHECKING:
     from fleet.sim.model import CellModel
     from fleet.traffic.spec import TrafficSpec
     from planner.collision import Footprint
-    from planner.spacetime import Standing
 
 WAIT_COLUMNS = (
     "agv",
@@ -129,10 +134,11 @@ class TrafficManager:
             vt: grown_footprint(v, spec.clearance_m) for vt, v in scenario.vehicles.items()
         }
         self._motions: dict[tuple[str, str, str, float], Motion] = {}
-        self._occupied: dict[tuple[Any, ...], bool] = {}
         self._pending: dict[str, Motion] = {}  # the trip each blocked AGV waits to drive
-        self._committed: dict[str, simpy.Event] = {}  # triggered when that AGV commits a trip
+        # Triggered when that AGV commits a trip or starts waiting on other AGVs.
+        self._changed: dict[str, simpy.Event] = {}
         self.waiting: dict[str, tuple[str, ...]] = {}
+        self.station_of: dict[str, str] = {}  # where each AGV stands, or its trip ends
         self._ghosts: dict[str, set[str]] = {}
         self._waits: list[tuple[Any, ...]] = []
         self.messages: list[str] = []
@@ -144,6 +150,7 @@ class TrafficManager:
         fp = self.footprints[vehicle_type]
         pose = self.stations[station].pose
         self.table.stand(agv, fp, (pose[0], pose[1], pose[2]), time_s)
+        self.station_of[agv] = station
         mine = self.table.open_standing(agv)
         assert mine is not None
         _, standing = self.table.others(agv, time_s)
@@ -217,21 +224,26 @@ class TrafficManager:
             if dep.found:
                 departure = float(dep.departure_s)  # type: ignore[arg-type]
                 break
-            self.waiting[name] = dep.blockers
+            self._pending[name] = motion
+            if self.waiting.get(name) != dep.blockers:
+                self.waiting[name] = dep.blockers
+                self._notify(name)  # the AGVs waiting on this one look for a cycle again
             self._make_way(dep.blockers)
             if not blocked:
                 self._record_blocked(agv, origin, destination, payload_kg, fields)
                 blocked = True
             waited = now - t_request
+            cycle = self._cycle(name)
             if (
                 detour
                 and payload_kg == 0.0
                 and state != "parking"
-                and (waited >= spec.max_wait_s or self._in_cycle(name))
+                and (waited >= spec.max_wait_s or cycle)
             ):
                 park = self._free_parking(agv, origin, destination)
                 if park is not None:
                     self.waiting.pop(name, None)
+                    self._pending.pop(name, None)
                     self._record_wait(
                         name, origin, destination, payload_kg, t_request, now, waits_on, "detour"
                     )
@@ -241,29 +253,29 @@ class TrafficManager:
                         del self.model.parking_claims[park]
                     yield from self.drive(agv, park, destination, 0.0, state, fields, detour=False)
                     return
-            cycle = self._cycle(name)
             if len(cycle) == 1:
-                swap = self._swap_departure(name, motion, next(iter(cycle)), now)
+                other = next(iter(cycle))
+                swap = self._swap_departure(name, motion, other, now)
                 if swap is not None:
                     departure, resolution = swap, "cycle"
                     self.messages.append(
-                        f"t={now:.1f} s: {name} ({origin} -> {destination}) and "
-                        f"{next(iter(cycle))} wait on each other (a cycle): {name} departs "
-                        f"first at {departure:.1f} s, the other can leave before it arrives"
+                        f"t={now:.1f} s: {name} ({origin} -> {destination}) and {other} wait on "
+                        f"each other (a cycle): {name} departs first at {departure:.1f} s, the "
+                        "other can leave before it arrives"
                     )
                     break
-            self._pending[name] = motion
             if waited >= spec.max_wait_s:
                 departure = now
                 resolution = "forced"
                 self.messages.append(
                     f"t={now:.1f} s: {name} ({origin} -> {destination}) found no conflict-free "
-                    f"departure in {waited:.0f} s, waiting on {', '.join(dep.blockers) or '?'}; "
-                    "it departed anyway (forced departure: footprints may overlap)"
+                    f"departure in {waited:.0f} s; {self.describe_waits(name)}; it departed "
+                    "anyway (forced departure: footprints may overlap)"
                 )
                 break
-            # Only a commit of an AGV in the way can free it (its standing ends); or time passing.
-            events = [self._commit_event(b) for b in dep.blockers]
+            # Only a change of an AGV in the way can free it (it commits a trip, ending its
+            # standing, or starts waiting itself, which may close a cycle); or time passing.
+            events = [self._change_event(b) for b in dep.blockers]
             yield env.any_of([*events, env.timeout(spec.retry_s)])
         self.waiting.pop(name, None)
         self._pending.pop(name, None)
@@ -273,6 +285,7 @@ class TrafficManager:
         for partners in self._ghosts.values():
             partners.discard(name)
         self.table.commit(Placed(motion, departure, name))
+        self.station_of[name] = destination
         self.n_trips += 1
         if self.n_trips % 200 == 0:
             self.table.prune(env.now - 1.0)
@@ -389,20 +402,35 @@ class TrafficManager:
             if agv.name in blockers and agv.name not in self.waiting:
                 agv.make_way()
 
-    def _commit_event(self, agv: str) -> simpy.Event:
-        event = self._committed.get(agv)
+    def _change_event(self, agv: str) -> simpy.Event:
+        event = self._changed.get(agv)
         if event is None:
-            event = self._committed[agv] = self.env.event()
+            event = self._changed[agv] = self.env.event()
         return event
 
     def _notify(self, agv: str) -> None:
-        event = self._committed.pop(agv, None)
+        event = self._changed.pop(agv, None)
         if event is not None:
             event.succeed()
 
-    def _in_cycle(self, start: str) -> bool:
-        """Whether ``start`` waits (through other waiting AGVs) on itself."""
-        return bool(self._cycle(start))
+    def describe_waits(self, start: str) -> str:
+        """Who waits on whom from ``start`` on, in words (``A waits on B, B waits on C``)."""
+        parts: list[str] = []
+        seen = {start}
+        todo = [start]
+        while todo:
+            a = todo.pop(0)
+            blockers = self.waiting.get(a, ())
+            if not blockers:
+                continue
+            where = self.station_of.get
+            on = ", ".join(f"{b} (at or bound for {where(b, '?')})" for b in blockers)
+            parts.append(f"{a} waits on {on}")
+            for b in blockers:
+                if b not in seen:
+                    seen.add(b)
+                    todo.append(b)
+        return "; ".join(parts) or f"{start} waits on no AGV"
 
     def _cycle(self, start: str) -> frozenset[str]:
         """The other AGVs on a cycle of waits through ``start`` (empty if there is none)."""
@@ -425,17 +453,18 @@ class TrafficManager:
         return frozenset(path) if visit(start) else frozenset()
 
     def _free_parking(self, agv: Agv, origin: str, destination: str) -> str | None:
-        """A free parking station reachable from ``origin`` and leading on to ``destination``."""
+        """A free parking station reachable from ``origin`` and leading on to ``destination``.
+
+        Free: not claimed, and no other AGV stands there or is bound for it (an AGV waiting to
+        leave it after giving up its claim, say).
+        """
         best: tuple[float, str] | None = None
-        fp = self.footprints[agv.vehicle_type]
-        held = [
-            s for o in self.table.owners() if o != agv.name and (s := self.table.open_standing(o))
-        ]
+        taken = {s for o, s in self.station_of.items() if o != agv.name}
         for station in self.model.parking:
             if station in self.model.parking_claims or station in (origin, destination):
                 continue
-            if any(self._occupies(station, fp, s) for s in held):
-                continue  # another AGV stands there (waiting to leave, unclaimed)
+            if station in taken:
+                continue
             legs = ((origin, station, 0.0), (station, destination, 0.0))
             if not all(leg in agv.travel for leg in legs):
                 continue
@@ -443,16 +472,6 @@ class TrafficManager:
             if best is None or (t, station) < best:
                 best = (t, station)
         return None if best is None else best[1]
-
-    def _occupies(self, station: str, fp: Footprint, s: Standing) -> bool:
-        """Whether standing ``s`` meets footprint ``fp`` docked at ``station`` (cached)."""
-        key = (station, fp, s.footprint, s.pose)
-        hit = self._occupied.get(key)
-        if hit is None:
-            pose = np.array([self.stations[station].pose], dtype=float)
-            hit = bool(footprints_intersect(fp, pose, s.footprint, np.array([s.pose]))[0])
-            self._occupied[key] = hit
-        return hit
 
     def record(self) -> TrafficRecord:
         """The waits and messages of the run so far."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 from types import SimpleNamespace
@@ -125,13 +126,15 @@ class _Model:
         self.parking_claims[station] = agv
 
 
-def _table(routes: dict[tuple[str, str], Trajectory]) -> RouteTable:
+def _table(
+    routes: dict[tuple[str, str], Trajectory], payloads: tuple[float, ...] = (0.0,)
+) -> RouteTable:
     out = []
-    for (a, b), traj in routes.items():
+    for ((a, b), traj), payload in itertools.product(routes.items(), payloads):
         doc = {"passing_points": traj.points.tolist(), "intervals": traj.to_json_intervals()}
         out.append(
             Route(
-                RouteSpec("rbk", a, b, 0.0),
+                RouteSpec("rbk", a, b, payload),
                 traj.total_time,
                 traj.length(),
                 math.nan,
@@ -189,6 +192,114 @@ def test_head_on_in_warehouse_aisle_is_resolved_by_waiting() -> None:
     assert _min_gap(north, 0.0, south, wait, 80.0) >= spec.clearance_m - 0.01
     # And the wait is not longer than needed by more than the step: earlier departures collide.
     assert _min_gap(north, 0.0, south, wait - 2 * spec.step_s, 80.0) < spec.clearance_m
+
+
+# --- crossing routes, and a cycle of waits resolved by a detour -------------------------------
+def _manager(
+    routes: dict[tuple[str, str], Trajectory],
+    stations: dict[str, tuple[float, float, float]],
+    parking: tuple[str, ...] = (),
+) -> tuple[TrafficManager, _Model, dict[str, Any]]:
+    """A traffic manager over hand-built routes, with AGVs that know every route's time."""
+    model = _Model()
+    model.parking, model.parking_set = parking, frozenset(parking)
+    layout = SimpleNamespace(stations={n: SimpleNamespace(pose=p) for n, p in stations.items()})
+    scenario = SimpleNamespace(layout=layout, vehicles={"rbk": VEH})
+    table = _table(routes, (0.0, 100.0))
+    manager = TrafficManager(model, scenario, table, TrafficSpec())  # type: ignore[arg-type]
+    travel = {(a, b, 0.0): t.total_time for (a, b), t in routes.items()}
+    travel |= {(a, b, 100.0): t.total_time for (a, b), t in routes.items()}
+    agvs = {
+        n: SimpleNamespace(
+            name=n,
+            vehicle_type="rbk",
+            travel=travel,
+            travel_time=lambda o, d, p, tr=travel: tr[(o, d, p)],
+            make_way=lambda: False,
+        )
+        for n in ("A", "B")
+    }
+    return manager, model, agvs
+
+
+def test_crossing_routes_released_together_never_overlap() -> None:
+    # Two straight routes crossing at right angles, both 20 m, released at the same moment: the
+    # bodies would meet at the crossing; with traffic management the second one waits.
+    east = _path([("line", (10, 20), (30, 20))])
+    north = _path([("line", (20, 10), (20, 30))])
+    assert _min_gap(east, 0.0, north, 0.0, 30.0) == 0.0
+    stations = {"W": (10.0, 20.0, 0.0), "E": (30.0, 20.0, 0.0)}
+    stations |= {"S": (20.0, 10.0, math.pi / 2), "N": (20.0, 30.0, math.pi / 2)}
+    manager, model, agvs = _manager({("W", "E"): east, ("S", "N"): north}, stations)
+    manager.place("A", "rbk", "W")
+    manager.place("B", "rbk", "S")
+    env = model.env
+    env.process(manager.drive(agvs["A"], "W", "E", 0.0, "travel_empty", {}))  # type: ignore[arg-type]
+    env.process(manager.drive(agvs["B"], "S", "N", 0.0, "travel_empty", {}))  # type: ignore[arg-type]
+    env.run(until=100.0)
+    waits = manager.record().waits
+    assert list(waits["agv"]) == ["B"] and list(waits["resolution"]) == ["departed"]
+    delay = float(waits["delay_s"].iloc[0])
+    # Dense, independent: the bodies keep the clearance at every 5 ms, each held at its ends.
+    assert _min_gap(east, 0.0, north, delay, 60.0) >= TrafficSpec().clearance_m - 0.01
+    assert _min_gap(east, 0.0, north, delay - 2 * TrafficSpec().step_s, 60.0) < 0.1
+
+
+@pytest.mark.parametrize("first", ["A", "B"])
+def test_cycle_of_waits_on_each_other_station_ends_by_a_detour(first: str) -> None:
+    # A (loaded) at P waits to drive to D, where B (empty) stands waiting to drive to P: each
+    # waits for the other's station, on one lane (neither can go first). B drives to the free
+    # parking station K first and on to P from there, at once, whichever started waiting first.
+    stations = {"P": (10.0, 10.0, 0.0), "D": (30.0, 10.0, 0.0), "K": (20.0, 25.0, math.pi / 2)}
+    routes = {
+        ("P", "D"): _path([("line", (10, 10), (30, 10))]),
+        ("D", "P"): _path([("line", (30, 10), (10, 10))]),
+        ("D", "K"): _path([("line", (30, 10), (20, 25))]),
+        ("K", "P"): _path([("line", (20, 25), (10, 10))]),
+    }
+    manager, model, agvs = _manager(routes, stations, parking=("K",))
+    manager.place("A", "rbk", "P")
+    manager.place("B", "rbk", "D")
+    env = model.env
+    trips = {
+        "A": manager.drive(agvs["A"], "P", "D", 100.0, "travel_loaded", {}),  # type: ignore[arg-type]
+        "B": manager.drive(agvs["B"], "D", "P", 0.0, "travel_empty", {}),  # type: ignore[arg-type]
+    }
+    env.process(trips[first])
+    env.process(trips["B" if first == "A" else "A"])
+    env.run(until=300.0)
+    model.rec.close(300.0)
+    record = manager.record()
+    waits = record.waits.set_index("agv")
+    assert record.n_forced == 0 and not record.messages
+    assert waits.loc["B", "resolution"] == "detour" and waits.loc["B", "departure_s"] == 0.0
+    assert waits.loc["A", "waits_on"] == "B" and waits.loc["A", "resolution"] == "departed"
+    # A leaves P once B has cleared D; B reaches P after A has left it.
+    _, intervals = model.rec.frames()
+    trips_b = intervals[(intervals["agv"] == "B") & (intervals["state"] != "blocked")]
+    assert list(zip(trips_b["from_station"], trips_b["to_station"], strict=True)) == [
+        ("D", "K"),
+        ("K", "P"),
+    ]
+    assert float(waits.loc["A", "departure_s"]) < routes[("D", "K")].total_time + 10.0
+    agv_specs = [
+        SimpleNamespace(name=n, vehicle_type="rbk", home=h) for n, h in (("A", "P"), ("B", "D"))
+    ]
+    scenario = SimpleNamespace(
+        agvs=lambda: agv_specs,
+        vehicles={"rbk": VEH},
+        layout=SimpleNamespace(stations={n: SimpleNamespace(pose=p) for n, p in stations.items()}),
+    )
+    report = check_no_overlap(intervals, _table(routes, (0.0, 100.0)), scenario)  # type: ignore[arg-type]
+    assert report.ok and report.n_trips == 3, report.summary()
+
+
+def test_describe_waits_names_the_chain() -> None:
+    manager, _, _ = _manager({}, {"P": (10.0, 10.0, 0.0)})
+    manager.waiting = {"A": ("B",), "B": ("C",)}
+    manager.station_of = {"A": "P", "B": "D", "C": "E"}
+    text = manager.describe_waits("A")
+    assert text == "A waits on B (at or bound for D); B waits on C (at or bound for E)"
 
 
 # --- whole runs in the corridor cell ---------------------------------------------------------
