@@ -1,4 +1,4 @@
-# A narrow-aisle warehouse section of 40 m x 27 m: seven rack rows (single-deep against the west
+# A narrow-aisle warehouse section of 43 m x 27 m: seven rack rows (single-deep against the west
 # wall and at the east end, double-deep between) 13 m long, six aisles of 3.0 m and 2.8 m, cross
 # aisles of 7 m at both ends, a dock on the east wall and a charger on the north wall.
 #
@@ -6,9 +6,12 @@
 # direction (A1, A3, A5 northbound; A2, A4, A6 southbound), the storage stations sit mid-aisle
 # heading along it, and every route enters and leaves aisles through the cross aisles. Neighbouring
 # aisles are 5.4 m apart, less than a U-turn's 5.8 m, so routes between them go around a rack row.
+# The dock lane east of the last rack is 9.3 m wide: dock-in and dock-out are drive-through
+# stations in two lanes side by side, both southbound (entered from the north cross aisle, left
+# to the south one), so an AGV docked at one never stands in the way to the other.
 name: warehouse
 description: Narrow-aisle warehouse section (aisles 2.8-3.0 m) with a dock and a charger
-bounds: [0, 0, 40, 27]
+bounds: [0, 0, 43, 27]
 clearance_m: 0.1
 obstacles:
   - {name: rack-1, kind: rack, polygon: [[0, 7], [1.2, 7], [1.2, 20], [0, 20]]}
@@ -18,7 +21,7 @@ obstacles:
   - {name: rack-5, kind: rack, polygon: [[20.2, 7], [22.6, 7], [22.6, 20], [20.2, 20]]}
   - {name: rack-6, kind: rack, polygon: [[25.6, 7], [28.0, 7], [28.0, 20], [25.6, 20]]}
   - {name: rack-7, kind: rack, polygon: [[31.0, 7], [32.2, 7], [32.2, 20], [31.0, 20]]}
-  - {name: dock, kind: fixture, polygon: [[38.5, 7], [40, 7], [40, 20], [38.5, 20]]}
+  - {name: dock, kind: fixture, polygon: [[41.5, 7], [43, 7], [43, 20], [41.5, 20]]}
 stations:
   - {name: A1-13, kind: storage, pose: [2.7, 13.5, 1.5708]}
   - {name: A2-13, kind: storage, pose: [8.1, 13.5, -1.5708]}
@@ -26,6 +29,6 @@ stations:
   - {name: A4-13, kind: storage, pose: [18.7, 13.5, -1.5708]}
   - {name: A5-13, kind: storage, pose: [24.1, 13.5, 1.5708]}
   - {name: A6-13, kind: storage, pose: [29.5, 13.5, -1.5708]}
-  - {name: dock-in, kind: unload, machine: dock, pose: [37.6, 10.5, 1.5708]}
-  - {name: dock-out, kind: load, machine: dock, pose: [37.6, 16.5, 1.5708]}
+  - {name: dock-in, kind: unload, machine: dock, pose: [40.6, 10.5, -1.5708]}
+  - {name: dock-out, kind: load, machine: dock, pose: [37.4, 13.5, -1.5708]}
   - {name: charger, kind: charging, pose: [20.0, 26.0, 3.14159]}

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 TWO_PI = 2.0 * math.pi
 
+_MIN_SEGMENT_M = 1e-6  # segments shorter than this (m) are not sampled
 Pose3 = tuple[float, float, float]
 
 
@@ -65,7 +66,7 @@ class DubinsPath:
         out: list[NDArray[np.float64]] = [np.array([[x, y, th]])]
         curv: list[NDArray[np.float64]] = [np.zeros(1)]
         for letter, seg in zip(self.word, self.segments_m, strict=True):
-            if seg <= 0.0:
+            if seg <= _MIN_SEGMENT_M:  # a rounding-error arc would give the end its curvature
                 continue
             k = _curvature(letter, self.radius_m)
             n = max(1, math.ceil(seg / step_m))

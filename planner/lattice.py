@@ -35,6 +35,7 @@ from scipy.sparse.csgraph import dijkstra
 from planner.collision import Footprint, pose_collisions, pose_obstacles
 from planner.dubins import Pose3, advance, dubins_paths
 from planner.errors import PoseError, RouteError, SearchLimitError, UnreachableGoalError
+from planner.lattice_heuristic import HeadingField
 from planner.vehicle import Vehicle
 from planner.world import World
 
@@ -79,6 +80,11 @@ class LatticeSettings:
         Cell of the obstacle distance grid (m).
     max_expansions : int
         Expansion limit.
+    heading_field_weight : float
+        With a given goal heading, the heuristic is at least this times the coarse heading-aware
+        distance of :mod:`planner.lattice_heuristic` (0 switches it off).
+    heading_field_cell_m, heading_field_bins : float, int
+        Cell (m) and heading bins of that coarse lattice.
     time_limit_s : float
         Wall-time limit of one query (s).
     """
@@ -100,6 +106,9 @@ class LatticeSettings:
     heuristic_weight: float = 2.0
     max_expansions: int = 20000
     time_limit_s: float = 3.0
+    heading_field_weight: float = 0.9
+    heading_field_cell_m: float = 0.5
+    heading_field_bins: int = 24
 
     def __post_init__(self) -> None:
         positive = ("radius_factor", "xy_cell_m", "heading_cell_rad", "check_step_m")
@@ -192,11 +201,15 @@ class LatticePlanner:
         self._build_heuristic_graph()
         self._primitives = self._build_primitives()
         self._goal_cache: dict[tuple[int, int, float], NDArray[np.float64]] = {}
+        self._heading_cache: dict[tuple[float, ...], HeadingField] = {}
 
-    def with_radius_factor(self, radius_factor: float) -> LatticePlanner:
-        """A planner with another arc radius that shares this one's grids (no recomputation)."""
+    def with_radius_factor(
+        self, radius_factor: float, time_limit_s: float | None = None
+    ) -> LatticePlanner:
+        """A planner with another arc radius (and time limit) sharing this one's grids."""
         other = copy.copy(self)
-        other.settings = replace(self.settings, radius_factor=radius_factor)
+        limit = self.settings.time_limit_s if time_limit_s is None else time_limit_s
+        other.settings = replace(self.settings, radius_factor=radius_factor, time_limit_s=limit)
         other.radius_m = radius_factor * self.min_radius_m
         other._primitives = other._build_primitives()
         return other
@@ -297,6 +310,26 @@ class LatticePlanner:
             self._goal_cache[key] = dist
         return self._goal_cache[key]
 
+    def _heading_field(self, gx: float, gy: float, gth: float) -> HeadingField | None:
+        """The coarse heading-aware field to the goal pose (cached per goal and radius)."""
+        s = self.settings
+        if s.heading_field_weight <= 0.0:
+            return None
+        key = (round(gx, 3), round(gy, 3), round(gth % (2.0 * math.pi), 4), self.radius_m)
+        if key not in self._heading_cache:
+            if len(self._heading_cache) > 64:
+                self._heading_cache.clear()
+            self._heading_cache[key] = HeadingField(
+                self.world.bounds,
+                self.obstacle_distance,
+                self.footprint.half_width_m + self.world.clearance_m,
+                self.radius_m,
+                (gx, gy, gth),
+                cell_m=s.heading_field_cell_m,
+                n_headings=s.heading_field_bins,
+            )
+        return self._heading_cache[key]
+
     def _build_primitives(self) -> list[_Primitive]:
         s = self.settings
         prims = []
@@ -386,11 +419,19 @@ class LatticePlanner:
                 "it lies in a part of the floor enclosed by obstacles"
             )
 
+        coarse = self._heading_field(gx, gy, gth) if gth is not None else None
+        if coarse is not None and not math.isfinite(coarse.distance(sx, sy, sth)):
+            coarse = None  # the coarse lattice misses a passage the fine one may find
+
         def heuristic(x: float, y: float, th: float) -> float:
             cy, cx = self._hcell(x, y)
             h = max(math.hypot(gx - x, gy - y), float(field_[cy, cx]))
             if gth is not None:
                 h = max(h, dubins_paths((x, y, th), (gx, gy, gth), self.radius_m)[0].length_m)
+            if coarse is not None:
+                hc = coarse.distance(x, y, th)
+                # Coarse cells and bins make it a little long or short; inf: a dead end there.
+                h = max(h, s.heading_field_weight * hc if math.isfinite(hc) else 4.0 * h + 50.0)
             return h
 
         nodes = [_Node(sx, sy, sth, 0.0, 0.0, -1, np.zeros((0, 3)))]
@@ -513,6 +554,7 @@ class LatticePlanner:
             if path.length_m < 0.92 * grid_m - 2.0 * h_cell:
                 continue
             poses, curv = path.sample(s.check_step_m)
+            curv[-1] = 0.0  # at rest at the goal the body is along the path (pose checked)
             p, k = poses[1:], curv[1:]
             if not self.collides(p, k, self._clearance(p, ends)).any():
                 return poses[1:], curv[1:]
@@ -557,29 +599,31 @@ class LatticePlanner:
 
 
 def seed_points(
-    path: LatticePath, spacing_m: float = 4.0, max_turn_rad: float = 0.5, lead_m: float = 2.0
+    path: LatticePath,
+    spacing_m: float = 4.0,
+    max_turn_rad: float = 0.5,
+    lead_m: float = 2.0,
+    leads: int = 1,
 ) -> NDArray[np.float64]:
     """Passing positions (m+1, 2) along ``path`` for :func:`planner.min_time.solve_min_time`.
 
-    Start and goal, the path positions ``lead_m`` (m) after the start and before the goal (lead
-    points: the rest-to-rest spline leaves and meets the headings only through a nearby point),
-    and in between a position every ``spacing_m`` of arc length on straights, or sooner once the
-    heading has turned by ``max_turn_rad`` (denser in turns); none closer than ``spacing_m / 3``
-    to the next fixed one.
+    Start and goal, the path positions ``lead_m``, 2 ``lead_m``, ... (``leads`` of them) after the
+    start and before the goal (lead points: the rest-to-rest spline leaves and meets the headings
+    only through nearby points), and in between a position every ``spacing_m`` of arc length on
+    straights, or sooner once the heading has turned by ``max_turn_rad`` (denser in turns); none
+    closer than ``spacing_m / 3`` to the next fixed one.
     """
-    if spacing_m <= 0.0 or max_turn_rad <= 0.0 or lead_m < 0.0:
+    if spacing_m <= 0.0 or max_turn_rad <= 0.0 or lead_m < 0.0 or leads < 1:
         raise ValueError("spacing_m and max_turn_rad must be positive, lead_m non-negative")
     p, arc = path.poses, path.arc_m
     last = p.shape[0] - 1
     total = float(arc[-1])
-    lead = min(lead_m, total / 3.0)
+    lead = min(lead_m, total / (2.0 * leads + 1.0))
+    marks = [k * lead for k in range(1, leads + 1)] if lead > 0.0 else []
     fixed = sorted(
         {0, last}
-        | (
-            {int(np.searchsorted(arc, lead)), int(np.searchsorted(arc, total - lead))}
-            if lead > 0.0
-            else set()
-        )
+        | {int(np.searchsorted(arc, a)) for a in marks}
+        | {int(np.searchsorted(arc, total - a)) for a in marks}
     )
     keep = [fixed[0]]
     for a, b in itertools.pairwise(fixed):

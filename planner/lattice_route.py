@@ -110,6 +110,8 @@ def route_on_lattice(
     max_repairs: int = 4,
     settings: PlannerSettings | None = None,
     vehicle: Vehicle | None = None,
+    straight_lead_m: float = 1.0,
+    last_time_limit_s: float | None = None,
 ) -> LatticeRoute:
     """Lattice path, seed points, minimum-time solve and collision repair.
 
@@ -137,6 +139,13 @@ def route_on_lattice(
         Stop trying seeds once a route is this close to the straight-line profile time.
     max_repairs : int
         Most insertions after collisions, per seed.
+    straight_lead_m : float
+        The path leaves the start and meets a given goal heading along a straight of twice this
+        (m), with lead points at this and twice this, where those straights are free (see
+        :func:`_plan_with_straight_leads`); 0 plans from pose to pose directly.
+    last_time_limit_s : float, optional
+        Wall-time limit of the lattice search with the last radius factor (the others use the
+        planner's): the last, tightest radius is the one most likely to find a way at all.
     settings : PlannerSettings, optional
         Minimum-time solver settings.
     vehicle : Vehicle, optional
@@ -153,17 +162,28 @@ def route_on_lattice(
     best: LatticeRoute | None = None
     last: LatticeRoute | None = None
     error: PlannerError | None = None
-    for factor in radius_factors:
+    paths: list[tuple[LatticePath, bool, float]] = []
+    for i, factor in enumerate(radius_factors):
+        limit = last_time_limit_s if i == len(radius_factors) - 1 else None
         try:
-            path = planner.with_radius_factor(factor).plan(start, goal)
+            path, leads = _plan_with_straight_leads(
+                planner.with_radius_factor(factor, limit), start, goal, straight_lead_m
+            )
         except UnreachableGoalError:
             raise
         except PlannerError as exc:
             error = exc
             continue
-        reference, _ = profile_time(path.length_m, solver_vehicle)
-        for spacing, turn, lead in seeds:
-            points = seed_points(path, spacing, turn, lead)
+        paths.append((path, leads, profile_time(path.length_m, solver_vehicle)[0]))
+    # Sparse seeds on every path before dense ones: a dense seed's solve costs several times a
+    # sparse one's, and a sparse seed on the other path is often already good.
+    for spacing, turn, lead in seeds:
+        for path, leads, reference in paths:
+            points = (
+                seed_points(path, spacing, turn, straight_lead_m, leads=2)
+                if leads
+                else seed_points(path, spacing, turn, lead)
+            )
             last = _repaired(
                 planner, solver_vehicle, path, points, start, goal, max_repairs, settings, began
             )
@@ -177,6 +197,72 @@ def route_on_lattice(
         assert error is not None, "radius_factors must not be empty"
         raise error
     return replace(out, compute_time_s=time.perf_counter() - began)
+
+
+def _plan_with_straight_leads(
+    planner: LatticePlanner,
+    start: Pose3,
+    goal: tuple[float, float, float | None],
+    lead_m: float,
+) -> tuple[LatticePath, bool]:
+    """The lattice path with straight lead-out and lead-in of ``2 lead_m`` (m), if they are free.
+
+    The clamped rest-to-rest spline leaves along its first acceleration, which depends on every
+    knot velocity; with the first two passing points on the start heading's line the heading holds
+    nearly at any interval times, so the solver need not distort the times (and so the path) to
+    meet it; the same at a given goal heading. Returns (path, whether leads were used); without
+    free straights or when the lead poses leave no path, the direct pose-to-pose path.
+    """
+    if lead_m <= 0.0:
+        return planner.plan(start, goal), False
+    step = planner.settings.check_step_m
+    out = _straight(start, 2.0 * lead_m, step)
+    into = None
+    if goal[2] is not None:
+        gth = float(goal[2])
+        back = (goal[0] - 2.0 * lead_m * math.cos(gth), goal[1] - 2.0 * lead_m * math.sin(gth), gth)
+        into = _straight(back, 2.0 * lead_m, step)
+    gap = math.hypot(goal[0] - start[0], goal[1] - start[1])
+    clear = planner.world.clearance_m
+    free = gap > 6.0 * lead_m and not planner.collides(out, np.zeros(len(out)), clear).any()
+    if into is not None:
+        free = free and not planner.collides(into, np.zeros(len(into)), clear).any()
+    if not free:
+        return planner.plan(start, goal), False
+    mid_start = (float(out[-1, 0]), float(out[-1, 1]), float(start[2]))
+    mid_goal = goal if into is None else (float(into[0, 0]), float(into[0, 1]), float(goal[2]))
+    try:
+        mid = planner.plan(mid_start, mid_goal)
+    except UnreachableGoalError:
+        raise
+    except PlannerError:
+        return planner.plan(start, goal), False
+    parts = [out[:-1], mid.poses]
+    curv = [np.zeros(len(out) - 1), mid.curvature]
+    if into is not None:
+        tail = into[1:].copy()
+        tail[:, 2] = mid.poses[-1, 2]  # the unwrapped heading the middle path arrives with
+        parts.append(tail)
+        curv.append(np.zeros(len(tail)))
+    poses = np.vstack(parts)
+    steps = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
+    arc = np.concatenate([[0.0], np.cumsum(steps)])
+    path = LatticePath(
+        poses=poses,
+        curvature=np.concatenate(curv),
+        arc_m=arc,
+        expansions=mid.expansions,
+        compute_time_s=mid.compute_time_s,
+    )
+    return path, True
+
+
+def _straight(pose: Pose3, length_m: float, step_m: float) -> NDArray[np.float64]:
+    """Poses (n, 3) from ``pose`` straight ahead over ``length_m``, at most ``step_m`` apart."""
+    n = max(2, math.ceil(length_m / step_m) + 1)
+    s = np.linspace(0.0, length_m, n)
+    c, sn = math.cos(pose[2]), math.sin(pose[2])
+    return np.column_stack([pose[0] + s * c, pose[1] + s * sn, np.full(n, float(pose[2]))])
 
 
 def _time(r: LatticeRoute) -> float:

@@ -64,6 +64,9 @@ class RouteSettings:
         Most trajectories taken out of the queue and checked (each a dense collision check).
     time_limit_s : float
         Wall-time limit of one search (s).
+    lattice_time_limit_s : float
+        Wall-time limit of the graph method's lattice search with its last (tightest) arc radius
+        (s); the wider radii are given the lattice planner's own limit.
     spacing_m : float
         Sample spacing of the dense collision and feasibility checks (m of travel).
     roadmap_margin_m : float
@@ -90,6 +93,7 @@ class RouteSettings:
     step_m: float = 2.0
     max_expansions: int = 200
     time_limit_s: float = 20.0
+    lattice_time_limit_s: float = 8.0
     spacing_m: float = 0.01
     roadmap_margin_m: float = 0.3
     lead_m: float = 2.0
@@ -748,6 +752,7 @@ def _lattice_first(
             good_ratio=2.0,
             settings=replace(search.settings.planner, exact_fallback=False),
             vehicle=vehicle,
+            last_time_limit_s=search.settings.lattice_time_limit_s,
         )
     except UnreachableGoalError:
         raise

@@ -1,0 +1,122 @@
+"""A heading-aware distance-to-goal field for the lattice search (a coarse backward Dijkstra).
+
+The 2-D Dijkstra field of :class:`planner.lattice.LatticePlanner` ignores the arrival heading: a
+goal that must be entered from the south looks just as close from the north, and the search then
+floods every heading around the goal before it finds the way round (in a narrow-aisle warehouse,
+tens of thousands of expansions). This field is the length of the shortest forward path on a
+coarse (x, y, heading) lattice of arcs of the search's own radius, from every coarse state to the
+goal pose: a cheap estimate that knows which side a goal is entered from.
+
+The coarse lattice: cells of ``cell_m`` (m), ``n_headings`` heading bins, and from every state three
+moves of arc length ``R · 2π / n_headings`` (one heading bin of turn left or right at radius R, or
+straight), ending in the cell and bin they reach. A state is free when its cell centre is at least
+the vehicle's half-width plus the clearance from every obstacle (less half a cell, optimistic).
+The field is the backward Dijkstra (scipy's csgraph) from the goal state and its two neighbouring
+heading bins.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+Bounds = tuple[float, float, float, float]
+
+
+class HeadingField:
+    """Coarse forward-path distances (m) to one goal pose from every (x, y, heading).
+
+    Parameters
+    ----------
+    bounds : (x0, y0, x1, y1)
+        Floor bounds (m).
+    free_distance : callable
+        Lower bounds of the distance (m) from points (x, y arrays) to the obstacles and floor edge.
+    need_m : float
+        Distance a cell centre needs to be free (half-width plus clearance, m).
+    radius_m : float
+        Arc radius of the moves (m).
+    goal : (x, y, theta)
+        The goal pose (m, m, rad).
+    cell_m : float
+        Cell size (m).
+    n_headings : int
+        Heading bins.
+    """
+
+    def __init__(
+        self,
+        bounds: Bounds,
+        free_distance: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
+        need_m: float,
+        radius_m: float,
+        goal: tuple[float, float, float],
+        cell_m: float = 1.0,
+        n_headings: int = 16,
+    ) -> None:
+        x0, y0, x1, y1 = bounds
+        self.bounds, self.cell_m, self.n_headings = bounds, cell_m, n_headings
+        nx, ny = max(1, math.ceil((x1 - x0) / cell_m)), max(1, math.ceil((y1 - y0) / cell_m))
+        self.shape = (ny, nx, n_headings)
+        cx = x0 + cell_m * (np.arange(nx) + 0.5)
+        cy = y0 + cell_m * (np.arange(ny) + 0.5)
+        gx, gy = np.meshgrid(cx, cy)
+        free2 = free_distance(gx.ravel(), gy.ravel()).reshape(ny, nx) >= need_m - 0.5 * cell_m
+        bin_rad = 2.0 * math.pi / n_headings
+        length = radius_m * bin_rad
+        iy, ix, k = np.meshgrid(np.arange(ny), np.arange(nx), np.arange(n_headings), indexing="ij")
+        src = np.ravel_multi_index((iy, ix, k), self.shape)
+        th = k * bin_rad
+        rows, cols, wts = [], [], []
+        for turn in (-1, 0, 1):
+            if turn == 0:
+                dx, dy = length * np.cos(th), length * np.sin(th)
+            else:  # chord of an arc of one bin at radius R
+                chord = 2.0 * radius_m * math.sin(0.5 * bin_rad)
+                mid = th + 0.5 * turn * bin_rad
+                dx, dy = chord * np.cos(mid), chord * np.sin(mid)
+            jx = ix + np.rint(dx / cell_m).astype(int)
+            jy = iy + np.rint(dy / cell_m).astype(int)
+            jk = (k + turn) % n_headings
+            inside = (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
+            ok = inside & free2[iy, ix]
+            ok[inside] &= free2[jy[inside], jx[inside]]
+            # The move's midpoint must be free too (a move that jumps a thin wall is no move).
+            mx = np.clip(ix + np.rint(0.5 * dx / cell_m).astype(int), 0, nx - 1)
+            my = np.clip(iy + np.rint(0.5 * dy / cell_m).astype(int), 0, ny - 1)
+            ok &= free2[my, mx]
+            dst = np.ravel_multi_index(
+                (np.clip(jy, 0, ny - 1), np.clip(jx, 0, nx - 1), jk), self.shape
+            )
+            same = dst == src
+            ok &= ~same
+            rows.append(dst[ok])  # reversed edges: the Dijkstra runs from the goal backwards
+            cols.append(src[ok])
+            wts.append(np.full(int(ok.sum()), length))
+        n = ny * nx * n_headings
+        graph = csr_matrix(
+            (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+        gi = self._index(goal[0], goal[1], goal[2])
+        gk = gi % n_headings
+        base = gi - gk
+        goals = [base + (gk + d) % n_headings for d in (-1, 0, 1)]
+        dist = dijkstra(graph, directed=True, indices=goals, min_only=True)
+        self._dist = np.asarray(dist, dtype=float).reshape(self.shape)
+
+    def _index(self, x: float, y: float, th: float) -> int:
+        x0, y0, _, _ = self.bounds
+        ny, nx, nh = self.shape
+        ix = min(max(int((x - x0) / self.cell_m), 0), nx - 1)
+        iy = min(max(int((y - y0) / self.cell_m), 0), ny - 1)
+        k = round((th % (2.0 * math.pi)) / (2.0 * math.pi / nh)) % nh
+        return int(np.ravel_multi_index((iy, ix, k), self.shape))
+
+    def distance(self, x: float, y: float, th: float) -> float:
+        """Coarse forward-path length (m) from pose (x, y, th) to the goal; inf if none."""
+        return float(self._dist.flat[self._index(x, y, th)])
