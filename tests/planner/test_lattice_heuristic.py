@@ -1,0 +1,371 @@
+"""The heading-aware lattice heuristic and the straight station leads, against independent
+references.
+
+- :class:`planner.lattice_heuristic.HeadingField` in an empty world against the Euclidean distance
+  (straight behind the goal) and the closed-form Dubins length (just ahead of it: a full loop);
+  a goal walled in is out of reach (inf), the same goal behind a door is not.
+- The lattice search into a dock-like slot 0.3 m wider than the body on each side: few expansions
+  and every pose free by a shapely check of a footprint built here (the goal footprint turned by
+  the sideslip angle of the tightest arc would hit the dock, the bug of a rounding-error final
+  arc), and a full route to that dock passes the dense feasibility and collision checks.
+- :meth:`planner.dubins.DubinsPath.sample` gives curvature 0 on a straight whose words carry
+  rounding-error arcs.
+- :func:`planner.lattice_route._plan_with_straight_leads` leaves and meets the headings along
+  straights of ``2 lead_m``, and :func:`planner.lattice.seed_points` puts the lead points there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry import Polygon, box
+
+from planner.collision import check_trajectory
+from planner.dubins import DubinsPath, dubins_paths
+from planner.feasibility import check_feasibility
+from planner.lattice import LatticePath, LatticePlanner, LatticeSettings, seed_points
+from planner.lattice_heuristic import HeadingField
+from planner.lattice_route import _plan_with_straight_leads
+from planner.search import plan_route
+from planner.vehicle import Vehicle
+from planner.world import PolygonObstacle, World
+
+V = Vehicle()
+R_MIN = V.wheelbase_m / math.tan(V.max_steering_angle_rad)  # L / tan(δ_max), m
+# The arc radii the lattice searches with: LatticeSettings' default and route_on_lattice's.
+FACTORS = (1.3, 1.6, 2.0)
+CELL = 0.5  # LatticeSettings.heading_field_cell_m
+BINS = 24  # LatticeSettings.heading_field_bins
+CLEAR = 0.1
+NEED = V.width_m / 2.0 + CLEAR  # what the planner passes as need_m
+FLOOR = (0.0, 0.0, 40.0, 30.0)
+GOAL_XY = (20.25, 15.25)  # a cell centre of the coarse grid
+
+
+def _rect(name: str, x0: float, y0: float, x1: float, y1: float) -> PolygonObstacle:
+    return PolygonObstacle(name, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+
+
+def _free_distance(
+    world: World,
+) -> Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]:
+    """Exact distance (m) from points to the polygons and the floor edge (shapely, not the grid)."""
+    x0, y0, x1, y1 = world.bounds
+    union = shapely.union_all([Polygon(o.vertices) for o in world.polygons])
+
+    def distance(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+        edge = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
+        if union.is_empty:
+            return np.asarray(edge, dtype=float)
+        return np.asarray(np.minimum(edge, shapely.distance(shapely.points(x, y), union)))
+
+    return distance
+
+
+def _field(world: World, factor: float, goal: tuple[float, float, float]) -> HeadingField:
+    return HeadingField(
+        world.bounds,
+        _free_distance(world),
+        NEED,
+        factor * R_MIN,
+        goal,
+        cell_m=CELL,
+        n_headings=BINS,
+    )
+
+
+# --- HeadingField -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("factor", FACTORS)
+@pytest.mark.parametrize("heading_deg", [0, 90, 180, 270])
+def test_heading_field_straight_behind_the_goal_is_about_the_euclidean_distance(
+    factor: float, heading_deg: int
+) -> None:
+    """On the goal heading's line, a distance the coarse straight moves span exactly."""
+    gth = math.radians(heading_deg)
+    hf = _field(World(FLOOR, (), CLEAR), factor, (*GOAL_XY, gth))
+    step_cells = round(factor * R_MIN * 2.0 * math.pi / BINS / CELL)  # cells per straight move
+    d = math.ceil(6.0 / (step_cells * CELL)) * step_cells * CELL  # about 6 m
+    got = hf.distance(GOAL_XY[0] - d * math.cos(gth), GOAL_XY[1] - d * math.sin(gth), gth)
+    assert abs(got - d) <= 2.0 * CELL + 0.25 * d, (d, got)
+
+
+@pytest.mark.xfail(
+    raises=AssertionError,
+    strict=True,
+    reason="HeadingField bug: straight moves of R·2π/bins end in the cell rounded from a fixed "
+    "displacement and only the goal cell is a target, so a pose on the goal line whose cell "
+    "offset is not a multiple of the move's cell step must loop round (≈ 2πR + d instead of d)",
+)
+def test_heading_field_straight_behind_the_goal_at_every_distance() -> None:
+    world = World(FLOOR, (), CLEAR)
+    bad = []
+    for factor in FACTORS:
+        for heading_deg in (0, 90, 45):
+            gth = math.radians(heading_deg)
+            hf = _field(world, factor, (*GOAL_XY, gth))
+            for d in np.arange(1.0, 12.01, CELL):
+                x, y = GOAL_XY[0] - d * math.cos(gth), GOAL_XY[1] - d * math.sin(gth)
+                got = hf.distance(x, y, gth)
+                if not abs(got - d) <= 2.0 * CELL + 0.25 * d:
+                    bad.append((factor, heading_deg, float(d), round(got, 2)))
+    assert not bad, f"(radius factor, heading deg, d, field) far from d: {bad}"
+
+
+@pytest.mark.parametrize("factor", FACTORS)
+@pytest.mark.parametrize("heading_deg", [0, 90, 210])
+def test_heading_field_just_ahead_of_the_goal_loops_round(factor: float, heading_deg: int) -> None:
+    """1.5 m ahead facing the goal heading: a forward path turns a full circle (Dubins)."""
+    gth = math.radians(heading_deg)
+    goal = (*GOAL_XY, gth)
+    hf = _field(World(FLOOR, (), CLEAR), factor, goal)
+    radius = factor * R_MIN
+    pose = (GOAL_XY[0] + 1.5 * math.cos(gth), GOAL_XY[1] + 1.5 * math.sin(gth), gth)
+    dubins = dubins_paths(pose, goal, radius)[0].length_m
+    assert dubins >= 2.0 * math.pi * radius - 1e-9  # the reference itself loops round
+    got = hf.distance(*pose)
+    assert got >= 0.9 * 2.0 * math.pi * radius, (got, 2.0 * math.pi * radius)
+    assert abs(got - dubins) <= 0.25 * dubins, (got, dubins)
+
+
+def _ring(door: bool) -> tuple[PolygonObstacle, ...]:
+    """Walls 0.5 m thick round x in [12, 28], y in [8, 22]; with a 4 m door in the west wall."""
+    walls = [
+        _rect("south", 11.5, 7.5, 28.5, 8.0),
+        _rect("north", 11.5, 22.0, 28.5, 22.5),
+        _rect("east", 28.0, 8.0, 28.5, 22.0),
+    ]
+    if door:
+        walls += [_rect("west-a", 11.5, 8.0, 12.0, 13.0), _rect("west-b", 11.5, 17.0, 12.0, 22.0)]
+    else:
+        walls.append(_rect("west", 11.5, 8.0, 12.0, 22.0))
+    return tuple(walls)
+
+
+@pytest.mark.parametrize("factor", [1.3, 1.6])
+def test_heading_field_walled_in_goal_is_unreachable_but_not_behind_a_door(factor: float) -> None:
+    goal = (*GOAL_XY, 0.0)
+    outside = [(5.0, 15.0, 0.0), (5.0, 15.0, math.pi), (35.0, 4.0, math.pi / 2), (20.0, 26.0, 1.0)]
+    closed = _field(World(FLOOR, _ring(door=False), CLEAR), factor, goal)
+    assert all(closed.distance(*p) == math.inf for p in outside)
+    assert math.isfinite(closed.distance(GOAL_XY[0] - 3.0, GOAL_XY[1], 0.0))  # inside: reachable
+    open_ = _field(World(FLOOR, _ring(door=True), CLEAR), factor, goal)
+    for p in outside:
+        got = open_.distance(*p)
+        assert math.isfinite(got)
+        # Through the door at x = 12 m: at least the way to the door and on to the goal.
+        via_door = math.hypot(p[0] - 12.0, p[1] - 15.0) + (GOAL_XY[0] - 12.0)
+        assert got >= 0.75 * via_door, (p, got, via_door)
+
+
+# --- the lattice search into a dock ---------------------------------------------------------------
+
+FRONT, REAR, HALF_W = V.length_m - V.cg_to_rear_end_m, V.cg_to_rear_end_m, V.width_m / 2.0
+DOCK_GOAL = (24.0, 10.0, 0.0)  # docked pose, facing east into the slot
+GAP = 0.3  # between the docked footprint's sides (and front) and the dock
+
+
+def _dock_world() -> World:
+    gx, gy, _ = DOCK_GOAL
+    x0, x1 = gx - 2.5, gx + FRONT + GAP + 1.0
+    return World(
+        (0.0, 0.0, 30.0, 20.0),
+        (
+            _rect("dock-n", x0, gy + HALF_W + GAP, x1, gy + HALF_W + GAP + 1.5),
+            _rect("dock-s", x0, gy - HALF_W - GAP - 1.5, x1, gy - HALF_W - GAP),
+            _rect("dock-back", gx + FRONT + GAP, gy - HALF_W - GAP, x1, gy + HALF_W + GAP),
+        ),
+        CLEAR,
+    )
+
+
+def _body(x: float, y: float, psi: float) -> Polygon:
+    """The body rectangle from the vehicle's dimensions (independent of planner.collision)."""
+    c, s = math.cos(psi), math.sin(psi)
+    local = [(-REAR, -HALF_W), (FRONT, -HALF_W), (FRONT, HALF_W), (-REAR, HALF_W)]
+    return Polygon([(x + c * u - s * v, y + s * u + c * v) for u, v in local])
+
+
+def _is_free(world: World, x: float, y: float, psi: float) -> bool:
+    body = _body(x, y, psi)
+    inner = box(*world.bounds).buffer(-world.clearance_m, join_style="mitre")
+    if not inner.covers(body):
+        return False
+    return all(
+        Polygon(o.vertices).distance(body) >= world.clearance_m - 1e-9 for o in world.polygons
+    )
+
+
+def test_dock_is_tight_enough_to_catch_a_turned_goal_footprint() -> None:
+    """The scenario's premise: docked along the slot it is free, turned by the sideslip angle of
+    the search's arc (what a nonzero final curvature gives) it is not."""
+    world = _dock_world()
+    gx, gy, gth = DOCK_GOAL
+    beta = math.atan(V.cg_to_rear_axle_m / (LatticeSettings().radius_factor * R_MIN))
+    assert _is_free(world, gx, gy, gth)
+    assert not _is_free(world, gx, gy, gth + beta)
+    assert not _is_free(world, gx, gy, gth - beta)
+
+
+@pytest.mark.parametrize(
+    "start",
+    [
+        (12.0, 17.0, 0.0),
+        (15.0, 4.0, math.pi / 2),
+        (10.0, 10.0, math.pi),
+        (18.0, 10.0, -math.pi / 2),
+    ],
+)
+def test_lattice_search_into_the_dock_is_quick_and_free(start: tuple[float, float, float]) -> None:
+    world = _dock_world()
+    lp = LatticePlanner(world, V)
+    path = lp.plan(start, DOCK_GOAL)
+    assert path.expansions < 300
+    p, k = path.poses, path.curvature
+    assert np.allclose(p[0], start)
+    assert np.allclose(p[-1, :2], DOCK_GOAL[:2], atol=1e-9)
+    steps = np.hypot(*np.diff(p[:, :2], axis=0).T)
+    assert steps.max() <= LatticeSettings().check_step_m + 1e-9  # dense enough to check
+    assert np.all(np.abs(k) <= 1.0 / (LatticeSettings().radius_factor * R_MIN) + 1e-9)
+    psi = p[:, 2] - np.arctan(V.cg_to_rear_axle_m * k)
+    # At rest at the goal the body lies along the goal heading.
+    assert math.cos(psi[-1] - DOCK_GOAL[2]) == pytest.approx(1.0, abs=1e-12)
+    blocked = [i for i in range(len(p)) if not _is_free(world, p[i, 0], p[i, 1], psi[i])]
+    assert not blocked, p[blocked]
+
+
+def test_heading_field_is_what_makes_the_dock_search_quick() -> None:
+    """Across the dock mouth: the 2-D field and Dubins lengths alone flood the headings."""
+    world = _dock_world()
+    start = (18.0, 10.0, -math.pi / 2)
+    with_field = LatticePlanner(world, V).plan(start, DOCK_GOAL).expansions
+    off = LatticeSettings(heading_field_weight=0.0)
+    without = LatticePlanner(world, V, off).plan(start, DOCK_GOAL).expansions
+    assert with_field < 300 and without > 2 * with_field, (with_field, without)
+
+
+def test_route_into_the_dock_is_feasible_and_collision_free() -> None:
+    world = _dock_world()
+    start = (12.0, 17.0, 0.0)
+    r = plan_route(world, V, start, DOCK_GOAL)
+    assert r.ok, r.message
+    traj = r.require()
+    assert np.allclose(traj.points[0], start[:2]) and np.allclose(traj.points[-1], DOCK_GOAL[:2])
+    feas = check_feasibility(traj, V, start_heading=start[2], goal_heading=DOCK_GOAL[2])
+    assert feas.feasible, feas.violated()
+    assert feas.worst["goal_heading"] < 0.01 and feas.worst["start_heading"] < 0.01
+    assert not check_trajectory(world, V, traj).collides
+    # A route takes at least the straight distance at the top speed.
+    assert traj.total_time >= math.dist(start[:2], DOCK_GOAL[:2]) / V.max_speed_mps
+
+
+# --- Dubins samples on a straight ---------------------------------------------------------------
+
+
+def test_dubins_sample_on_a_straight_with_rounding_error_arcs_has_zero_curvature() -> None:
+    radius = 1.3 * R_MIN
+    tiny = []
+    for th in np.linspace(-3.0, 3.0, 31):
+        for d in (3.0, 5.0, 7.3):
+            s = (1.0, 2.0, float(th))
+            g = (1.0 + d * math.cos(th), 2.0 + d * math.sin(th), float(th))
+            path = dubins_paths(s, g, radius)[0]
+            arcs = [m for w, m in zip(path.word, path.segments_m, strict=True) if w != "S"]
+            if any(0.0 < m < 1e-6 for m in arcs):
+                tiny.append((path, g))
+    assert tiny  # the premise: some shortest words carry rounding-error arcs
+    # And one built by hand: a 5e-7 m final left arc.
+    hand = DubinsPath((0.0, 0.0, 0.4), "LSL", (0.0, 4.0, 5e-7), radius)
+    tiny.append((hand, (4.0 * math.cos(0.4), 4.0 * math.sin(0.4), 0.4)))
+    for path, g in tiny:
+        poses, curv = path.sample(0.25)
+        assert np.all(curv == 0.0), (path, curv)
+        assert np.allclose(poses[-1, :2], g[:2], atol=1e-6)
+        # Every sample on the line, at the start heading.
+        x0, y0, th = path.start
+        off = -(poses[:, 0] - x0) * math.sin(th) + (poses[:, 1] - y0) * math.cos(th)
+        assert np.allclose(off, 0.0, atol=1e-6)
+        assert np.allclose(poses[:, 2], th, atol=1e-6)
+
+
+# --- straight leads and their seed points -------------------------------------------------------
+
+LEAD = 1.0
+LEAD_CASES = [
+    ((5.0, 5.0, 0.0), (33.0, 24.0, math.pi / 2)),
+    ((6.0, 20.0, -math.pi / 2), (30.0, 8.0, math.pi)),
+    ((8.0, 8.0, 0.7), (30.0, 20.0, -2.5)),
+]
+
+
+def _on_straight(path: LatticePath, sel: NDArray[np.bool_], x: float, y: float, th: float) -> None:
+    """The selected poses lie on the line through (x, y) along th, facing th, curvature 0."""
+    p = path.poses[sel]
+    off = -(p[:, 0] - x) * math.sin(th) + (p[:, 1] - y) * math.cos(th)
+    assert np.allclose(off, 0.0, atol=1e-9)
+    assert np.allclose(np.cos(p[:, 2] - th), 1.0, atol=1e-12)
+
+
+@pytest.mark.parametrize(("start", "goal"), LEAD_CASES)
+def test_straight_leads_leave_and_meet_the_headings_along_straights(
+    start: tuple[float, float, float], goal: tuple[float, float, float]
+) -> None:
+    world = World(FLOOR, (), CLEAR)
+    path, used = _plan_with_straight_leads(LatticePlanner(world, V), start, goal, LEAD)
+    assert used
+    arc, total = path.arc_m, path.length_m
+    assert np.allclose(path.poses[0], start) and np.allclose(path.poses[-1, :2], goal[:2])
+    assert math.cos(path.poses[-1, 2] - goal[2]) == pytest.approx(1.0, abs=1e-12)
+    assert total >= math.dist(start[:2], goal[:2])
+    head = arc <= 2.0 * LEAD + 1e-9
+    tail = arc >= total - 2.0 * LEAD - 1e-9
+    _on_straight(path, head, *start)
+    _on_straight(path, tail, *goal)
+    # The straights span 2 lead_m: their poses reach that far along the lines.
+    assert path.poses[head][-1, :2] == pytest.approx(
+        [start[0] + 2.0 * LEAD * math.cos(start[2]), start[1] + 2.0 * LEAD * math.sin(start[2])]
+    )
+    assert path.poses[tail][0, :2] == pytest.approx(
+        [goal[0] - 2.0 * LEAD * math.cos(goal[2]), goal[1] - 2.0 * LEAD * math.sin(goal[2])]
+    )
+    # Inside the straights the curvature is 0 (the joints may carry the middle path's).
+    inner = (arc < 2.0 * LEAD - 1e-9) | (arc > total - 2.0 * LEAD + 1e-9)
+    assert np.all(path.curvature[inner] == 0.0)
+    steps = np.diff(arc)
+    assert steps.min() > 0.0 and steps.max() <= LatticeSettings().check_step_m + 1e-9
+    assert np.allclose(
+        arc, np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path.poses[:, :2], axis=0).T))))
+    )
+
+
+@pytest.mark.xfail(
+    raises=AssertionError,
+    strict=True,
+    reason="seed_points bug: np.searchsorted(arc, k * lead) on float arc lengths picks the next "
+    "sample when the cumulative arc is 1e-16 short of the mark (1.999...): a lead point lands "
+    "one check step (0.25 m) off its mark, the 2 lead_m one past the straight",
+)
+def test_seed_points_put_lead_points_one_and_two_lead_m_from_each_end() -> None:
+    world = World(FLOOR, (), CLEAR)
+    lp = LatticePlanner(world, V)
+    bad = []
+    cases = [*LEAD_CASES, *(((10.0, 10.0, th), (30.0, 20.0, -th)) for th in (0.3, 1.2, 2.6))]
+    for start, goal in cases:
+        path, used = _plan_with_straight_leads(lp, start, goal, LEAD)
+        assert used
+        pts = seed_points(path, 4.0, 0.5, LEAD, leads=2)
+        us = np.array([math.cos(start[2]), math.sin(start[2])])
+        ug = np.array([math.cos(goal[2]), math.sin(goal[2])])
+        s, g = np.array(start[:2]), np.array(goal[:2])
+        expected = [s, s + LEAD * us, s + 2 * LEAD * us, g - 2 * LEAD * ug, g - LEAD * ug, g]
+        got = [pts[0], pts[1], pts[2], pts[-3], pts[-2], pts[-1]]
+        err = [float(np.hypot(*(a - b))) for a, b in zip(expected, got, strict=True)]
+        if max(err) > 1e-6:
+            bad.append((start[2], goal[2], [round(e, 3) for e in err]))
+    assert not bad, f"(start heading, goal heading, errors of the 6 end points in m): {bad}"
