@@ -622,8 +622,9 @@ def seed_points(
     marks = [k * lead for k in range(1, leads + 1)] if lead > 0.0 else []
     fixed = sorted(
         {0, last}
-        | {int(np.searchsorted(arc, a)) for a in marks}
-        | {int(np.searchsorted(arc, total - a)) for a in marks}
+        # Nearest samples (summed arc lengths land a rounding error either side of a mark).
+        | {int(np.argmin(np.abs(arc - a))) for a in marks}
+        | {int(np.argmin(np.abs(arc - (total - a)))) for a in marks}
     )
     keep = [fixed[0]]
     for a, b in itertools.pairwise(fixed):

@@ -7,10 +7,11 @@ tens of thousands of expansions). This field is the length of the shortest forwa
 coarse (x, y, heading) lattice of arcs of the search's own radius, from every coarse state to the
 goal pose: a cheap estimate that knows which side a goal is entered from.
 
-The coarse lattice: cells of ``cell_m`` (m), ``n_headings`` heading bins, and from every state three
-moves of arc length ``R · 2π / n_headings`` (one heading bin of turn left or right at radius R, or
-straight), ending in the cell and bin they reach. A state is free when its cell centre is at least
-the vehicle's half-width plus the clearance from every obstacle (less half a cell, optimistic).
+The coarse lattice: cells of ``cell_m`` (m), ``n_headings`` heading bins, and from every state four
+moves: one heading bin of turn left or right at radius R (arc length ``R · 2π / n_headings``), and
+straight over that length or over one cell, each ending in the cell and bin it reaches. A state
+is free when its cell centre is at least the vehicle's half-width plus the clearance from every
+obstacle (less half a cell, optimistic).
 The field is the backward Dijkstra (scipy's csgraph) from the goal state and its two neighbouring
 heading bins.
 """
@@ -73,9 +74,12 @@ class HeadingField:
         src = np.ravel_multi_index((iy, ix, k), self.shape)
         th = k * bin_rad
         rows, cols, wts = [], [], []
-        for turn in (-1, 0, 1):
+        # Straight moves of one cell as well as of the arc's length: every cell on a straight
+        # line to the goal is then reachable along it (the arc-length step alone, rounded to
+        # cells, skips some and makes them loop round).
+        for turn, step in ((-1, length), (0, length), (0, cell_m), (1, length)):
             if turn == 0:
-                dx, dy = length * np.cos(th), length * np.sin(th)
+                dx, dy = step * np.cos(th), step * np.sin(th)
             else:  # chord of an arc of one bin at radius R
                 chord = 2.0 * radius_m * math.sin(0.5 * bin_rad)
                 mid = th + 0.5 * turn * bin_rad
@@ -97,7 +101,11 @@ class HeadingField:
             ok &= ~same
             rows.append(dst[ok])  # reversed edges: the Dijkstra runs from the goal backwards
             cols.append(src[ok])
-            wts.append(np.full(int(ok.sum()), length))
+            if turn == 0:  # the snapped displacement, so a move never counts less than it goes
+                snapped = cell_m * np.hypot(jx - ix, jy - iy)
+                wts.append(np.maximum(snapped, 0.5 * step)[ok])
+            else:
+                wts.append(np.full(int(ok.sum()), length))
         n = ny * nx * n_headings
         graph = csr_matrix(
             (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)

@@ -230,7 +230,7 @@ def _plan_with_straight_leads(
     if not free:
         return planner.plan(start, goal), False
     mid_start = (float(out[-1, 0]), float(out[-1, 1]), float(start[2]))
-    mid_goal = goal if into is None else (float(into[0, 0]), float(into[0, 1]), float(goal[2]))
+    mid_goal = goal if into is None else (float(into[0, 0]), float(into[0, 1]), float(into[0, 2]))
     try:
         mid = planner.plan(mid_start, mid_goal)
     except UnreachableGoalError:

@@ -16,6 +16,7 @@ heading, as in the paper) and prints ours beside the paper's 33.91 s / 32.71 s /
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
 import math
 import time
@@ -48,6 +49,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--time-limit", type=float, default=20.0, help="wall-time limit of one route (s) [20]"
     )
     parser.add_argument("--paper", action="store_true", help="run the paper's examples 1-3")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="plan pairs in this many processes (each route's compute time is still its own) [1]",
+    )
+    parser.add_argument("--verbose", action="store_true", help="list the pairs not found")
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -59,12 +67,11 @@ def _percentile(values: list[float], q: float) -> float:
 def run(args: argparse.Namespace) -> int:
     if args.paper:
         return run_paper(args)
+    from concurrent.futures import ProcessPoolExecutor
+
     import numpy as np
 
     from fleet.layout import load_layout
-    from planner.errors import RouteError
-    from planner.lower_bound import lower_bound, lower_bound_roadmap
-    from planner.search import RouteSettings, plan_route
     from planner.vehicle import rbk
 
     paths = args.layout or [LAYOUT_DIR / f"{n}.yaml" for n in SHIPPED]
@@ -73,72 +80,117 @@ def run(args: argparse.Namespace) -> int:
     payloads = [
         base.max_payload_kg if p.strip() == "max" else float(p) for p in args.payloads.split(",")
     ]
-    settings = RouteSettings(time_limit_s=args.time_limit)
     header = (
         f"{'layout':<12} {'method':<6} {'payload':>8} {'pairs':>6} {'found':>7} "
         f"{'median ms':>10} {'p95 ms':>9} {'mean time s':>12} {'median ratio':>13}"
     )
     print(header)
     print("-" * len(header))
-    for path in paths:
-        layout = load_layout(path)
-        pairs = list(itertools.permutations(layout.stations.values(), 2))
-        if args.max_pairs and len(pairs) > args.max_pairs:
-            rng = np.random.default_rng(args.seed)
-            pick = rng.choice(len(pairs), size=args.max_pairs, replace=False)
-            pairs = [pairs[i] for i in sorted(pick)]
-        for payload in payloads:
-            vehicle = base.with_payload(payload)
-            # Each pair in its route world: the other stations' docked footprints kept out.
-            worlds = {
-                (a.name, b.name): layout.route_world(a.name, b.name, vehicle) for a, b in pairs
-            }
-            bounds = {
-                (a.name, b.name): lower_bound(
-                    (w := worlds[(a.name, b.name)]),
-                    vehicle,
-                    a.pose[:2],
-                    b.pose[:2],
-                    lower_bound_roadmap(w, vehicle),
-                ).time_s
-                for a, b in pairs
-            }
-            for method in methods:
-                a0, b0 = pairs[0]
-                w0 = worlds[(a0.name, b0.name)]
-                try:  # warm-up: builds the solvers of the common sizes
-                    plan_route(w0, vehicle, a0.pose, b0.pose, method=method, settings=settings)
-                except RouteError:
-                    pass
-                found, times, route_times, ratios = 0, [], [], []
-                for a, b in pairs:
-                    began = time.perf_counter()
-                    try:
-                        r = plan_route(
-                            worlds[(a.name, b.name)],
-                            vehicle,
-                            a.pose,
-                            b.pose,
-                            method=method,
-                            settings=settings,
-                        )
-                        ok = r.ok
-                    except RouteError:
-                        ok = False
-                    times.append(time.perf_counter() - began)
-                    if ok:
-                        found += 1
-                        route_times.append(r.total_time)
-                        ratios.append(r.total_time / bounds[(a.name, b.name)])
-                print(
-                    f"{layout.name:<12} {method:<6} {payload:>8.0f} {len(pairs):>6} "
-                    f"{100.0 * found / len(pairs):>6.1f}% "
-                    f"{1000 * _percentile(times, 50):>10.0f} {1000 * _percentile(times, 95):>9.0f} "
-                    f"{(sum(route_times) / len(route_times)) if route_times else math.nan:>12.2f} "
-                    f"{_percentile(ratios, 50):>13.3f}",
-                    flush=True,
-                )
+    pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
+    try:
+        for path in paths:
+            layout = load_layout(path)
+            pairs = list(itertools.permutations(sorted(layout.stations), 2))
+            if args.max_pairs and len(pairs) > args.max_pairs:
+                rng = np.random.default_rng(args.seed)
+                pick = rng.choice(len(pairs), size=args.max_pairs, replace=False)
+                pairs = [pairs[i] for i in sorted(pick)]
+            for payload in payloads:
+                for method in methods:
+                    tasks = [
+                        (str(path), a, b, payload, method, args.time_limit, pairs[0])
+                        for a, b in pairs
+                    ]
+                    rows = list(pool.map(plan_pair, tasks) if pool else map(plan_pair, tasks))
+                    _print_row(layout.name, method, payload, rows)
+                    for row in rows:
+                        if not row["ok"] and args.verbose:
+                            print(f"    not found: {row['from']} -> {row['to']}: {row['message']}")
+    finally:
+        if pool is not None:
+            pool.shutdown()
     return 0
+
+
+_WARMED: set[tuple[str, float, str]] = set()
+
+
+@functools.lru_cache(maxsize=8)
+def _layout(path: str) -> Any:
+    from fleet.layout import load_layout
+
+    return load_layout(Path(path))
+
+
+def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) -> dict[str, Any]:
+    """Plan one ordered station pair in its route world (a process-pool task).
+
+    The first task of a (layout, payload, method) in a process first plans the warm-up pair,
+    uncounted: it builds the CasADi solvers of the common sizes.
+    """
+    from planner.errors import RouteError
+    from planner.lower_bound import lower_bound, lower_bound_roadmap
+    from planner.search import RouteSettings, plan_route
+    from planner.vehicle import rbk
+
+    path, a, b, payload, method, time_limit, warm = task
+    layout = _layout(path)
+    vehicle = rbk().with_payload(payload)
+    settings = RouteSettings(time_limit_s=time_limit)
+    stations = layout.stations
+
+    def plan(x: str, y: str) -> Any:
+        world = layout.route_world(x, y, vehicle)
+        return plan_route(
+            world,
+            vehicle,
+            stations[x].pose,
+            stations[y].pose,
+            method="seed" if method == "seed" else "graph",
+            settings=settings,
+        )
+
+    key = (path, payload, method)
+    if key not in _WARMED:
+        _WARMED.add(key)
+        try:
+            plan(*warm)
+        except RouteError:
+            pass
+    began = time.perf_counter()
+    try:
+        r = plan(a, b)
+        ok, message = r.ok, r.message
+    except RouteError as exc:
+        ok, message, r = False, str(exc), None
+    compute = time.perf_counter() - began
+    row: dict[str, Any] = {"from": a, "to": b, "ok": ok, "compute_s": compute, "message": message}
+    if ok and r is not None:
+        world = layout.route_world(a, b, vehicle)
+        bound = lower_bound(
+            world,
+            vehicle,
+            stations[a].pose[:2],
+            stations[b].pose[:2],
+            lower_bound_roadmap(world, vehicle),
+        ).time_s
+        row.update(route_s=r.total_time, ratio=r.total_time / bound)
+    return row
+
+
+def _print_row(layout: str, method: str, payload: float, rows: list[dict[str, Any]]) -> None:
+    times = [r["compute_s"] for r in rows]
+    found = [r for r in rows if r["ok"]]
+    route_times = [r["route_s"] for r in found]
+    ratios = [r["ratio"] for r in found]
+    mean_time = sum(route_times) / len(route_times) if route_times else math.nan
+    print(
+        f"{layout:<12} {method:<6} {payload:>8.0f} {len(rows):>6} "
+        f"{100.0 * len(found) / len(rows):>6.1f}% "
+        f"{1000 * _percentile(times, 50):>10.0f} {1000 * _percentile(times, 95):>9.0f} "
+        f"{mean_time:>12.2f} {_percentile(ratios, 50):>13.3f}",
+        flush=True,
+    )
 
 
 def run_paper(args: argparse.Namespace) -> int:

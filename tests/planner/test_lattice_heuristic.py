@@ -99,9 +99,9 @@ def test_heading_field_straight_behind_the_goal_is_about_the_euclidean_distance(
 @pytest.mark.xfail(
     raises=AssertionError,
     strict=True,
-    reason="HeadingField bug: straight moves of R·2π/bins end in the cell rounded from a fixed "
-    "displacement and only the goal cell is a target, so a pose on the goal line whose cell "
-    "offset is not a multiple of the move's cell step must loop round (≈ 2πR + d instead of d)",
+    reason="known limit of HeadingField: with one-cell straight moves every axis-aligned distance "
+    "is right, but on a 45 degree goal line 2-3 m out the snapped diagonal moves miss the goal "
+    "cell and the field reads about twice the distance (4.2 for 2 m)",
 )
 def test_heading_field_straight_behind_the_goal_at_every_distance() -> None:
     world = World(FLOOR, (), CLEAR)
@@ -344,13 +344,6 @@ def test_straight_leads_leave_and_meet_the_headings_along_straights(
     )
 
 
-@pytest.mark.xfail(
-    raises=AssertionError,
-    strict=True,
-    reason="seed_points bug: np.searchsorted(arc, k * lead) on float arc lengths picks the next "
-    "sample when the cumulative arc is 1e-16 short of the mark (1.999...): a lead point lands "
-    "one check step (0.25 m) off its mark, the 2 lead_m one past the straight",
-)
 def test_seed_points_put_lead_points_one_and_two_lead_m_from_each_end() -> None:
     world = World(FLOOR, (), CLEAR)
     lp = LatticePlanner(world, V)
