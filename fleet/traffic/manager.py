@@ -31,17 +31,23 @@ Every wait is recorded (which AGV, which trip, how long, on which AGVs, how it e
 
 from __future__ import annotations
 
+import math
 from collections.abc import Generator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from fleet.errors import FleetError
+from fleet.traffic.prefilter import SweptBoxes, may_meet
 from fleet.traffic.reservations import ReservationTable
 from planner.spacetime import (
     Motion,
     Placed,
+    Standing,
     earliest_conflict_free_departure,
     first_conflict,
+    footprints_intersect,
     grown_footprint,
 )
 
@@ -134,7 +140,11 @@ class TrafficManager:
             vt: grown_footprint(v, spec.clearance_m) for vt, v in scenario.vehicles.items()
         }
         self._motions: dict[tuple[str, str, str, float], Motion] = {}
+        self._swept: dict[int, SweptBoxes] = {}  # by id of a motion of self._motions
+        self._meets_cache: dict[tuple[Any, ...], bool] = {}
         self._pending: dict[str, Motion] = {}  # the trip each blocked AGV waits to drive
+        self._trips: dict[str, tuple[str, str]] = {}  # its origin and destination
+        self._granted: dict[str, float] = {}  # departures reserved for it by a cycle partner
         # Triggered when that AGV commits a trip or starts waiting on other AGVs.
         self._changed: dict[str, simpy.Event] = {}
         self.waiting: dict[str, tuple[str, ...]] = {}
@@ -176,7 +186,18 @@ class TrafficManager:
                 traj, vehicle, self.spec.clearance_m, spacing_m=self.spec.spacing_m
             )
             self._motions[key] = m
+            self._swept[id(m)] = SweptBoxes.of(m)
         return m
+
+    def _near(self, motion: Motion, moving: list[Placed], now: float) -> list[Placed]:
+        """The committed motions a trip departing at ``now`` or later may meet (prefilter)."""
+        mine = self._swept[id(motion)]
+        out = []
+        for p in moving:
+            other = self._swept.get(id(p.motion))
+            if other is None or may_meet(mine, other, p, now):
+                out.append(p)
+        return out
 
     # --- the hook the AGV process calls -----------------------------------------------------------
     def drive(
@@ -208,27 +229,59 @@ class TrafficManager:
         claims = self.model.parking_claims
         if origin in self.model.parking_set and claims.get(origin) in (None, agv):
             claims[origin] = agv
+        granted = False
         while True:
             now = env.now
-            moving, standing = self.table.others(name, now, frozenset(self._ghosts.get(name, ())))
-            dep = earliest_conflict_free_departure(
-                motion,
-                moving,
-                standing,
-                now,
-                now + spec.lookahead_s,
-                spec.step_s,
-                spacing_m=spec.spacing_m,
-            )
-            waits_on.update(dict.fromkeys(dep.blockers))
-            if dep.found:
-                departure = float(dep.departure_s)  # type: ignore[arg-type]
+            if name in self._granted:  # the other AGV of a two-AGV cycle reserved this trip
+                departure, resolution, granted = self._granted.pop(name), "cycle", True
                 break
+            moving, standing = self.table.others(name, now, frozenset(self._ghosts.get(name, ())))
+            # Prefilters: the held poses the trip meets at all (exact, cached: with routes that
+            # keep clear of other stations, only those at its start or goal), and the committed
+            # motions it may meet by time window and swept box.
+            standing = [s for s in standing if self._meets(motion, s)]
+            # Held for good: met already (the trip cannot get past it), or at the trip's goal
+            # when the trip would arrive (it stays there longer than the trip's goal is free).
+            held = tuple(
+                s.owner
+                for s in standing
+                if math.isinf(s.end_s) and (s.start_s <= now or self._at_goal(motion, s))
+            )
+            latest = now + spec.lookahead_s
+            if held:
+                # Standing in the way for good (at the goal, say): every departure meets it
+                # until its AGV commits a trip. No search then.
+                blockers = held
+            else:
+                near = self._near(motion, moving, now)
+                placed = Placed(motion, now, name)
+                if not (near or standing) or (
+                    first_conflict(placed, near, standing, spacing_m=spec.spacing_m) is None
+                ):
+                    departure = now  # most trips: at most one exact test
+                    break
+                dep = earliest_conflict_free_departure(
+                    motion,
+                    near,
+                    standing,
+                    now,
+                    latest,
+                    spec.step_s,
+                    spacing_m=spec.spacing_m,
+                    coarse_m=spec.coarse_m,
+                )
+                if dep.found:
+                    waits_on.update(dict.fromkeys(dep.blockers))
+                    departure = float(dep.departure_s)  # type: ignore[arg-type]
+                    break
+                blockers = dep.blockers
+            waits_on.update(dict.fromkeys(blockers))
             self._pending[name] = motion
-            if self.waiting.get(name) != dep.blockers:
-                self.waiting[name] = dep.blockers
+            self._trips[name] = (origin, destination)
+            if self.waiting.get(name) != blockers:
+                self.waiting[name] = blockers
                 self._notify(name)  # the AGVs waiting on this one look for a cycle again
-            self._make_way(dep.blockers)
+            self._make_way(blockers)
             if not blocked:
                 self._record_blocked(agv, origin, destination, payload_kg, fields)
                 blocked = True
@@ -257,11 +310,17 @@ class TrafficManager:
                 other = next(iter(cycle))
                 swap = self._swap_departure(name, motion, other, now)
                 if swap is not None:
-                    departure, resolution = swap, "cycle"
+                    # Both trips are reserved at once, so no third AGV can take the other's way
+                    # out (or its goal) between the two decisions.
+                    departure, resolution = swap[0], "cycle"
+                    o_origin, o_destination = self._trips[other]
+                    self._commit(other, self._pending[other], swap[1], o_destination)
+                    self._granted[other] = swap[1]
                     self.messages.append(
-                        f"t={now:.1f} s: {name} ({origin} -> {destination}) and {other} wait on "
-                        f"each other (a cycle): {name} departs first at {departure:.1f} s, the "
-                        "other can leave before it arrives"
+                        f"t={now:.1f} s: {name} ({origin} -> {destination}) and {other} "
+                        f"({o_origin} -> {o_destination}) wait on each other (a cycle): both "
+                        f"reserved at once, {name} departing at {departure:.1f} s, {other} at "
+                        f"{swap[1]:.1f} s (out of the way before {name} arrives)"
                     )
                     break
             if waited >= spec.max_wait_s:
@@ -275,21 +334,15 @@ class TrafficManager:
                 break
             # Only a change of an AGV in the way can free it (it commits a trip, ending its
             # standing, or starts waiting itself, which may close a cycle); or time passing.
-            events = [self._change_event(b) for b in dep.blockers]
+            events = [self._change_event(b) for b in blockers]
             yield env.any_of([*events, env.timeout(spec.retry_s)])
         self.waiting.pop(name, None)
         self._pending.pop(name, None)
+        self._trips.pop(name, None)
         if claims.get(origin) is agv and origin != destination:
             del claims[origin]
-        self._ghosts.pop(name, None)
-        for partners in self._ghosts.values():
-            partners.discard(name)
-        self.table.commit(Placed(motion, departure, name))
-        self.station_of[name] = destination
-        self.n_trips += 1
-        if self.n_trips % 200 == 0:
-            self.table.prune(env.now - 1.0)
-        self._notify(name)
+        if not granted:
+            self._commit(name, motion, departure, destination)
         if departure > env.now:
             if not blocked:
                 self._record_blocked(agv, origin, destination, payload_kg, fields)
@@ -312,6 +365,41 @@ class TrafficManager:
         yield env.timeout(agv.travel_time(origin, destination, payload_kg))
 
     # --- helpers ---------------------------------------------------------------------------------
+    def _at_goal(self, motion: Motion, s: Standing) -> bool:
+        """Whether the footprint ``motion`` holds at its goal meets the pose ``s`` holds."""
+        key = ("goal", id(motion), s.pose, s.footprint)
+        hit = self._meets_cache.get(key)
+        if hit is None:
+            goal = motion.goal
+            found = footprints_intersect(
+                goal.footprint, np.array([goal.pose]), s.footprint, np.array([s.pose])
+            )
+            hit = self._meets_cache[key] = bool(found[0])
+        return hit
+
+    def _meets(self, motion: Motion, s: Standing) -> bool:
+        """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""
+        key = (id(motion), s.pose, s.footprint)
+        hit = self._meets_cache.get(key)
+        if hit is None:
+            probe = Standing(s.footprint, s.pose, 0.0, math.inf, s.owner)
+            found = first_conflict(Placed(motion, 0.0), (), [probe], spacing_m=self.spec.spacing_m)
+            hit = self._meets_cache[key] = found is not None
+        return hit
+
+    def _commit(self, name: str, motion: Motion, departure: float, destination: str) -> None:
+        """Reserve ``name``'s trip departing at ``departure`` (s) and tell those waiting on it."""
+        self._ghosts.pop(name, None)
+        for partners in self._ghosts.values():
+            partners.discard(name)
+        placed = Placed(motion, departure, name)
+        self.table.commit(placed)
+        self.station_of[name] = destination
+        self.n_trips += 1
+        if self.n_trips % 200 == 0:
+            self.table.prune(self.env.now - 1.0)
+        self._notify(name)
+
     def _record_blocked(
         self, agv: Agv, origin: str, destination: str, payload_kg: float, fields: dict[str, Any]
     ) -> None:
@@ -351,8 +439,10 @@ class TrafficManager:
             )
         )
 
-    def _swap_departure(self, name: str, motion: Motion, other: str, now: float) -> float | None:
-        """A departure for ``name`` out of a two-AGV cycle with ``other``, or None.
+    def _swap_departure(
+        self, name: str, motion: Motion, other: str, now: float
+    ) -> tuple[float, float] | None:
+        """Departures for ``name`` and ``other`` out of a two-AGV cycle, or None.
 
         ``name`` departs at its earliest time free of everything but the pose ``other`` holds,
         and only if ``other`` can then leave that pose (on the trip it waits to drive, clear of
@@ -373,6 +463,7 @@ class TrafficManager:
             now + spec.lookahead_s,
             spec.step_s,
             spacing_m=spec.spacing_m,
+            coarse_m=spec.coarse_m,
         )
         if dep.departure_s is None:
             return None
@@ -393,8 +484,11 @@ class TrafficManager:
             latest,
             spec.step_s,
             spacing_m=spec.spacing_m,
+            coarse_m=spec.coarse_m,
         )
-        return dep.departure_s if theirs_dep.found else None
+        if not theirs_dep.found:
+            return None
+        return float(dep.departure_s), float(theirs_dep.departure_s)  # type: ignore[arg-type]
 
     def _make_way(self, blockers: tuple[str, ...]) -> None:
         """Idle AGVs in the way (away from parking) drive to a parking station now."""

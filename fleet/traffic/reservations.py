@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from planner.collision import Footprint
 from planner.spacetime import Placed, Pose, Standing
@@ -57,13 +58,12 @@ class ReservationTable:
 
         ``skip_standing`` names AGVs whose standing footprints are left out.
         """
-        moving = [p for o, ps in self._moving.items() if o != owner for p in ps if p.end_s >= now]
+        moving = [p for o, ps in self._moving.items() if o != owner for p in _live(ps, now)]
         standing = [
             s
             for o, ss in self._standing.items()
             if o != owner and o not in skip_standing
-            for s in ss
-            if s.end_s >= now
+            for s in _live(ss, now)
         ]
         return moving, standing
 
@@ -76,3 +76,11 @@ class ReservationTable:
 
     def owners(self) -> list[str]:
         return sorted(set(self._moving) | set(self._standing))
+
+
+def _live(items: list[Placed] | list[Standing], now: float) -> list[Any]:
+    """The items of one AGV's timeline (in order, so ending in order) that end at or after now."""
+    k = len(items)
+    while k and items[k - 1].end_s >= now:
+        k -= 1
+    return items[k:]

@@ -30,6 +30,11 @@ class TrafficSpec(BaseModel):
         forced departure that the run reports) (s).
     spacing_m : float
         Largest motion of any footprint point between two conflict-check samples (m).
+    coarse_m : float
+        Sample spacing (m of footprint motion) of the cheap superset of conflicting departures
+        that the search for a departure starts from (every departure it finds is checked at
+        ``spacing_m``; a coarser superset only costs a later departure where a free gap lies
+        deep inside it).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -40,4 +45,5 @@ class TrafficSpec(BaseModel):
     lookahead_s: float = Field(default=120.0, gt=0.0)
     retry_s: float = Field(default=30.0, gt=0.0)
     max_wait_s: float = Field(default=600.0, gt=0.0)
-    spacing_m: float = Field(default=0.03, gt=0.0, le=0.2)
+    spacing_m: float = Field(default=0.05, gt=0.0, le=0.2)
+    coarse_m: float = Field(default=1.0, gt=0.0, le=5.0)
