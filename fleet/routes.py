@@ -56,6 +56,13 @@ class RouteTableError(FleetError):
     """A route the scenario needs cannot be planned (the message names the station)."""
 
 
+class Memo(dict[Any, Any]):
+    """A cache of values derived from a route table, not pickled (a new process rebuilds it)."""
+
+    def __reduce__(self) -> tuple[type[Memo], tuple[()]]:
+        return (Memo, ())
+
+
 @dataclass(frozen=True)
 class RouteSpec:
     """One trip to plan: vehicle type, stations and the payload carried (kg; 0 when empty)."""
@@ -122,6 +129,9 @@ class RouteTable:
     _index: dict[tuple[str, str, str, float], Route] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
+    memo: Memo = field(default_factory=lambda: Memo(), init=False, repr=False, compare=False)
+    """Derived data that runs using this table in one process share (the footprint motions of
+    traffic management); empty again when the table is pickled."""
 
     def __post_init__(self) -> None:
         for r in self.routes:

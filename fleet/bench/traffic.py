@@ -1,9 +1,10 @@
 """``fleet bench traffic``: what traffic management costs in wall time, and what it measures.
 
 The run of ``fleet bench sim`` (24 simulated hours of the shipped cell, 10 AGVs, warm route
-cache) with traffic management off and on: the wall time of each (median over repeats), their
-ratio (target ≤ 2×), the throughputs and the measured traffic factor, the share of delayed trips
-and their mean delay, forced departures, and (``--check``) the whole-run overlap check.
+cache) with traffic management off and on, same seed: the wall and CPU time of each (median over
+repeats; CPU time is the fairer figure on a shared machine), their ratio (target ≤ 2×), the
+throughputs and the measured traffic factor, the share of delayed trips and their mean delay,
+forced departures, the load average while it ran, and (``--check``) the whole-run overlap check.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import os
     import statistics
     import time
     from dataclasses import replace
@@ -42,15 +44,19 @@ def run(args: argparse.Namespace) -> int:
     table = build_route_table(base, cache_path=args.cache, workers=args.workers)
     results = {}
     walls: dict[bool, float] = {}
+    cpus: dict[bool, float] = {}
+    load_before = os.getloadavg()[0]
     for on in (False, True):
         traffic = base.spec.traffic.model_copy(update={"enabled": on})
         scenario = replace(base, spec=base.spec.model_copy(update={"traffic": traffic}))
-        times = []
+        times, cpu_times = [], []
         for _ in range(max(1, args.repeats)):
-            started = time.perf_counter()
+            started, cpu = time.perf_counter(), time.process_time()
             results[on] = run_scenario(scenario, table)
             times.append(time.perf_counter() - started)
+            cpu_times.append(time.process_time() - cpu)
         walls[on] = statistics.median(times)
+        cpus[on] = statistics.median(cpu_times)
     off, on_ = results[False], results[True]
     k = on_.kpis
     thr_off, thr_on = off.kpis["throughput_per_h"], k["throughput_per_h"]
@@ -60,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
         ("wall time, traffic off", f"{walls[False]:.2f} s (median of {args.repeats})"),
         ("wall time, traffic on", f"{walls[True]:.2f} s"),
         ("ratio on / off", f"{walls[True] / walls[False]:.2f} (target ≤ 2)"),
+        ("CPU time, off / on", f"{cpus[False]:.2f} s / {cpus[True]:.2f} s"),
+        ("CPU ratio on / off", f"{cpus[True] / cpus[False]:.2f}"),
+        ("load average", f"{load_before:.2f} before, {os.getloadavg()[0]:.2f} after"),
         ("throughput", f"{thr_off:.1f} -> {thr_on:.1f} parts/h"),
         ("traffic factor", f"{thr_on / thr_off:.3f}" if thr_off else "nan"),
         ("trips delayed", f"{k['traffic_delayed_share']:.1%} of {k['traffic_trips']:.0f}"),

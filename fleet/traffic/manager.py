@@ -139,9 +139,14 @@ class TrafficManager:
         self.footprints: dict[str, Footprint] = {
             vt: grown_footprint(v, spec.clearance_m) for vt, v in scenario.vehicles.items()
         }
-        self._motions: dict[tuple[str, str, str, float], Motion] = {}
-        self._swept: dict[int, SweptBoxes] = {}  # by id of a motion of self._motions
-        self._meets_cache: dict[tuple[Any, ...], bool] = {}
+        # Motions and what is derived from them (pair tests cached on the motions) are shared
+        # by every run of the route table in this process: pure functions of the routes.
+        memo = route_table.memo.setdefault(
+            ("traffic", spec.clearance_m, spec.spacing_m), ({}, {}, {})
+        )
+        self._motions: dict[tuple[str, str, str, float], Motion] = memo[0]
+        self._swept: dict[int, SweptBoxes] = memo[1]  # by id of a motion of self._motions
+        self._meets_cache: dict[tuple[Any, ...], bool] = memo[2]
         self._pending: dict[str, Motion] = {}  # the trip each blocked AGV waits to drive
         self._trips: dict[str, tuple[str, str]] = {}  # its origin and destination
         self._granted: dict[str, float] = {}  # departures reserved for it by a cycle partner
