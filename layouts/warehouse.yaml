@@ -13,6 +13,10 @@ name: warehouse
 description: Narrow-aisle warehouse section (aisles 2.8-3.0 m) with a dock and a charger
 bounds: [0, 0, 43, 27]
 clearance_m: 0.1
+# The storage stations are pick positions in the middle of one-way aisles: an AGV docked there
+# blocks its aisle, and the AGV behind it waits (traffic management) rather than going round the
+# whole section; so routes here may pass other stations' docked poses.
+station_keep_out: {enabled: false}
 obstacles:
   - {name: rack-1, kind: rack, polygon: [[0, 7], [1.2, 7], [1.2, 20], [0, 20]]}
   - {name: rack-2, kind: rack, polygon: [[4.2, 7], [6.6, 7], [6.6, 20], [4.2, 20]]}

@@ -46,6 +46,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections import OrderedDict
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
@@ -341,16 +342,30 @@ def _derivs(b: Any, d: Any, e: Any, tau: Any) -> tuple[Any, Any, Any]:
     return vel, acc, jerk
 
 
-@lru_cache(maxsize=64)
+#: Total m·k of the solvers :func:`build_solver` keeps: a built solver takes about 0.2 MB per
+#: constraint sample (m = 40, k = 12: 120 MB), so this bounds the cache near 1.5 GB per process.
+SOLVER_CACHE_BUDGET = 7000
+_SOLVERS: OrderedDict[tuple[int, int, bool, SolverSpec], BuiltSolver] = OrderedDict()
+
+
 def build_solver(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
-    """Build (once per key) the SQP over m interval times with k samples per interval.
+    """Build (once per key, least recently used first out) the SQP over m times, k samples each.
 
-    See :func:`_build` for the formulation and the parameter layout.
+    See :func:`_build` for the formulation and the parameter layout. The cache is bounded by
+    :data:`SOLVER_CACHE_BUDGET` (sum of m·k), not by a count: solvers grow with their size.
     """
-    return _build(m, k, has_goal, spec)
+    key = (m, k, has_goal, spec)
+    if key in _SOLVERS:
+        _SOLVERS.move_to_end(key)
+        return _SOLVERS[key]
+    built = _build(m, k, has_goal, spec)
+    _SOLVERS[key] = built
+    while len(_SOLVERS) > 1 and sum(a * b for a, b, _, _ in _SOLVERS) > SOLVER_CACHE_BUDGET:
+        _SOLVERS.popitem(last=False)
+    return built
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=6)
 def build_fallback_solver(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     """The same NLP with the exact (convexified) Hessian and qpOASES, for when BFGS fails.
 
