@@ -5,8 +5,11 @@ name: fmc-default
 layout: ../layouts/fmc-cell.yaml
 fleet:
   agvs: {rbk: 6}
-  home_stations: [park-1, park-2, park-3, park-4, charge-1, charge-2]
-  parking_stations: [park-1, park-2, park-3, park-4, charge-1, charge-2]
+  # Ten homes (the first six used by six AGVs), so every fleet size of the studies and benchmarks
+  # up to ten starts with one AGV per station.
+  home_stations: [park-1, park-2, park-3, park-4, charge-1, charge-2, park-5, park-6, park-7, park-8]
+  parking_stations: [park-1, park-2, park-3, park-4, charge-1, charge-2, park-5, park-6, park-7,
+                     park-8]
   load_time_s: 15
   unload_time_s: 15
   idle_delay_s: 60
@@ -48,10 +51,9 @@ dispatching: nearest_vehicle
 horizon_s: 86400
 warmup_s: 7200
 seed: 1
-# Traffic management is switched off in this experiment: in this cell its current policy (wait for
-# a conflict-free departure, park idle blockers) deadlocks around AGVs docked at drive-by stations
-# (153 forced departures in 24 h, 67% of AGV time blocked, 21 instead of 59 parts/h). See README,
-# "Known limitations"; `traffic: {enabled: true}` turns it on.
-traffic: {enabled: false}
+# Traffic management: every trip is reserved in space and time, AGVs wait for a conflict-free
+# departure (and for their goal station to be free); `traffic: {enabled: false}` lets them drive
+# through each other (to measure what congestion costs).
+traffic: {enabled: true}
 travel_model: dynamic
 constant_speed: {speed_mps: 1.5, acceleration_mps2: 0.5}

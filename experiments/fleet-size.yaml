@@ -5,8 +5,8 @@
 #   fleet study experiments/fleet-size.yaml --dask local
 #   fleet compare results/fleet-size                   # intervals, pairs, fleet-size curve
 # Small on purpose: 4 configurations x 5 replications of 4 simulated hours (30 min warm-up) run in
-# well under a minute on 2 cores once the route cache is warm (planning the cell's routes cold
-# takes about a minute, once). Raise horizon_s and replications for tighter intervals.
+# well under a minute on 2 cores once the route cache is warm (planning the cell's 200 routes
+# cold takes several minutes, once). Raise horizon_s and replications for tighter intervals.
 study:
   name: fleet-size
   scenario: default.yaml

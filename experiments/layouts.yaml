@@ -1,9 +1,9 @@
 # Layout comparison: the default cell (layouts/fmc-cell.yaml, conveyor on the west wall) against
-# variant B (layouts/fmc-cell-b.yaml, conveyor on the east wall), same parts, 4 AGVs.
+# variant B (layouts/fmc-cell-b.yaml, conveyors on the east wall), same parts, 4 AGVs.
 # Layout paths are relative to the base scenario (experiments/default.yaml).
 #   fleet study experiments/layouts.yaml && fleet compare results/layouts
 # Small on purpose: 2 layouts x 6 replications of 4 simulated hours run in well under a minute on
-# 2 cores with a warm route cache; variant B's routes are planned once (about a minute cold).
+# 2 cores with a warm route cache; variant B's 200 routes are planned once (several minutes cold).
 study:
   name: layouts
   scenario: default.yaml

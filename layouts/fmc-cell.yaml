@@ -1,60 +1,75 @@
-# A flexible manufacturing cell of 44 m x 32 m: two rows of three machines (M1-M3 north, M4-M6
-# south) with a central aisle of 9 m, a south aisle of 9 m and a north aisle of 7 m, a
-# load/unload conveyor on the west wall, parking along the north wall and chargers on the east
-# wall, building columns in the aisles.
+# A flexible manufacturing cell of 60 m x 37 m: two rows of three machines (M1-M3 north, M4-M6
+# south, 4 m x 3.5 m, 6 m apart) with three aisles of 10 m (south, central, north), a west end of
+# 13 m with the load and unload conveyors, an east end of 11 m, and a parking and charging area of
+# 12 m east of it; building columns in the aisles.
 #
-# Docking is drive-by (the AGV is car-like and drives forward only): a station pose lies alongside
-# its machine face, 1.0 m from it, heading along the aisle. Traffic circulates counter-clockwise:
-# the south row (M4-M6) is served eastbound, the north row westbound; inputs face the central aisle,
-# outputs the outer aisles. The 9 m aisles leave room for a U-turn (2 x 3.3 m turning radius plus
-# the body's swing). Station x values centre the docked footprint on the machine face (the
-# footprint's centre lies 0.275 m ahead of the CG for the RBK robot).
+# The AGV is car-like: it drives forward only and turns no tighter than 2.9 m (the planner's
+# seed paths use arcs of 3.75 m and more), so a U-turn needs an aisle of about 9 m and every
+# station must be left driving forward. Docking is drive-by: a machine station lies alongside its
+# machine face, 1.0 m from it, heading along the aisle (its x centres the docked footprint on the
+# face: the footprint's centre lies 0.275 m ahead of the CG for the RBK robot). Traffic runs
+# mostly counter-clockwise: the south aisle eastbound (outputs M4-M6 dock heading east), the east
+# end northbound, the north aisle westbound (outputs M1-M3 heading west), the west end
+# southbound; the central aisle both ways (inputs M4-M6 heading east, M1-M3 heading west).
+#
+# Routes keep clear of every station they neither start nor end at (station_keep_out, on by
+# default: an AGV docked there is never in another trip's way), so the layout leaves a way past
+# every docked AGV: stations in line along an aisle are 10 m apart (room to pull out past the
+# next one); unload sits on a conveyor along the north wall at the west end of the north aisle
+# (heading west: outputs reach it along the north aisle, and it is left by turning south down the
+# west end), load on a conveyor on the west wall 13 m further on (heading south: left by turning
+# east into the central aisle); the parking and charging places are drive-through bays side by
+# side (2 m apart) in the open east area, one row heading north (entered from the south part of
+# the area, left to the north), one row heading south (entered from the north, left to the south),
+# with 17 m free between the rows to turn.
 name: fmc-cell
 description: Two-row flexible manufacturing cell with 6 machines, load/unload, parking, charging
-bounds: [0, 0, 44, 32]
+bounds: [0, 0, 60, 37]
 clearance_m: 0.1
 obstacles:
-  - {name: M1, kind: machine, polygon: [[9, 21.5], [13, 21.5], [13, 25], [9, 25]]}
-  - {name: M2, kind: machine, polygon: [[19, 21.5], [23, 21.5], [23, 25], [19, 25]]}
-  - {name: M3, kind: machine, polygon: [[29, 21.5], [33, 21.5], [33, 25], [29, 25]]}
-  - {name: M4, kind: machine, polygon: [[9, 9], [13, 9], [13, 12.5], [9, 12.5]]}
-  - {name: M5, kind: machine, polygon: [[19, 9], [23, 9], [23, 12.5], [19, 12.5]]}
-  - {name: M6, kind: machine, polygon: [[29, 9], [33, 9], [33, 12.5], [29, 12.5]]}
-  - {name: conveyor, kind: fixture, polygon: [[0, 13], [1.5, 13], [1.5, 21], [0, 21]]}
-  - {name: column-c1, kind: pillar, circle: {center: [16, 17], radius: 0.3}}
-  - {name: column-c2, kind: pillar, circle: {center: [26, 17], radius: 0.3}}
-  - {name: column-c3, kind: pillar, circle: {center: [37, 17], radius: 0.3}}
-  - {name: column-s1, kind: pillar, circle: {center: [16, 4], radius: 0.3}}
-  - {name: column-s2, kind: pillar, circle: {center: [26, 4], radius: 0.3}}
-  - {name: column-n1, kind: pillar, circle: {center: [16, 28.5], radius: 0.3}}
-  - {name: column-n2, kind: pillar, circle: {center: [26, 28.5], radius: 0.3}}
+  - {name: M1, kind: machine, polygon: [[13, 23.5], [17, 23.5], [17, 27], [13, 27]]}
+  - {name: M2, kind: machine, polygon: [[23, 23.5], [27, 23.5], [27, 27], [23, 27]]}
+  - {name: M3, kind: machine, polygon: [[33, 23.5], [37, 23.5], [37, 27], [33, 27]]}
+  - {name: M4, kind: machine, polygon: [[13, 10], [17, 10], [17, 13.5], [13, 13.5]]}
+  - {name: M5, kind: machine, polygon: [[23, 10], [27, 10], [27, 13.5], [23, 13.5]]}
+  - {name: M6, kind: machine, polygon: [[33, 10], [37, 10], [37, 13.5], [33, 13.5]]}
+  - {name: conveyor-in, kind: fixture, polygon: [[0, 19], [1.5, 19], [1.5, 24], [0, 24]]}
+  - {name: conveyor-out, kind: fixture, polygon: [[6, 35.5], [12.5, 35.5], [12.5, 37], [6, 37]]}
+  - {name: column-c1, kind: pillar, circle: {center: [20, 18.5], radius: 0.3}}
+  - {name: column-c2, kind: pillar, circle: {center: [30, 18.5], radius: 0.3}}
+  - {name: column-c3, kind: pillar, circle: {center: [42, 18.5], radius: 0.3}}
+  - {name: column-s1, kind: pillar, circle: {center: [20, 5], radius: 0.3}}
+  - {name: column-s2, kind: pillar, circle: {center: [30, 5], radius: 0.3}}
+  - {name: column-n1, kind: pillar, circle: {center: [20, 32], radius: 0.3}}
+  - {name: column-n2, kind: pillar, circle: {center: [30, 32], radius: 0.3}}
 stations:
   # Row A (north): inputs on the central aisle, outputs on the north aisle, heading west.
-  - {name: M1-in, kind: machine-input, machine: M1, pose: [11.275, 20.5, 3.14159]}
-  - {name: M1-out, kind: machine-output, machine: M1, pose: [11.275, 26.0, 3.14159]}
-  - {name: M2-in, kind: machine-input, machine: M2, pose: [21.275, 20.5, 3.14159]}
-  - {name: M2-out, kind: machine-output, machine: M2, pose: [21.275, 26.0, 3.14159]}
-  - {name: M3-in, kind: machine-input, machine: M3, pose: [31.275, 20.5, 3.14159]}
-  - {name: M3-out, kind: machine-output, machine: M3, pose: [31.275, 26.0, 3.14159]}
+  - {name: M1-in, kind: machine-input, machine: M1, pose: [15.275, 22.5, 3.14159]}
+  - {name: M1-out, kind: machine-output, machine: M1, pose: [15.275, 28.0, 3.14159]}
+  - {name: M2-in, kind: machine-input, machine: M2, pose: [25.275, 22.5, 3.14159]}
+  - {name: M2-out, kind: machine-output, machine: M2, pose: [25.275, 28.0, 3.14159]}
+  - {name: M3-in, kind: machine-input, machine: M3, pose: [35.275, 22.5, 3.14159]}
+  - {name: M3-out, kind: machine-output, machine: M3, pose: [35.275, 28.0, 3.14159]}
   # Row B (south): inputs on the central aisle, outputs on the south aisle, heading east.
-  - {name: M4-in, kind: machine-input, machine: M4, pose: [10.725, 13.5, 0.0]}
-  - {name: M4-out, kind: machine-output, machine: M4, pose: [10.725, 8.0, 0.0]}
-  - {name: M5-in, kind: machine-input, machine: M5, pose: [20.725, 13.5, 0.0]}
-  - {name: M5-out, kind: machine-output, machine: M5, pose: [20.725, 8.0, 0.0]}
-  - {name: M6-in, kind: machine-input, machine: M6, pose: [30.725, 13.5, 0.0]}
-  - {name: M6-out, kind: machine-output, machine: M6, pose: [30.725, 8.0, 0.0]}
-  # Load/unload conveyor on the west wall, heading north.
-  - {name: load, kind: load, machine: conveyor, pose: [2.5, 14.5, 1.5708]}
-  - {name: unload, kind: unload, machine: conveyor, pose: [2.5, 18.5, 1.5708]}
-  # Parking along the north wall (heading west), chargers on the east wall (heading north).
-  - {name: park-1, kind: parking, pose: [35.0, 30.6, 3.14159]}
-  - {name: park-2, kind: parking, pose: [31.0, 30.6, 3.14159]}
-  - {name: park-3, kind: parking, pose: [27.0, 30.6, 3.14159]}
-  # More parking along the south wall (heading east), so a fleet of 10 has a home each.
-  - {name: park-4, kind: parking, pose: [6.0, 1.4, 0.0]}
-  - {name: park-5, kind: parking, pose: [12.0, 1.4, 0.0]}
-  - {name: park-6, kind: parking, pose: [20.0, 1.4, 0.0]}
-  - {name: park-7, kind: parking, pose: [32.0, 1.4, 0.0]}
-  - {name: park-8, kind: parking, pose: [38.0, 1.4, 0.0]}
-  - {name: charge-1, kind: charging, pose: [42.6, 12.0, 1.5708]}
-  - {name: charge-2, kind: charging, pose: [42.6, 16.0, 1.5708]}
+  - {name: M4-in, kind: machine-input, machine: M4, pose: [14.725, 14.5, 0.0]}
+  - {name: M4-out, kind: machine-output, machine: M4, pose: [14.725, 9.0, 0.0]}
+  - {name: M5-in, kind: machine-input, machine: M5, pose: [24.725, 14.5, 0.0]}
+  - {name: M5-out, kind: machine-output, machine: M5, pose: [24.725, 9.0, 0.0]}
+  - {name: M6-in, kind: machine-input, machine: M6, pose: [34.725, 14.5, 0.0]}
+  - {name: M6-out, kind: machine-output, machine: M6, pose: [34.725, 9.0, 0.0]}
+  # Conveyors at the west end: finished parts leave on the north wall, raw parts enter on the
+  # west wall.
+  - {name: load, kind: load, machine: conveyor-in, pose: [2.5, 21.5, -1.5708]}
+  - {name: unload, kind: unload, machine: conveyor-out, pose: [9.5, 34.5, 3.14159]}
+  # Parking and charging bays in the east area, side by side 2 m apart: the north row heads
+  # south, the south row heads north.
+  - {name: park-1, kind: parking, pose: [50.0, 29.0, -1.5708]}
+  - {name: park-2, kind: parking, pose: [52.0, 29.0, -1.5708]}
+  - {name: park-3, kind: parking, pose: [54.0, 29.0, -1.5708]}
+  - {name: park-7, kind: parking, pose: [56.0, 29.0, -1.5708]}
+  - {name: park-8, kind: parking, pose: [58.0, 29.0, -1.5708]}
+  - {name: park-4, kind: parking, pose: [50.0, 8.0, 1.5708]}
+  - {name: park-5, kind: parking, pose: [52.0, 8.0, 1.5708]}
+  - {name: park-6, kind: parking, pose: [54.0, 8.0, 1.5708]}
+  - {name: charge-1, kind: charging, pose: [56.0, 8.0, 1.5708]}
+  - {name: charge-2, kind: charging, pose: [58.0, 8.0, 1.5708]}

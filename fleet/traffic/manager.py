@@ -18,9 +18,16 @@ What could keep a wait from ending is handled at once:
 - an idle AGV standing at the goal of a trip is sent to a free parking station;
 - a cycle of waits (A waits for B's station, B for A's, possibly through more AGVs): an empty
   AGV of the cycle first drives to a free parking station and continues from there (so does an
-  empty AGV that has waited ``max_wait_s``); in a cycle of two where neither can, one goes first
-  when the other can then leave its station, on the trip it waits to drive and clear of the first
-  one's new trajectory, before the first one arrives there.
+  empty AGV that has waited ``max_wait_s``); in a cycle of two, when one can go first and the
+  other then leave its station (on the trip it waits to drive, clear of the first one's new
+  trajectory) before the first one arrives there, both trips are reserved at once.
+
+The checks go from cheap to exact: the held poses a route meets at all (cached per route and
+pose); an AGV held at the trip's goal, or arriving there to stay, blocks without a search;
+committed motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
+(:func:`planner.spacetime.first_conflict`) of leaving now; the search for the earliest
+conflict-free departure (:func:`planner.spacetime.earliest_conflict_free_departure`) only when
+that fails. Motions and their cached pair tests are shared by every run of a route table.
 
 An AGV that still finds no slot after ``max_wait_s`` departs anyway: the run records this as a
 forced departure naming the chain of AGVs it waited on (and :func:`fleet.traffic.check_no_overlap`
@@ -179,7 +186,7 @@ class TrafficManager:
                 )
 
     def motion(self, vehicle_type: str, origin: str, destination: str, payload_kg: float) -> Motion:
-        """The sampled footprint motion of a trip (built once per run and route)."""
+        """The sampled footprint motion of a trip (built once per route table and process)."""
         key = (vehicle_type, origin, destination, float(payload_kg))
         m = self._motions.get(key)
         if m is None:
