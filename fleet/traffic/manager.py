@@ -15,6 +15,8 @@ of the AGVs it waits on commits a trip or starts waiting itself, or after ``retr
 
 What could keep a wait from ending is handled at once:
 
+- first come, first served at each station: a trip to a station that other AGVs already wait
+  to drive to waits behind the first of them (nearer AGVs cannot keep a far one waiting);
 - an idle AGV standing at the goal of a trip is sent to a free parking station;
 - a cycle of waits (A waits for B's station, B for A's, possibly through more AGVs): an empty
   AGV of the cycle first drives to a free parking station and continues from there (so does an
@@ -157,6 +159,7 @@ class TrafficManager:
         self._pending: dict[str, Motion] = {}  # the trip each blocked AGV waits to drive
         self._trips: dict[str, tuple[str, str]] = {}  # its origin and destination
         self._granted: dict[str, float] = {}  # departures reserved for it by a cycle partner
+        self._queues: dict[str, list[str]] = {}  # AGVs waiting to drive to each station, in order
         # Triggered when that AGV commits a trip or starts waiting on other AGVs.
         self._changed: dict[str, simpy.Event] = {}
         self.waiting: dict[str, tuple[str, ...]] = {}
@@ -247,6 +250,8 @@ class TrafficManager:
             if name in self._granted:  # the other AGV of a two-AGV cycle reserved this trip
                 departure, resolution, granted = self._granted.pop(name), "cycle", True
                 break
+            queue = self._queues.setdefault(destination, [])
+            ahead = queue[0] if queue and queue[0] != name else None
             moving, standing = self.table.others(name, now, frozenset(self._ghosts.get(name, ())))
             # Prefilters: the held poses the trip meets at all (exact, cached: with routes that
             # keep clear of other stations, only those at its start or goal), and the committed
@@ -260,7 +265,11 @@ class TrafficManager:
                 if math.isinf(s.end_s) and (s.start_s <= now or self._at_goal(motion, s))
             )
             latest = now + spec.lookahead_s
-            if held:
+            if ahead is not None:
+                # First come, first served at a station: an AGV that started waiting for it
+                # earlier goes first (else the nearer AGVs could keep a far one waiting for ever).
+                blockers = (ahead,)
+            elif held:
                 # Standing in the way for good (at the goal, say): every departure meets it
                 # until its AGV commits a trip. No search then.
                 blockers = held
@@ -288,6 +297,8 @@ class TrafficManager:
                     break
                 blockers = dep.blockers
             waits_on.update(dict.fromkeys(blockers))
+            if name not in queue:
+                queue.append(name)
             self._pending[name] = motion
             self._trips[name] = (origin, destination)
             if self.waiting.get(name) != blockers:
@@ -309,6 +320,7 @@ class TrafficManager:
                 if park is not None:
                     self.waiting.pop(name, None)
                     self._pending.pop(name, None)
+                    self._leave_queue(name, destination)
                     self._record_wait(
                         name, origin, destination, payload_kg, t_request, now, waits_on, "detour"
                     )
@@ -389,6 +401,11 @@ class TrafficManager:
             hit = self._meets_cache[key] = bool(found[0])
         return hit
 
+    def _leave_queue(self, name: str, station: str) -> None:
+        queue = self._queues.get(station)
+        if queue and name in queue:
+            queue.remove(name)  # the next one waits on this AGV: its commit wakes it
+
     def _meets(self, motion: Motion, s: Standing) -> bool:
         """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""
         key = (id(motion), s.pose, s.footprint)
@@ -406,6 +423,7 @@ class TrafficManager:
             partners.discard(name)
         placed = Placed(motion, departure, name)
         self.table.commit(placed)
+        self._leave_queue(name, destination)
         self.station_of[name] = destination
         self.n_trips += 1
         if self.n_trips % 200 == 0:
