@@ -268,7 +268,7 @@ class TrafficManager:
             if ahead is not None:
                 # First come, first served at a station: an AGV that started waiting for it
                 # earlier goes first (else the nearer AGVs could keep a far one waiting for ever).
-                blockers = (ahead,)
+                blockers: tuple[str, ...] = (ahead,)
             elif held:
                 # Standing in the way for good (at the goal, say): every departure meets it
                 # until its AGV commits a trip. No search then.
