@@ -294,6 +294,36 @@ def test_cycle_of_waits_on_each_other_station_ends_by_a_detour(first: str) -> No
     assert report.ok and report.n_trips == 3, report.summary()
 
 
+def test_first_come_first_served_at_a_station() -> None:
+    # A waits to drive to G, where C stands. When C leaves, B (which has not waited) asks for
+    # G in the same instant, before A is woken: B waits behind A, and A goes first.
+    stations = {"A0": (5.0, 10.0, 0.0), "B0": (25.0, 20.0, -math.pi / 2), "G": (25.0, 10.0, 0.0)}
+    stations["X"] = (45.0, 10.0, 0.0)
+    routes = {
+        ("A0", "G"): _path([("line", (5, 10), (25, 10))]),
+        ("B0", "G"): _path([("line", (25, 20), (25, 10))]),
+        ("G", "X"): _path([("line", (25, 10), (45, 10))]),
+    }
+    manager, model, agvs = _manager(routes, stations)
+    agvs["C"] = SimpleNamespace(**{**vars(agvs["A"]), "name": "C"})
+    for name, home in (("A", "A0"), ("B", "B0"), ("C", "G")):
+        manager.place(name, "rbk", home)
+    env = model.env
+
+    def later(delay: float, trip: Any) -> Any:
+        yield env.timeout(delay)
+        yield from trip
+
+    env.process(later(10.0, manager.drive(agvs["C"], "G", "X", 0.0, "travel_empty", {})))  # type: ignore[arg-type]
+    env.process(later(10.0, manager.drive(agvs["B"], "B0", "G", 0.0, "travel_empty", {})))  # type: ignore[arg-type]
+    env.process(manager.drive(agvs["A"], "A0", "G", 0.0, "travel_empty", {}))  # type: ignore[arg-type]
+    env.run(until=200.0)
+    waits = manager.record().waits.set_index("agv")
+    assert waits.loc["A", "waits_on"] == "C" and waits.loc["A", "departure_s"] == 10.0
+    # B may go once A has left G again, which A never does here: B still waits on A.
+    assert list(waits.index) == ["A"] and manager.waiting == {"B": ("A",)}
+
+
 def test_describe_waits_names_the_chain() -> None:
     manager, _, _ = _manager({}, {"P": (10.0, 10.0, 0.0)})
     manager.waiting = {"A": ("B",), "B": ("C",)}
