@@ -139,8 +139,7 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
     settings = RouteSettings(time_limit_s=time_limit)
     stations = layout.stations
 
-    def plan(x: str, y: str) -> Any:
-        world = layout.route_world(x, y, vehicle)
+    def plan(x: str, y: str, world: Any) -> Any:
         return plan_route(
             world,
             vehicle,
@@ -154,19 +153,19 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
     if key not in _WARMED:
         _WARMED.add(key)
         try:
-            plan(*warm)
+            plan(*warm, layout.route_world(*warm, vehicle))
         except RouteError:
             pass
+    world = layout.route_world(a, b, vehicle)
     began = time.perf_counter()
     try:
-        r = plan(a, b)
+        r = plan(a, b, world)
         ok, message = r.ok, r.message
     except RouteError as exc:
         ok, message, r = False, str(exc), None
     compute = time.perf_counter() - began
     row: dict[str, Any] = {"from": a, "to": b, "ok": ok, "compute_s": compute, "message": message}
     if ok and r is not None:
-        world = layout.route_world(a, b, vehicle)
         bound = lower_bound(
             world,
             vehicle,

@@ -287,6 +287,8 @@ def comparison_figure(
     """
     from plotly.subplots import make_subplots
 
+    from fleet.study.results import labelled_groups
+
     units = units or {}
     kpis = [k for k in kpis if k in set(summary["kpi"])]
     fig = make_subplots(rows=len(kpis), cols=1, shared_xaxes=True, subplot_titles=list(kpis))
@@ -294,14 +296,7 @@ def comparison_figure(
     others = [c for c in _sweep_columns(summary) if c != key]
     for row_index, kpi in enumerate(kpis, start=1):
         rows = summary[summary["kpi"] == kpi]
-        grouped: list[tuple[str, pd.DataFrame]] = [("", rows)]
-        if others:
-            grouped = []
-            for values, part in rows.groupby(others, sort=True):
-                items = values if isinstance(values, tuple) else (values,)
-                text = ", ".join(f"{o}={v!s}" for o, v in zip(others, items, strict=True))
-                grouped.append((text, part))
-        for index, (label, part) in enumerate(grouped):
+        for index, (label, part) in enumerate(labelled_groups(rows, others)):
             part = part.sort_values("configuration", kind="stable")  # the study file's order
             fig.add_trace(
                 go.Bar(

@@ -113,3 +113,18 @@ def _uniform_column(column: pd.Series) -> pd.Series:
     if len(kinds) > 1 and not kinds <= {int, float}:
         return column.astype(str)
     return column
+
+
+def labelled_groups(frame: pd.DataFrame, columns: Sequence[str]) -> list[tuple[str, pd.DataFrame]]:
+    """``frame`` split by the values of ``columns``, each part labelled ``"a=1, b=x"``.
+
+    With no columns, the whole frame under the label ``""``. Parts in sorted order of the values.
+    """
+    if not columns:
+        return [("", frame)]
+    groups = []
+    for values, part in frame.groupby(list(columns), sort=True):
+        items = values if isinstance(values, tuple) else (values,)
+        label = ", ".join(f"{c}={v!s}" for c, v in zip(columns, items, strict=True))
+        groups.append((label, part))
+    return groups

@@ -72,20 +72,14 @@ def traffic_factor_table(
         When ``sweep_keys`` lacks ``traffic.enabled`` or ``fleet_key``, or the runs table lacks
         one of the columns used.
     """
+    from fleet.study.results import labelled_groups
     from fleet.traffic import traffic_factor_curve
 
     if TRAFFIC_KEY not in sweep_keys or fleet_key not in sweep_keys:
         raise KeyError(f"the sweep must hold {TRAFFIC_KEY!r} and {fleet_key!r}")
     others = [k for k in sweep_keys if k not in (TRAFFIC_KEY, fleet_key)]
-    groups: list[tuple[str, pd.DataFrame]] = [("", runs)]
-    if others:
-        groups = []
-        for values, part in runs.groupby(others, sort=True):
-            items = values if isinstance(values, tuple) else (values,)
-            label = ", ".join(f"{o}={v!s}" for o, v in zip(others, items, strict=True))
-            groups.append((label, part))
     frames = []
-    for label, part in groups:
+    for label, part in labelled_groups(runs, others):
         curve = traffic_factor_curve(part, fleet_key, TRAFFIC_KEY, kpi)
         curve["others"] = label
         frames.append(curve)
