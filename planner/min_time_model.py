@@ -7,11 +7,12 @@ parameter vector, so one built solver serves every problem with the same number 
 samples per interval and goal-heading flag (:func:`build_solver` is cached on exactly that key).
 
 The clamped cubic spline is solved symbolically (Thomas algorithm on the knot velocities), so the
-constraints and their exact derivatives are functions of the times alone. The constraint rows of a
-sample are written over that sample's path derivatives (velocity, acceleration, jerk: six
-numbers), and the Jacobian is assembled by the chain rule: block-sparse ∂g/∂q (one 6-wide block
-per sample) times the small dense ∂q/∂t of the spline. Constraints, all g ≤ 0 or g = 0 and scaled
-by their limits (MODEL.md's model and signs):
+constraints and their exact derivatives are functions of the times alone. The rows of an
+interval's k samples are one small function of its six spline coefficients and the ends of its
+sampled stretch, built once per k and mapped over the intervals (so a solver of a new size costs
+little to build), and the Jacobian is assembled by the chain rule: that function's 8-wide
+derivative block per interval times the spline's dense ∂(coefficients, stretch)/∂t. Constraints,
+all g ≤ 0 or g = 0 and scaled by their limits (MODEL.md's model and signs):
 
 * start heading, direction form: (d_x sin θ_i − d_y cos θ_i)/|d| = 0 and (d_x cos θ_i + d_y
   sin θ_i)/|d| ≥ ½ (with the equality: the first acceleration points along θ_i); the same at the
@@ -50,7 +51,7 @@ from collections import OrderedDict
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cache, lru_cache
 from typing import Any
 
 import casadi as ca
@@ -342,9 +343,10 @@ def _derivs(b: Any, d: Any, e: Any, tau: Any) -> tuple[Any, Any, Any]:
     return vel, acc, jerk
 
 
-#: Total m·k of the solvers :func:`build_solver` keeps: a built solver takes about 0.2 MB per
-#: constraint sample (m = 40, k = 12: 120 MB), so this bounds the cache near 1.5 GB per process.
-SOLVER_CACHE_BUDGET = 7000
+#: Total m·k of the solvers :func:`build_solver` keeps: a built solver takes about 21 kB per
+#: constraint sample (m = 40, k = 12: 10 MB; its dense Jacobian buffers dominate), so this bounds
+#: the cache near 1.5 GB per process.
+SOLVER_CACHE_BUDGET = 70000
 _SOLVERS: OrderedDict[tuple[int, int, bool, SolverSpec], BuiltSolver] = OrderedDict()
 
 
@@ -377,6 +379,115 @@ def build_fallback_solver(m: int, k: int, has_goal: bool, spec: SolverSpec) -> B
     return _build(m, k, has_goal, replace(spec, qpsol="qpoases", hessian="exact"))
 
 
+# Per interval: the spline coefficients b, d, e (x then y each), the ends lo, hi of its sampled
+# stretch (local time) and the vehicle vector followed by the creep speed.
+_N_COEF = 6
+_N_CHAIN = _N_COEF + 2  # coefficients, lo, hi: what an interval's rows depend on through t
+# Rows at the rest points that are not trivially met there.
+_REST_KINDS = ("drive", "friction_rear", "friction_front")
+
+
+def _vehicle_dict(veh: Any) -> dict[str, Any]:
+    out = {key: veh[i] for i, key in enumerate(_VEHICLE_KEYS)}
+    out["creep"] = veh[N_VEHICLE]
+    return out
+
+
+def _spline_and_stretches(t: Any, pts: Any, creep: Any, m: int) -> tuple[Any, Any, Any]:
+    """SX coefficients (6, m), sampled stretches [lo; hi] (2, m) and crossings [τ_c; σ_e]."""
+    (bs, ds), es = _spline(pts, t, m)
+    coef = ca.vertcat(*[ca.horzcat(bs[j], ds[j], es[j]) for j in range(m)]).T
+    acc_end = 2.0 * ds[-1] + 6.0 * es[-1] * t[m - 1]
+    tau_c = _crossing(2.0 * ds[0], 3.0 * es[0], creep, _CROSSING_CAP * t[0])
+    sig_e = _crossing(-acc_end, 3.0 * es[-1], creep, _CROSSING_CAP * t[m - 1])
+    lo = ca.vertcat(tau_c, ca.SX.zeros(m - 1, 1))
+    hi = t - ca.vertcat(ca.SX.zeros(m - 1, 1), sig_e)
+    return coef, ca.horzcat(lo, hi).T, ca.vertcat(tau_c, sig_e)
+
+
+@cache
+def _spline_functions(m: int) -> tuple[Any, Any]:
+    """The spline of m intervals as SX functions of (t, points (m+1, 2), creep).
+
+    ``values`` → coefficients (6, m), stretches (2, m), crossings (2); ``chain`` → (8, m·m): per
+    interval j (columns j·m to j·m + m − 1) the derivatives of its coefficients, lo and hi in t.
+    Two functions, so the derivatives of the small rows (headings, rest points) never
+    differentiate the chain blocks.
+    """
+    t = ca.SX.sym("t", m)
+    pts = ca.SX.sym("pts", m + 1, 2)
+    creep = ca.SX.sym("creep")
+    coef, stretch, cross = _spline_and_stretches(t, pts, creep, m)
+    d_coef = ca.jacobian(ca.vec(coef), t)  # (6m, m), interval by interval
+    d_stretch = ca.jacobian(ca.vec(stretch), t)  # (2m, m)
+    blocks = [
+        ca.vertcat(d_coef[_N_COEF * j : _N_COEF * (j + 1), :], d_stretch[2 * j : 2 * j + 2, :])
+        for j in range(m)
+    ]
+    values = ca.Function("spline", [t, pts, creep], [coef, stretch, cross])
+    chain = ca.Function("spline_chain", [t, pts, creep], [ca.horzcat(*blocks)])
+    return values, chain
+
+
+@cache
+def _interval_function(k: int) -> Any:
+    """(coefficients (6), lo, hi, sample positions (k), vehicle) → rows (6k), ∂rows/∂(c, lo, hi).
+
+    The k samples of one interval at τ = lo + s (hi − lo), rows kind by kind (LATERAL_KINDS), each
+    over the k samples. Built once per k and mapped over the intervals of every solver size, so
+    building a solver costs about its spline; the Jacobian in t is assembled by the chain rule
+    (this block times the spline's ∂(c, lo, hi)/∂t).
+    """
+    coef = ca.SX.sym("coef", _N_COEF)
+    lo, hi = ca.SX.sym("lo"), ca.SX.sym("hi")
+    s = ca.SX.sym("s", k)
+    veh = ca.SX.sym("veh", N_VEHICLE + 1)
+    vel, acc, jerk = _derivs(coef[0:2].T, coef[2:4].T, coef[4:6].T, lo + s * (hi - lo))
+    rows = ca.vertcat(*_sample_rows(vel, acc, jerk, _vehicle_dict(veh), True))
+    return ca.Function(
+        "interval_rows",
+        [coef, lo, hi, s, veh],
+        [rows, ca.jacobian(rows, ca.vertcat(coef, lo, hi))],
+    )
+
+
+@cache
+def _sample_function() -> Any:
+    """(coefficients (6), τ, vehicle) → the longitudinal rows (CREEP_KINDS) of one sample."""
+    coef = ca.SX.sym("coef", _N_COEF)
+    tau = ca.SX.sym("tau")
+    veh = ca.SX.sym("veh", N_VEHICLE + 1)
+    vel, acc, jerk = _derivs(coef[0:2].T, coef[2:4].T, coef[4:6].T, tau)
+    rows = _sample_rows(vel, acc, jerk, _vehicle_dict(veh), False)
+    return ca.Function("creep_rows", [coef, tau, veh], [ca.vertcat(*rows)])
+
+
+@cache
+def _rest_function() -> Any:
+    """(acceleration (2), direction of motion (2), vehicle) → the rows of a rest point."""
+    acc = ca.SX.sym("acc", 2)
+    direction = ca.SX.sym("dir", 2)
+    veh = ca.SX.sym("veh", N_VEHICLE + 1)
+    zero = ca.SX.zeros(1, 2)
+    rows = _sample_rows(zero, acc.T, zero, _vehicle_dict(veh), False, direction.T)
+    kept = [r for kind, r in zip(CREEP_KINDS, rows, strict=True) if kind in _REST_KINDS]
+    return ca.Function("rest_rows", [acc, direction, veh], [ca.vertcat(*kept)])
+
+
+@cache
+def _block_product(rows: int, m: int) -> Any:
+    """(A (rows, 8), B (8, m)) → A B, mapped over the intervals of the chain rule."""
+    a = ca.MX.sym("a", rows, _N_CHAIN)
+    b = ca.MX.sym("b", _N_CHAIN, m)
+    return ca.Function("block_product", [a, b], [ca.mtimes(a, b)])
+
+
+def _chained(rows_jac: Any, chain: Any, rows: int, m: int, n: int) -> Any:
+    """∂rows/∂t (n·rows, m) of n intervals from their blocks (rows, 8n) and chains (8, n·m)."""
+    products = _block_product(rows, m).map(n)(rows_jac, chain)  # (rows, n·m)
+    return ca.vertcat(*ca.horzsplit(products, m))
+
+
 def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     """Build the SQP over m interval times with k samples per interval.
 
@@ -384,14 +495,18 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     the start heading; cos, sin of the goal heading (only if ``has_goal``); creep speed (m/s);
     1/time scale (1/s, objective scaling); sample positions (m, k) in [0, 1] row-major, each
     interval's positions spanning its sampled stretch (above creep in the first and last).
+
+    The problem is an MX graph of the symbolic spline (O(m)) and per-interval row functions
+    mapped over the intervals; the Jacobian of the sample rows is assembled by the chain rule,
+    that of the few other rows by CasADi's forward mode.
     """
-    t = ca.SX.sym("t", m)
+    t = ca.MX.sym("t", m)
     n_p = 2 * (m + 1) + N_VEHICLE + 2 + (2 if has_goal else 0) + 2 + m * k
-    p = ca.SX.sym("p", n_p)
+    p = ca.MX.sym("p", n_p)
     pos = 0
     pts = ca.reshape(p[pos : pos + 2 * (m + 1)], 2, m + 1).T
     pos += 2 * (m + 1)
-    veh = {key: p[pos + i] for i, key in enumerate(_VEHICLE_KEYS)}
+    veh_at = pos
     pos += N_VEHICLE
     u_start = p[pos : pos + 2].T
     pos += 2
@@ -400,50 +515,40 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
         u_goal = p[pos : pos + 2].T
         pos += 2
     creep = p[pos]
-    veh["creep"] = creep
+    veh = ca.vertcat(p[veh_at : veh_at + N_VEHICLE], creep)
     inv_scale_index = pos + 1
-    inv_scale = p[inv_scale_index]
     pos += 2
-    sam = ca.reshape(p[pos : pos + m * k], k, m).T  # (m, k)
+    sam = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): column j holds interval j's positions
 
-    (bs, ds), es = _spline(pts, t, m)
-    rows: list[Any] = []
+    values, chain_fn = _spline_functions(m)
+    coef, stretch, cross = values(t, pts, creep)
+    tau_c, sig_e = cross[0], cross[1]
+    d_first = coef[2:4, 0].T
+    d_last, e_last = coef[2:4, m - 1].T, coef[4:6, m - 1].T
+    small: list[Any] = []  # rows whose Jacobian CasADi's forward mode gives
     kinds: list[str] = []
     where: list[int] = []
     lbg: list[float] = []
 
-    def add(expr: Any, kind: str, interval: int, equality: bool = False) -> None:
-        n = expr.shape[0]
-        rows.append(expr)
-        kinds.extend([kind] * n)
-        where.extend([interval] * n)
-        lbg.extend([0.0 if equality else -math.inf] * n)
+    def label(sample_kinds: list[str], intervals: list[int], equality: bool = False) -> None:
+        kinds.extend(sample_kinds)
+        where.extend(intervals)
+        lbg.extend([0.0 if equality else -math.inf] * len(sample_kinds))
 
-    # Sample rows are written over placeholders q of the path derivatives at the samples, so their
-    # Jacobian is block-sparse (each row sees its own sample's six numbers) and the chain rule
-    # through the spline, dq/dt (dense but small), gives the Jacobian in t cheaply.
-    q_sym: list[Any] = []
-    q_val: list[Any] = []
-
-    def lift(*values: Any) -> list[Any]:
-        out = []
-        for v in values:
-            sym = ca.SX.sym(f"q{len(q_sym)}", v.shape[0], v.shape[1])
-            q_sym.append(ca.vec(sym))
-            q_val.append(ca.vec(v))
-            out.append(sym)
-        return out
+    def add(expr: Any, kind: str, equality: bool = False) -> None:
+        small.append(expr)
+        label([kind], [-1], equality)
 
     # Headings.
-    d0 = ds[0]
+    d0 = d_first
     nd0 = ca.sqrt(ca.sumsqr(d0) + _EPS_H**2)
-    add((d0[0] * u_start[1] - d0[1] * u_start[0]) / nd0, "start_heading", -1, equality=True)
-    add(0.5 - (d0[0] * u_start[0] + d0[1] * u_start[1]) / nd0, "start_heading", -1)
-    acc_end = 2.0 * ds[-1] + 6.0 * es[-1] * t[m - 1]
+    add((d0[0] * u_start[1] - d0[1] * u_start[0]) / nd0, "start_heading", equality=True)
+    add(0.5 - (d0[0] * u_start[0] + d0[1] * u_start[1]) / nd0, "start_heading")
+    acc_end = 2.0 * d_last + 6.0 * e_last * t[m - 1]
     if u_goal is not None:
         ne = ca.sqrt(ca.sumsqr(acc_end) + _EPS_H**2)
-        add((acc_end[0] * u_goal[1] - acc_end[1] * u_goal[0]) / ne, "goal_heading", -1, True)
-        add(0.5 + (acc_end[0] * u_goal[0] + acc_end[1] * u_goal[1]) / ne, "goal_heading", -1)
+        add((acc_end[0] * u_goal[1] - acc_end[1] * u_goal[0]) / ne, "goal_heading", True)
+        add(0.5 + (acc_end[0] * u_goal[0] + acc_end[1] * u_goal[1]) / ne, "goal_heading")
 
     # Heading errors as angles (rad, zero only in the forward direction): for the initial guess.
     errors = [ca.atan2(d0[0] * u_start[1] - d0[1] * u_start[0], ca.dot(d0, u_start))]
@@ -453,84 +558,66 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
         )
     heading_err = ca.vertcat(*errors)
 
-    # Creep-speed crossings: after the start and before the stop.
-    tau_c = _crossing(2.0 * ds[0], 3.0 * es[0], creep, _CROSSING_CAP * t[0])
-    sig_e = _crossing(-acc_end, 3.0 * es[-1], creep, _CROSSING_CAP * t[m - 1])
-
     # Below creep: the rest points (direction from the acceleration) and the middle of the
     # start-up and stopping stretches.
-    acc0 = 2.0 * ds[0]
-    rest_acc = ca.vertcat(acc0, acc_end)
-    rest_dir = ca.vertcat(u_start, -acc_end if u_goal is None else u_goal)
-    q_acc, q_dir = lift(rest_acc, rest_dir)
-    rest_rows = _sample_rows(ca.SX.zeros(2, 2), q_acc, ca.SX.zeros(2, 2), veh, False, q_dir)
-    for kind, expr in zip(CREEP_KINDS, rest_rows, strict=True):
-        if kind not in ("speed", "drive_power"):  # both are trivially met at rest
-            add(expr, kind, -1)
-    v_a, a_a, j_a = _derivs(bs[0], ds[0], es[0], ca.vertcat(0.5 * tau_c))
-    v_b, a_b, j_b = _derivs(bs[-1], ds[-1], es[-1], ca.vertcat(t[m - 1] - 0.5 * sig_e))
-    q_v, q_a, q_j = lift(ca.vertcat(v_a, v_b), ca.vertcat(a_a, a_b), ca.vertcat(j_a, j_b))
-    creep_rows = _sample_rows(q_v, q_a, q_j, veh, False)
-    for kind, expr in zip(CREEP_KINDS, creep_rows, strict=True):
-        add(expr, kind, -1)
+    rest_acc = ca.horzcat(2.0 * d_first.T, acc_end.T)
+    rest_dir = ca.horzcat(u_start.T, (-acc_end if u_goal is None else u_goal).T)
+    small.append(ca.vec(_rest_function().map(2)(rest_acc, rest_dir, veh)))
+    label(list(_REST_KINDS) * 2, [-1] * 2 * len(_REST_KINDS))
+    creep_coef = ca.horzcat(coef[:, 0], coef[:, m - 1])
+    creep_tau = ca.horzcat(0.5 * tau_c, t[m - 1] - 0.5 * sig_e)
+    small.append(ca.vec(_sample_function().map(2)(creep_coef, creep_tau, veh)))
+    label(list(CREEP_KINDS) * 2, [-1] * 2 * len(CREEP_KINDS))
+    g_small = ca.vertcat(*small)
 
-    # Every interval above creep.
+    # Every interval above creep, kind by kind over its k samples; then the left limits at the
+    # interior knots: the jerk (so ω̇, β, δ and the lateral forces) jumps at a knot, and the
+    # sample at a knot above is the right limit (the start of the next interval).
+    chain = chain_fn(t, pts, creep)  # (8, m·m)
+    lo, hi = stretch[0, :], stretch[1, :]
+    n_rows = len(LATERAL_KINDS)
+    interval_rows, interval_jac = _interval_function(k).map(m)(coef, lo, hi, sam, veh)
+    g_parts = [g_small, ca.vec(interval_rows)]
+    jac_parts = [ca.jacobian(g_small, t), _chained(interval_jac, chain, n_rows * k, m, m)]
     for j in range(m):
-        lo = tau_c if j == 0 else 0.0
-        hi = t[j] - sig_e if j == m - 1 else t[j]
-        tau = lo + sam[j, :].T * (hi - lo)
-        vel, acc, jerk = lift(*_derivs(bs[j], ds[j], es[j], tau))
-        for kind, expr in zip(LATERAL_KINDS, _sample_rows(vel, acc, jerk, veh, True), strict=True):
-            add(expr, kind, j)
-    # Left limits at the interior knots: the jerk (so ω̇, β, δ and the lateral forces) jumps at a
-    # knot, and the sample at a knot above is the right limit (the start of the next interval).
+        label([kind for kind in LATERAL_KINDS for _ in range(k)], [j] * n_rows * k)
     if m > 1:
-        ends = [_derivs(bs[j], ds[j], es[j], ca.vertcat(t[j])) for j in range(m - 1)]
-        v_l, a_l, j_l = (ca.vertcat(*parts) for parts in zip(*ends, strict=True))
-        q_v, q_a, q_j = lift(v_l, a_l, j_l)
-        left = _sample_rows(q_v, q_a, q_j, veh, True)
-        for kind, expr in zip(LATERAL_KINDS, left, strict=True):
-            if kind in _JERK_KINDS:
-                for j in range(m - 1):
-                    add(expr[j], kind, j)
+        jerk_rows = [LATERAL_KINDS.index(kind) for kind in _JERK_KINDS]
+        ones = ca.DM.ones(1, m - 1)
+        knot_rows, knot_jac = _interval_function(1).map(m - 1)(
+            coef[:, 0 : m - 1], lo[0 : m - 1], hi[0 : m - 1], ones, veh
+        )
+        g_parts.append(ca.vec(knot_rows[jerk_rows, :]))
+        knot_chain = chain[:, 0 : m * (m - 1)]
+        jac_parts.append(_chained(knot_jac[jerk_rows, :], knot_chain, len(jerk_rows), m, m - 1))
+        for j in range(m - 1):
+            label(list(_JERK_KINDS), [j] * len(_JERK_KINDS))
 
-    g_rows = ca.vertcat(*rows)  # over t (heading rows), q and p
-    q = ca.vertcat(*q_sym)
-    q_of_t = ca.vertcat(*q_val)
-    rows_fn = ca.Function("rows", [t, q, p], [g_rows])
-    q_fn = ca.Function("q", [t, p], [q_of_t])
-    constraints = ca.Function("constraints", [t, p], [rows_fn(t, q_fn(t, p), p)])
-    # Jacobian by the chain rule: ∂g/∂t + (∂g/∂q)(∂q/∂t); ∂g/∂q has one 6-wide block per sample.
-    jac_fn = ca.Function(
-        "row_jacobians",
-        [t, q, p],
-        [ca.jacobian(g_rows, t), ca.jacobian(g_rows, q)],
-    )
-    dq_fn = ca.Function("dq", [t, p], [q_of_t, ca.jacobian(q_of_t, t)])
+    g_rows = ca.vertcat(*g_parts)
+    g_jac = ca.vertcat(*jac_parts)
+    constraints = ca.Function("constraints", [t, p], [g_rows])
+    constraint_jacobian = ca.Function("constraint_jacobian", [t, p], [g_rows, g_jac])
 
     # The NLP works in log-times relative to a per-interval scale (the starting times):
     # t = scale · exp(x). Accelerations go like 1/t², so they are far closer to linear in x.
-    x = ca.SX.sym("x", m)
-    scale = ca.SX.sym("scale", m)
-    p_all = ca.vertcat(p, scale)
-    t_x = scale * ca.exp(LOG_TIME_UNIT * x)
-    f_x = ca.sum1(t_x) * inv_scale
-    nlp = {"x": x, "p": p_all, "f": f_x, "g": rows_fn(t_x, q_fn(t_x, p), p)}
-    # The Jacobian in MX, so the sparse × dense product runs as one matrix kernel.
-    xm = ca.MX.sym("x", m)
-    pm = ca.MX.sym("p", n_p + m)
-    tm = pm[n_p:] * ca.exp(LOG_TIME_UNIT * xm)
-    qm, dqm = dq_fn(tm, pm[:n_p])
-    jtm, jqm = jac_fn(tm, qm, pm[:n_p])
-    jac_g = ca.mtimes(jtm + ca.mtimes(jqm, dqm), ca.diag(LOG_TIME_UNIT * tm))
-    fm = ca.sum1(tm) * pm[inv_scale_index]
+    x = ca.MX.sym("x", m)
+    p_all = ca.MX.sym("p", n_p + m)
+    t_x = p_all[n_p:] * ca.exp(LOG_TIME_UNIT * x)
+    f_x = ca.sum1(t_x) * p_all[inv_scale_index]
+    g_x, jac_t = constraint_jacobian(t_x, p_all[:n_p])
     jac_fg = ca.Function(
         "nlp_jac_fg",
-        [xm, pm],
-        [fm, LOG_TIME_UNIT * tm * pm[inv_scale_index], rows_fn(tm, qm, pm[:n_p]), jac_g],
+        [x, p_all],
+        [
+            f_x,
+            LOG_TIME_UNIT * t_x * p_all[inv_scale_index],
+            g_x,
+            ca.mtimes(jac_t, ca.diag(LOG_TIME_UNIT * t_x)),
+        ],
         ["x", "p"],
         ["f", "grad_f_x", "g", "jac_g_x"],
     )
+    nlp = {"x": x, "p": p_all, "f": f_x, "g": constraints(t_x, p_all[:n_p])}
     opts: dict[str, Any] = {
         "qpsol": spec.qpsol,
         "qpsol_options": _QP_OPTIONS[spec.qpsol],
@@ -546,6 +633,9 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
         "error_on_fail": False,
         "show_eval_warnings": False,
         "jac_fg": jac_fg,
+        # Expanded to SX once built: as cheap to build from the mapped graph, and solves run
+        # 2-3x faster than in the MX virtual machine (15x with the exact Hessian), measured.
+        "expand": True,
     }
     if spec.hessian == "exact":
         opts["convexify_strategy"] = "eigen-clip"
