@@ -186,6 +186,99 @@ def dubins_paths(start: Pose3, goal: Pose3, radius_m: float) -> list[DubinsPath]
     return sorted(paths, key=lambda pth: pth.length_m)
 
 
+def _shortest_valid(
+    start: Pose3, goal: Pose3, radius_m: float
+) -> tuple[float, str, float, float, float] | None:
+    """Length, word and normalised (t, p, q) of the shortest valid word, or None if none is.
+
+    The same arithmetic as :func:`dubins_paths` (bit for bit: the same candidates, the same
+    closed-form end pose test, the length summed as ``sum(segments_m)``), but only the
+    candidates up to the first valid one in length order are integrated.
+    """
+    if radius_m <= 0.0:
+        raise ValueError(f"radius_m must be positive, got {radius_m}")
+    sx, sy, sth = float(start[0]), float(start[1]), float(start[2])
+    gx, gy, gth = goal[0], goal[1], goal[2]
+    dx, dy = gx - start[0], gy - start[1]
+    d = math.hypot(dx, dy) / radius_m
+    phi = math.atan2(dy, dx) if d > 0.0 else 0.0
+    a, b = _mod(start[2] - phi), _mod(goal[2] - phi)
+    tol = 1e-6 * max(1.0, radius_m)
+    cands = []
+    for word, t, p, q in _words(d, a, b):
+        segs = (t * radius_m, p * radius_m, q * radius_m)
+        cands.append((float(segs[0] + segs[1] + segs[2]), word, segs, t, p, q))
+    cands.sort(key=lambda c: c[0])  # stable, as the sort of dubins_paths
+    for length, word, segs, t, p, q in cands:
+        x, y, th = sx, sy, sth
+        for letter, seg in zip(word, segs, strict=True):
+            k = _curvature(letter, radius_m)
+            if k == 0.0:
+                x, y = x + seg * math.cos(th), y + seg * math.sin(th)
+            else:
+                th1 = th + k * seg
+                x, y = (
+                    x + (math.sin(th1) - math.sin(th)) / k,
+                    y - (math.cos(th1) - math.cos(th)) / k,
+                )
+                th = th1
+        dth = (th - gth + math.pi) % TWO_PI - math.pi
+        if math.hypot(x - gx, y - gy) < tol and abs(dth) < 1e-6:
+            return length, word, t, p, q
+    return None
+
+
+def length_upper_bound(start: Pose3, goal: Pose3, radius_m: float) -> float:
+    """An upper bound (m) of the shortest Dubins length: the shorter of the LSL and RSR paths.
+
+    Both always exist (a circle to circle tangent), so neither is shorter than the shortest
+    path; geometric closed forms (circle centres, tangent direction), a few operations. The
+    bound is widened by a relative 1e-9 and 1e-6 radii against rounding.
+    """
+    x, y, th = start
+    gx, gy, gth = goal
+    r = radius_m
+    s0, c0, s1, c1 = math.sin(th), math.cos(th), math.sin(gth), math.cos(gth)
+    best = math.inf
+    for side in (1.0, -1.0):  # left circles (LSL), then right ones (RSR)
+        dx = (gx - side * r * s1) - (x - side * r * s0)
+        dy = (gy + side * r * c1) - (y + side * r * c0)
+        gap = math.hypot(dx, dy)
+        if gap > 0.0:
+            tangent = math.atan2(dy, dx)
+            turns = _mod((tangent - th) * side) + _mod((gth - tangent) * side)
+        else:
+            turns = _mod((gth - th) * side)
+        best = min(best, r * turns + gap)
+    # _mod drops turns of less than 1e-9 rad short of a full circle (as _words does).
+    return best * (1.0 + 1e-9) + 1e-6 * max(1.0, r)
+
+
+def shortest_length(start: Pose3, goal: Pose3, radius_m: float) -> float:
+    """Length (m) of the shortest Dubins path, equal to ``dubins_paths(...)[0].length_m``.
+
+    Raises ``ArithmeticError`` where :func:`dubins_paths` would return no path (never seen).
+    """
+    best = _shortest_valid(start, goal, radius_m)
+    if best is None:  # pragma: no cover - some word always exists; kept as a guard
+        raise ArithmeticError("no Dubins word connects the poses")
+    return best[0]
+
+
+def shortest_or_none(start: Pose3, goal: Pose3, radius_m: float) -> DubinsPath | None:
+    """``dubins_paths(start, goal, radius_m)[0]`` (None if empty), integrating fewer words."""
+    best = _shortest_valid(start, goal, radius_m)
+    if best is None:  # pragma: no cover - some word always exists; kept as a guard
+        return None
+    _, word, t, p, q = best
+    return DubinsPath(
+        start=(float(start[0]), float(start[1]), float(start[2])),
+        word=word,
+        segments_m=(t * radius_m, p * radius_m, q * radius_m),
+        radius_m=radius_m,
+    )
+
+
 def shortest_dubins(start: Pose3, goal: Pose3, radius_m: float) -> DubinsPath:
     """The shortest Dubins path from ``start`` to ``goal`` with turning radius ``radius_m``."""
     paths = dubins_paths(start, goal, radius_m)

@@ -33,7 +33,13 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from planner.collision import Footprint, pose_collisions, pose_obstacles
-from planner.dubins import Pose3, advance, dubins_paths
+from planner.dubins import (
+    Pose3,
+    advance,
+    length_upper_bound,
+    shortest_length,
+    shortest_or_none,
+)
 from planner.errors import PoseError, RouteError, SearchLimitError, UnreachableGoalError
 from planner.lattice_heuristic import HeadingField
 from planner.vehicle import Vehicle
@@ -159,6 +165,41 @@ class _Primitive:
     local: NDArray[np.float64]  # (k, 3) end-inclusive samples in the start frame, start excluded
 
 
+@dataclass(frozen=True)
+class _PrimitiveSet:
+    """Every primitive's samples stacked (n = total samples), transformed in one broadcast."""
+
+    lx: NDArray[np.float64]  # (n,) local x (m)
+    ly: NDArray[np.float64]  # (n,) local y (m)
+    lth: NDArray[np.float64]  # (n,) local heading (rad)
+    body_offset: NDArray[np.float64]  # (n,) sideslip angle atan(L_b κ) at each sample (rad)
+    starts: NDArray[np.intp]  # (P,) first sample of each primitive
+    group: NDArray[np.intp]  # (n,) primitive of each sample
+    ends: list[int]  # (P,) last sample of each primitive
+    costs: list[float]  # (P,) cost without the switch penalty (m)
+    reach_m: float  # the longest primitive (m): every sample lies within it of the node
+
+    @classmethod
+    def of(cls, prims: list[_Primitive], lb_m: float, turn_penalty: float) -> _PrimitiveSet:
+        local = np.vstack([p.local for p in prims])
+        curv = np.concatenate([np.full(p.local.shape[0], p.curvature) for p in prims])
+        sizes = np.array([p.local.shape[0] for p in prims])
+        starts = np.concatenate(([0], np.cumsum(sizes)[:-1])).astype(np.intp)
+        return cls(
+            lx=np.ascontiguousarray(local[:, 0]),
+            ly=np.ascontiguousarray(local[:, 1]),
+            lth=np.ascontiguousarray(local[:, 2]),
+            body_offset=np.arctan(lb_m * curv),
+            starts=starts,
+            group=np.repeat(np.arange(len(prims)), sizes).astype(np.intp),
+            ends=[int(v) for v in starts + sizes - 1],
+            costs=[
+                p.length_m * (1.0 + (turn_penalty if p.curvature != 0.0 else 0.0)) for p in prims
+            ],
+            reach_m=max(p.length_m for p in prims),
+        )
+
+
 @dataclass
 class _Node:
     x: float
@@ -198,8 +239,10 @@ class LatticePlanner:
         self._disc_offsets = -fp.rear_m + seg * (np.arange(k) + 0.5)
         self._disc_radius = math.hypot(seg / 2.0, fp.half_width_m)
         self._build_distance_grid()
+        self._build_footprint_bounds()
         self._build_heuristic_graph()
         self._primitives = self._build_primitives()
+        self._pset = _PrimitiveSet.of(self._primitives, self._lb, s.turn_penalty)
         self._goal_cache: dict[tuple[int, int, float], NDArray[np.float64]] = {}
         self._heading_cache: dict[tuple[float, ...], HeadingField] = {}
 
@@ -212,6 +255,7 @@ class LatticePlanner:
         other.settings = replace(self.settings, radius_factor=radius_factor, time_limit_s=limit)
         other.radius_m = radius_factor * self.min_radius_m
         other._primitives = other._build_primitives()
+        other._pset = _PrimitiveSet.of(other._primitives, other._lb, other.settings.turn_penalty)
         return other
 
     # --- precomputation ---------------------------------------------------------------------
@@ -233,6 +277,40 @@ class LatticePlanner:
             dist = np.full((ny, nx), math.inf)
         self._dist = np.asarray(dist, dtype=float)
         self._dist_err = e * math.sqrt(2.0)
+        # Upper bound: a point is within half a cell diagonal of its cell centre, that centre is
+        # the grid distance from an occupied centre, and an occupied centre lies in an obstacle
+        # grown by the outer 8-segment buffer of half a cell diagonal (of a circle of radius r:
+        # (r + grow) / cos(pi / 32) from its centre).
+        grow = e * math.sqrt(0.5)
+        widen = 1.0 / math.cos(math.pi / 32.0)
+        out = [grow * widen] + [(c.radius + grow) * widen - c.radius for c in self.world.circles]
+        self._dist_up = grow + max(out) * (1.0 + 1e-9) + 1e-9
+
+    def _build_footprint_bounds(self, spacing_m: float = 0.1) -> None:
+        """Perimeter samples of the footprint and one point of each obstacle (fast decisions).
+
+        A footprint is surely hit when a perimeter sample's upper bound of the obstacle distance
+        is below the clearance, and surely free when every sample's lower bound exceeds the
+        clearance plus half the sample spacing and no obstacle lies wholly inside (its anchor
+        point, a vertex or the centre, is not in the rectangle).
+        """
+        fp = self.footprint
+        rear, front, hw = fp.rear_m, fp.front_m, fp.half_width_m
+        corners = [(-rear, -hw), (front, -hw), (front, hw), (-rear, hw)]
+        us, vs, gap = [], [], 0.0
+        for (u0, v0), (u1, v1) in zip(corners, corners[1:] + corners[:1], strict=True):
+            side = math.hypot(u1 - u0, v1 - v0)
+            n = max(1, math.ceil(side / spacing_m))
+            f = np.arange(n) / n
+            us.append(u0 + f * (u1 - u0))
+            vs.append(v0 + f * (v1 - v0))
+            gap = max(gap, side / n)
+        self._perim_u = np.concatenate(us)
+        self._perim_v = np.concatenate(vs)
+        self._perim_half_gap = 0.5 * gap
+        anchors = [o.vertices[0] for o in self.world.polygons]
+        anchors += [c.center for c in self.world.circles]
+        self._anchors = np.array(anchors, dtype=float).reshape(-1, 2)
 
     def obstacle_distance(
         self, x: NDArray[np.float64], y: NDArray[np.float64]
@@ -350,24 +428,113 @@ class LatticePlanner:
     ) -> NDArray[np.bool_]:
         """Which path poses (n, 3: x, y, θ) with curvatures (n,) put the footprint too close.
 
-        ``clearance_m`` is one gap (m) or one per pose (n,).
+        ``clearance_m`` is one gap (m) or one per pose (n,). The answer is exact (that of
+        :func:`planner.collision.pose_collisions`): the distance grid decides the poses it can
+        (the disc cover for the surely free ones, then the footprint perimeter's bounds both
+        ways), the rest go to the exact test.
+        """
+        psi = poses[:, 2] - np.arctan(self._lb * curvature)
+        return self._collides_at(poses, psi, clearance_m)
+
+    def _collides_at(
+        self,
+        poses: NDArray[np.float64],
+        psi: NDArray[np.float64],
+        clearance_m: float | NDArray[np.float64],
+        group: NDArray[np.intp] | None = None,
+        n_groups: int = 0,
+    ) -> NDArray[np.bool_]:
+        """:meth:`collides` for poses (n, 3) with their body headings ``psi`` (n,) given (rad).
+
+        With ``group`` (n,) (group numbers 0 .. ``n_groups`` - 1 of the poses), whether any
+        pose of each group hits (``n_groups``,): the poses of a group already hit are skipped.
         """
         n = poses.shape[0]
         clear = np.broadcast_to(np.asarray(clearance_m, dtype=float), (n,))
-        psi = poses[:, 2] - np.arctan(self._lb * curvature)
         c, sn = np.cos(psi), np.sin(psi)
         dx = poses[:, 0:1] + self._disc_offsets[None, :] * c[:, None]
         dy = poses[:, 1:2] + self._disc_offsets[None, :] * sn[:, None]
         d = self.obstacle_distance(dx.ravel(), dy.ravel()).reshape(dx.shape)
-        unsure = (d < self._disc_radius + clear[:, None]).any(axis=1)
-        hit = np.zeros(n, dtype=bool)
-        for value in np.unique(clear[unsure]):
-            sel = unsure & (clear == value)
+        need = clear[:, None]
+        unsure = (d < self._disc_radius + need).any(axis=1)
+        if group is None:
+            group, n_groups = np.arange(n), n
+        hit = np.zeros(n_groups, dtype=bool)
+        if not unsure.any():
+            return hit
+        # The disc centres lie in the footprint: one surely too close is a sure hit (the
+        # distance grid's upper bound there is at most the lower bound plus both errors).
+        hit[group[(d + (self._dist_err + self._dist_up) < need - 1e-9).any(axis=1)]] = True
+        todo = np.flatnonzero(unsure & ~hit[group])
+        if todo.size == 0:
+            return hit
+        sure_hit, sure_free = self._footprint_bounds(
+            poses[todo, 0], poses[todo, 1], c[todo], sn[todo], clear[todo]
+        )
+        hit[group[todo[sure_hit]]] = True
+        rest = todo[~(sure_hit | sure_free)]
+        rest = rest[~hit[group[rest]]]
+        rest_clear = clear[rest]
+        for value in np.unique(rest_clear):
+            sel = rest[rest_clear == value]
+            p = poses[sel]
+            exact = pose_collisions(
+                self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
+            )
+            hit[group[sel[exact]]] = True
+        return hit
+        sure_hit, sure_free = self._footprint_bounds(
+            poses[unsure, 0], poses[unsure, 1], c[unsure], sn[unsure], clear[unsure]
+        )
+        hit[unsure[sure_hit]] = True
+        rest = unsure[~(sure_hit | sure_free)]
+        rest_clear = clear[rest]
+        for value in np.unique(rest_clear):
+            sel = rest[rest_clear == value]
             p = poses[sel]
             hit[sel] = pose_collisions(
                 self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
             )
         return hit
+
+    def _footprint_bounds(
+        self,
+        x: NDArray[np.float64],
+        y: NDArray[np.float64],
+        cos_psi: NDArray[np.float64],
+        sin_psi: NDArray[np.float64],
+        clear: NDArray[np.float64],
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """Footprints (n) the distance grid proves hit, and those it proves free (both (n,)).
+
+        Parameters: CG positions (m), cosine and sine of the body heading, clearance (m), (n,)
+        each. Hit: some perimeter point is surely closer than the clearance to an obstacle or
+        the floor edge (the rectangle is then too). Free: every perimeter sample is surely
+        farther than the clearance plus half the spacing, and no obstacle lies wholly inside.
+        """
+        e = self.settings.distance_cell_m
+        x0, y0, x1, y1 = self.world.bounds
+        c, s = cos_psi[:, None], sin_psi[:, None]
+        u, v = self._perim_u[None, :], self._perim_v[None, :]
+        px = x[:, None] + c * u - s * v
+        py = y[:, None] + s * u + c * v
+        ix = np.clip(np.rint((px - x0) / e).astype(np.intp), 0, self._dist.shape[1] - 1)
+        iy = np.clip(np.rint((py - y0) / e).astype(np.intp), 0, self._dist.shape[0] - 1)
+        grid = self._dist[iy, ix]
+        edge = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
+        gap = clear[:, None]
+        sure_hit = (np.minimum(grid + self._dist_up, edge) < gap - 1e-9).any(axis=1)
+        low = np.minimum(grid - self._dist_err, edge)
+        sure_free = (low >= gap + self._perim_half_gap + 1e-9).all(axis=1) & ~sure_hit
+        if self._anchors.shape[0] and sure_free.any():
+            fp, tol = self.footprint, 1e-6
+            ax = self._anchors[None, :, 0] - x[:, None]
+            ay = self._anchors[None, :, 1] - y[:, None]
+            along, across = ax * c + ay * s, ay * c - ax * s
+            inside = (along >= -fp.rear_m - tol) & (along <= fp.front_m + tol)
+            inside &= np.abs(across) <= fp.half_width_m + tol
+            sure_free &= ~inside.any(axis=1)
+        return np.asarray(sure_hit, dtype=bool), np.asarray(sure_free, dtype=bool)
 
     def _clearance(
         self, poses: NDArray[np.float64], ends: NDArray[np.float64]
@@ -423,15 +590,29 @@ class LatticePlanner:
         if coarse is not None and not math.isfinite(coarse.distance(sx, sy, sth)):
             coarse = None  # the coarse lattice misses a passage the fine one may find
 
+        # _hcell and the field lookup inlined (Python floats from a flat view).
+        cell, bx0, by0 = s.heuristic_cell_m, self.world.bounds[0], self.world.bounds[1]
+        hny, hnx = self._hshape
+        flat = field_.reshape(-1)
+        radius, weight = self.radius_m, s.heading_field_weight
+
         def heuristic(x: float, y: float, th: float) -> float:
-            cy, cx = self._hcell(x, y)
-            h = max(math.hypot(gx - x, gy - y), float(field_[cy, cx]))
-            if gth is not None:
-                h = max(h, dubins_paths((x, y, th), (gx, gy, gth), self.radius_m)[0].length_m)
+            cy = min(max(int((y - by0) / cell), 0), hny - 1)
+            cx = min(max(int((x - bx0) / cell), 0), hnx - 1)
+            h = max(math.hypot(gx - x, gy - y), flat.item(cy * hnx + cx))
+            weighted = None
             if coarse is not None:
                 hc = coarse.distance(x, y, th)
+                weighted = weight * hc if math.isfinite(hc) else None
+            if gth is not None:
+                # max(h, dubins, weighted) is max(h, weighted) when the Dubins length cannot
+                # exceed it: the exact length only when its upper bound says it might.
+                other = h if weighted is None else max(h, weighted)
+                if length_upper_bound((x, y, th), (gx, gy, gth), radius) > other:
+                    h = max(h, shortest_length((x, y, th), (gx, gy, gth), radius))
+            if coarse is not None:
                 # Coarse cells and bins make it a little long or short; inf: a dead end there.
-                h = max(h, s.heading_field_weight * hc if math.isfinite(hc) else 4.0 * h + 50.0)
+                h = max(h, weighted if weighted is not None else 4.0 * h + 50.0)
             return h
 
         nodes = [_Node(sx, sy, sth, 0.0, 0.0, -1, np.zeros((0, 3)))]
@@ -489,42 +670,33 @@ class LatticePlanner:
 
     def _children(self, node: _Node, index: int, ends: NDArray[np.float64]) -> list[_Node]:
         s = self.settings
+        ps = self._pset
         c, sn = math.cos(node.th), math.sin(node.th)
-        blocks, curvs = [], []
-        for p in self._primitives:
-            loc = p.local
-            glob = np.column_stack(
-                (
-                    node.x + c * loc[:, 0] - sn * loc[:, 1],
-                    node.y + sn * loc[:, 0] + c * loc[:, 1],
-                    node.th + loc[:, 2],
-                )
-            )
-            blocks.append(glob)
-            curvs.append(np.full(loc.shape[0], p.curvature))
-        allp = np.vstack(blocks)
-        hit = self.collides(allp, np.concatenate(curvs), self._clearance(allp, ends))
+        # All primitives at once (the same arithmetic per sample as one primitive at a time).
+        allp = np.empty((ps.lx.shape[0], 3))
+        allp[:, 0] = node.x + c * ps.lx - sn * ps.ly
+        allp[:, 1] = node.y + sn * ps.lx + c * ps.ly
+        allp[:, 2] = node.th + ps.lth
+        far = s.relax_radius_m + ps.reach_m + 1e-6
+        if all(math.hypot(node.x - ex, node.y - ey) > far for ex, ey in ends.tolist()):
+            clear: float | NDArray[np.float64] = self.world.clearance_m + s.extra_clearance_m
+        else:
+            clear = self._clearance(allp, ends)
+        n_prims = len(self._primitives)
+        psi = allp[:, 2] - ps.body_offset
+        blocked = self._collides_at(allp, psi, clear, ps.group, n_prims).tolist()
+        last = allp[ps.ends].tolist()
         out = []
-        start = 0
-        for p, glob in zip(self._primitives, blocks, strict=True):
-            n = glob.shape[0]
-            if not hit[start : start + n].any():
-                cost = p.length_m * (1.0 + (s.turn_penalty if p.curvature != 0.0 else 0.0))
+        for k, p in enumerate(self._primitives):
+            if not blocked[k]:
+                cost = ps.costs[k]
                 if p.curvature != node.curvature:
                     cost += s.switch_penalty_m
-                end = glob[-1]
+                end = last[k]
+                a, b = int(ps.starts[k]), ps.ends[k] + 1
                 out.append(
-                    _Node(
-                        float(end[0]),
-                        float(end[1]),
-                        float(end[2]),
-                        node.g + cost,
-                        p.curvature,
-                        index,
-                        glob,
-                    )
+                    _Node(end[0], end[1], end[2], node.g + cost, p.curvature, index, allp[a:b])
                 )
-            start += n
         return out
 
     def _shot(
@@ -548,7 +720,8 @@ class LatticePlanner:
             headings = list(2.0 * math.pi * np.arange(s.goal_headings) / s.goal_headings)
         cands = []
         for h in headings:
-            cands += dubins_paths((node.x, node.y, node.th), (gx, gy, h), self.radius_m)[:1]
+            best = shortest_or_none((node.x, node.y, node.th), (gx, gy, h), self.radius_m)
+            cands += [] if best is None else [best]
         h_cell = self.settings.heuristic_cell_m
         for path in sorted(cands, key=lambda p: p.length_m):
             if path.length_m < 0.92 * grid_m - 2.0 * h_cell:
@@ -556,7 +729,9 @@ class LatticePlanner:
             poses, curv = path.sample(s.check_step_m)
             curv[-1] = 0.0  # at rest at the goal the body is along the path (pose checked)
             p, k = poses[1:], curv[1:]
-            if not self.collides(p, k, self._clearance(p, ends)).any():
+            psi = p[:, 2] - np.arctan(self._lb * k)
+            one = np.zeros(p.shape[0], dtype=np.intp)
+            if not self._collides_at(p, psi, self._clearance(p, ends), one, 1)[0]:
                 return poses[1:], curv[1:]
         return None
 

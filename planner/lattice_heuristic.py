@@ -116,6 +116,7 @@ class HeadingField:
         goals = [base + (gk + d) % n_headings for d in (-1, 0, 1)]
         dist = dijkstra(graph, directed=True, indices=goals, min_only=True)
         self._dist = np.asarray(dist, dtype=float).reshape(self.shape)
+        self._flat = self._dist.reshape(-1)  # a view; .item() gives a Python float cheaply
 
     def _index(self, x: float, y: float, th: float) -> int:
         x0, y0, _, _ = self.bounds
@@ -123,8 +124,8 @@ class HeadingField:
         ix = min(max(int((x - x0) / self.cell_m), 0), nx - 1)
         iy = min(max(int((y - y0) / self.cell_m), 0), ny - 1)
         k = round((th % (2.0 * math.pi)) / (2.0 * math.pi / nh)) % nh
-        return int(np.ravel_multi_index((iy, ix, k), self.shape))
+        return (iy * nx + ix) * nh + k  # C order of (ny, nx, nh), all three in range
 
     def distance(self, x: float, y: float, th: float) -> float:
         """Coarse forward-path length (m) from pose (x, y, th) to the goal; inf if none."""
-        return float(self._dist.flat[self._index(x, y, th)])
+        return float(self._flat.item(self._index(x, y, th)))

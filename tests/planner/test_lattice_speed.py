@@ -1,0 +1,223 @@
+"""The lattice search's fast paths against independent references.
+
+- :func:`planner.dubins.shortest_length` and :func:`planner.dubins.shortest_or_none` equal the
+  first path of :func:`planner.dubins.dubins_paths` (bit for bit) on random and degenerate pairs.
+- :meth:`planner.lattice_heuristic.HeadingField.distance` is the field at the pose's cell and
+  nearest heading bin (indices computed here with numpy).
+- The distance grid's bounds hold: below and above the exact (shapely) distance to the obstacles.
+- :meth:`planner.lattice.LatticePlanner.collides` equals the exact
+  :func:`planner.collision.pose_collisions` on thousands of poses near polygons (convex, not
+  convex, small enough to lie inside the footprint), circles and the floor edge, and its grid
+  decisions (surely hit, surely free) are exercised.
+- ``_children`` equals the children built one primitive at a time with the exact check.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import Point, Polygon
+
+from planner.collision import pose_collisions
+from planner.dubins import dubins_paths, length_upper_bound, shortest_length, shortest_or_none
+from planner.lattice import LatticePlanner, _Node
+from planner.lattice_heuristic import HeadingField
+from planner.vehicle import Vehicle
+from planner.world import CircleObstacle, PolygonObstacle, World
+
+V = Vehicle()
+
+
+def _pairs(rng: np.random.Generator, n: int) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+    pairs = []
+    for _ in range(n):
+        s = tuple(float(v) for v in rng.uniform(-8.0, 8.0, 3))
+        g = tuple(float(v) for v in rng.uniform(-8.0, 8.0, 3))
+        pairs.append((s, g))
+    # Degenerate ones: same position, same heading, straight ahead, behind, a lattice-like
+    # heading multiple of pi/2 and a short hop.
+    pairs += [
+        ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+        ((1.0, 2.0, 0.3), (1.0, 2.0, 2.0)),
+        ((0.0, 0.0, 0.0), (5.0, 0.0, 0.0)),
+        ((0.0, 0.0, 0.0), (-5.0, 0.0, 0.0)),
+        ((0.0, 0.0, math.pi / 2), (3.0, 3.0, -math.pi / 2)),
+        ((0.0, 0.0, 1.0), (0.01, 0.0, 1.0)),
+        ((2.0, 1.0, -1.5708), (2.0, -6.0, -1.5708)),
+    ]
+    return pairs
+
+
+@pytest.mark.parametrize("radius", [0.7, 2.9, 3.6])
+def test_shortest_dubins_length_equals_the_first_of_dubins_paths(radius: float) -> None:
+    rng = np.random.default_rng(11)
+    for s, g in _pairs(rng, 1500):
+        ref = dubins_paths(s, g, radius)[0]  # type: ignore[arg-type]
+        assert shortest_length(s, g, radius) == ref.length_m  # type: ignore[arg-type]
+        got = shortest_or_none(s, g, radius)  # type: ignore[arg-type]
+        assert got is not None
+        assert (got.word, got.segments_m, got.start) == (ref.word, ref.segments_m, ref.start)
+
+
+@pytest.mark.parametrize("radius", [0.7, 3.6])
+def test_length_upper_bound_is_the_shorter_csc_path_never_below_the_shortest(
+    radius: float,
+) -> None:
+    rng = np.random.default_rng(12)
+    for s, g in _pairs(rng, 1500):
+        paths = dubins_paths(s, g, radius)  # type: ignore[arg-type]
+        bound = length_upper_bound(s, g, radius)  # type: ignore[arg-type]
+        assert bound >= paths[0].length_m
+        csc = [p.length_m for p in paths if p.word in ("LSL", "RSR")]
+        assert csc  # both words always exist
+        assert bound == pytest.approx(min(csc), rel=1e-8, abs=2e-6 * radius)
+
+
+def test_heading_field_distance_is_the_field_at_the_cell_and_nearest_bin() -> None:
+    bounds = (0.0, 0.0, 20.0, 14.0)
+
+    def free(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.hypot(x - 8.0, y - 7.0) - 2.0  # a pillar of 2 m radius
+
+    f = HeadingField(bounds, free, 0.7, 3.0, (15.0, 7.0, 0.5), cell_m=0.5, n_headings=24)
+    rng = np.random.default_rng(5)
+    pts = rng.uniform((-1.0, -1.0, -10.0), (21.0, 15.0, 10.0), (3000, 3))
+    ny, nx, nh = f.shape
+    ix = np.clip(np.floor(pts[:, 0] / 0.5).astype(int), 0, nx - 1)
+    iy = np.clip(np.floor(pts[:, 1] / 0.5).astype(int), 0, ny - 1)
+    bin_rad = 2.0 * math.pi / nh
+    k = np.rint(np.mod(pts[:, 2], 2.0 * math.pi) / bin_rad).astype(int) % nh
+    ref = f._dist[iy, ix, k]
+    got = np.array([f.distance(*p) for p in pts])
+    assert np.array_equal(got, ref)
+    assert np.isfinite(got).sum() > 1000  # most of the floor reaches the goal
+
+
+def _world() -> World:
+    obstacles = (
+        PolygonObstacle("rack", ((3.0, 3.0), (12.0, 3.0), (12.0, 4.2), (3.0, 4.2))),
+        # Not convex: an L.
+        PolygonObstacle(
+            "ell", ((14.0, 6.0), (18.0, 6.0), (18.0, 7.0), (15.0, 7.0), (15.0, 10.0), (14.0, 10.0))
+        ),
+        # Small enough to lie wholly inside the footprint.
+        PolygonObstacle("crate", ((6.0, 8.0), (6.4, 8.0), (6.2, 8.3))),
+        CircleObstacle("pillar", (10.0, 8.0), 0.3),
+        CircleObstacle("pin", (3.0, 9.0), 0.05),
+    )
+    return World((0.0, 0.0, 20.0, 12.0), obstacles, clearance_m=0.1)
+
+
+def _near_poses(rng: np.random.Generator, world: World, n: int) -> np.ndarray:
+    """Poses (n, 3) whose footprints are mostly within about a metre of an obstacle or edge."""
+    union = world.union(0.0, quad_segs=32)
+    x0, y0, x1, y1 = world.bounds
+    out: list[tuple[float, float, float]] = []
+    while len(out) < n:
+        x, y = rng.uniform(x0 - 0.5, x1 + 0.5), rng.uniform(y0 - 0.5, y1 + 0.5)
+        edge = min(x - x0, x1 - x, y - y0, y1 - y)
+        if min(union.distance(Point(x, y)), edge) < 2.5:
+            out.append((x, y, rng.uniform(-math.pi, math.pi)))
+    return np.array(out)
+
+
+def test_grid_bounds_hold_against_exact_distances() -> None:
+    world = _world()
+    lp = LatticePlanner(world, V)
+    rng = np.random.default_rng(2)
+    pts = rng.uniform((0.0, 0.0), (20.0, 12.0), (20000, 2))
+    exact = np.full(len(pts), np.inf)
+    for o in world.polygons:
+        exact = np.minimum(exact, shapely.distance(Polygon(o.vertices), shapely.points(pts)))
+    for c in world.circles:
+        gap = np.maximum(np.hypot(pts[:, 0] - c.center[0], pts[:, 1] - c.center[1]) - c.radius, 0)
+        exact = np.minimum(exact, gap)
+    e = lp.settings.distance_cell_m
+    ix = np.rint(pts[:, 0] / e).astype(int)
+    iy = np.rint(pts[:, 1] / e).astype(int)
+    grid = lp._dist[iy, ix]
+    assert np.all(grid - lp._dist_err <= exact + 1e-12)
+    assert np.all(grid + lp._dist_up >= exact - 1e-12)
+    # The band between them is a little over two cell diagonals wide.
+    assert lp._dist_up + lp._dist_err < 3.0 * e * math.sqrt(2.0)
+
+
+@pytest.mark.parametrize("clearance", [0.1, 0.2, 0.0])
+def test_collides_equals_the_exact_check_near_obstacles(clearance: float) -> None:
+    world = _world()
+    lp = LatticePlanner(world, V)
+    rng = np.random.default_rng(7 + int(10 * clearance))
+    poses = _near_poses(rng, world, 2500)
+    curv = rng.choice([0.0, 1.0 / lp.radius_m, -1.0 / lp.radius_m, 0.5 / lp.radius_m], len(poses))
+    psi = poses[:, 2] - np.arctan(V.cg_to_rear_axle_m * curv)
+    ref = pose_collisions(world, V, poses[:, 0], poses[:, 1], psi, clearance)
+    got = lp.collides(poses, curv, clearance)
+    assert np.array_equal(got, ref)
+    assert 0.2 * len(poses) < ref.sum() < 0.8 * len(poses)  # both answers are common
+    # The grid decided many of the poses the disc cover could not clear, both ways.
+    c, s = np.cos(psi), np.sin(psi)
+    sure_hit, sure_free = lp._footprint_bounds(
+        poses[:, 0], poses[:, 1], c, s, np.full(len(poses), clearance)
+    )
+    assert not np.any(sure_hit & ~ref) and not np.any(sure_free & ref)
+    if clearance > 0.0:
+        assert sure_hit.sum() > 0.5 * ref.sum()
+    assert sure_free.sum() > 0.3 * (~ref).sum()
+
+
+def test_collides_with_a_clearance_per_pose_equals_the_exact_check() -> None:
+    world = _world()
+    lp = LatticePlanner(world, V)
+    rng = np.random.default_rng(9)
+    poses = _near_poses(rng, world, 1500)
+    curv = np.zeros(len(poses))
+    clear = rng.choice([0.1, 0.2], len(poses))
+    got = lp.collides(poses, curv, clear)
+    for value in (0.1, 0.2):
+        sel = clear == value
+        p = poses[sel]
+        ref = pose_collisions(world, V, p[:, 0], p[:, 1], p[:, 2], value)
+        assert np.array_equal(got[sel], ref)
+
+
+def test_children_equal_the_primitives_one_at_a_time_with_the_exact_check() -> None:
+    world = _world()
+    lp = LatticePlanner(world, V)
+    s = lp.settings
+    rng = np.random.default_rng(4)
+    ends = np.array([[2.0, 6.0], [17.0, 2.0]])
+    compared = 0
+    for x, y, th in _near_poses(rng, world, 150):
+        node = _Node(float(x), float(y), float(th), 1.5, 1.0 / lp.radius_m, 3, np.zeros((0, 3)))
+        got = lp._children(node, 7, ends)
+        ref = []
+        for p in lp._primitives:
+            loc = p.local
+            glob = np.column_stack(
+                (
+                    x + math.cos(th) * loc[:, 0] - math.sin(th) * loc[:, 1],
+                    y + math.sin(th) * loc[:, 0] + math.cos(th) * loc[:, 1],
+                    th + loc[:, 2],
+                )
+            )
+            near = np.zeros(len(glob), dtype=bool)
+            for ex, ey in ends:
+                near |= np.hypot(glob[:, 0] - ex, glob[:, 1] - ey) < s.relax_radius_m
+            psi = glob[:, 2] - np.arctan(V.cg_to_rear_axle_m * p.curvature)
+            hit = np.zeros(len(glob), dtype=bool)
+            for value, sel in ((0.1, near), (0.2, ~near)):
+                hit[sel] = pose_collisions(world, V, glob[sel, 0], glob[sel, 1], psi[sel], value)
+            if not hit.any():
+                cost = p.length_m * (1.0 + (s.turn_penalty if p.curvature != 0.0 else 0.0))
+                cost += s.switch_penalty_m if p.curvature != node.curvature else 0.0
+                ref.append((glob, 1.5 + cost, p.curvature))
+        assert len(got) == len(ref)
+        for child, (glob, g, k) in zip(got, ref, strict=True):
+            assert np.array_equal(child.samples, glob)
+            assert (child.x, child.y, child.th) == tuple(glob[-1])
+            assert (child.g, child.curvature, child.parent) == (g, k, 7)
+        compared += len(ref)
+    assert 150 < compared < 0.9 * 150 * len(lp._primitives)  # both kinds of primitive
