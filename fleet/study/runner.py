@@ -139,6 +139,11 @@ def all_tasks(experiment: Experiment) -> list[RunTask]:
     ]
 
 
+def _expected_cost(scenario: Any) -> float:
+    """A run's relative cost: events grow with the simulated time and the number of AGVs."""
+    return float(scenario.spec.horizon_s) * (1 + sum(scenario.spec.fleet.agvs.values()))
+
+
 def execute_runs(
     experiment: Experiment,
     context: RunContext,
@@ -173,6 +178,10 @@ def execute_runs(
         else:
             done.append(record)
     resumed = len(done)
+    # Longest first: runs with the largest fleets and horizons start first, so no worker is
+    # left with one long run at the end while the others idle (the tables do not depend on the
+    # order: records are keyed by configuration and replication).
+    todo.sort(key=lambda task: -_expected_cost(context.scenarios[task.configuration]))
     bar = progress(len(todo), resumed, "runs") if progress is not None and todo else None
     try:
         with contextlib.closing(engine.map(run_replication, todo, context)) as results:
