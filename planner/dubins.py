@@ -10,6 +10,7 @@ curve.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +66,20 @@ class DubinsPath:
         x, y, th = self.start
         out: list[NDArray[np.float64]] = [np.array([[x, y, th]])]
         curv: list[NDArray[np.float64]] = [np.zeros(1)]
+        for poses, k in self.segment_samples(step_m):
+            out.append(poses)
+            curv.append(np.full(poses.shape[0], k))
+            if len(curv) == 2:
+                curv[0][0] = k  # the start takes the first segment's curvature
+        return np.vstack(out), np.concatenate(curv)
+
+    def segment_samples(self, step_m: float) -> Iterator[tuple[NDArray[np.float64], float]]:
+        """The rows of :meth:`sample` after the start, one segment at a time, as they come.
+
+        Yields the poses (n, 3) of each sampled segment, start excluded and end included, and
+        its curvature (1/m); segments of at most 1e-6 m are skipped.
+        """
+        x, y, th = self.start
         for letter, seg in zip(self.word, self.segments_m, strict=True):
             if seg <= _MIN_SEGMENT_M:  # a rounding-error arc would give the end its curvature
                 continue
@@ -72,12 +87,8 @@ class DubinsPath:
             n = max(1, math.ceil(seg / step_m))
             s = np.linspace(seg / n, seg, n)
             poses = advance(x, y, th, k, s)
-            out.append(poses)
-            curv.append(np.full(n, k))
-            if len(curv) == 2:
-                curv[0][0] = k  # the start takes the first segment's curvature
+            yield poses, k
             x, y, th = (float(v) for v in poses[-1])
-        return np.vstack(out), np.concatenate(curv)
 
     def end(self) -> Pose3:
         """The pose at the end of the path, integrated in closed form."""
@@ -229,11 +240,12 @@ def _shortest_valid(
 
 
 def length_upper_bound(start: Pose3, goal: Pose3, radius_m: float) -> float:
-    """An upper bound (m) of the shortest Dubins length: the shorter of the LSL and RSR paths.
+    """An upper bound (m) of the shortest Dubins length: the shortest of the CSC paths.
 
-    Both always exist (a circle to circle tangent), so neither is shorter than the shortest
-    path; geometric closed forms (circle centres, tangent direction), a few operations. The
-    bound is widened by a relative 1e-9 and 1e-6 radii against rounding.
+    LSL and RSR always exist (outer tangents), LSR and RSL when the circles are apart (inner
+    tangents), and none is shorter than the shortest path. Geometric closed forms (circle
+    centres, tangent directions): a few operations. Widened by a relative 1e-9 and 1e-6 radii
+    against rounding.
     """
     x, y, th = start
     gx, gy, gth = goal
@@ -250,6 +262,16 @@ def length_upper_bound(start: Pose3, goal: Pose3, radius_m: float) -> float:
         else:
             turns = _mod((gth - th) * side)
         best = min(best, r * turns + gap)
+    for side in (1.0, -1.0):  # LSR (left start circle, right goal circle), then RSL
+        dx = (gx + side * r * s1) - (x - side * r * s0)
+        dy = (gy - side * r * c1) - (y + side * r * c0)
+        gap2 = dx * dx + dy * dy - 4.0 * r * r
+        if gap2 <= 0.0:
+            continue  # the circles overlap: no inner tangent
+        straight = math.sqrt(gap2)
+        psi = math.atan2(dy, dx) + side * math.atan2(2.0 * r, straight)
+        turns = _mod((psi - th) * side) + _mod((psi - gth) * side)
+        best = min(best, r * turns + straight)
     # _mod drops turns of less than 1e-9 rad short of a full circle (as _words does).
     return best * (1.0 + 1e-9) + 1e-6 * max(1.0, r)
 

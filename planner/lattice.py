@@ -34,6 +34,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from planner.collision import Footprint, pose_collisions, pose_obstacles
 from planner.dubins import (
+    DubinsPath,
     Pose3,
     advance,
     length_upper_bound,
@@ -277,6 +278,8 @@ class LatticePlanner:
             dist = np.full((ny, nx), math.inf)
         self._dist = np.asarray(dist, dtype=float)
         self._dist_err = e * math.sqrt(2.0)
+        self._dist_low = (self._dist - self._dist_err).ravel()  # lower bounds, flat
+        self._dist_flat = self._dist.ravel()
         # Upper bound: a point is within half a cell diagonal of its cell centre, that centre is
         # the grid distance from an occupied centre, and an occupied centre lies in an obstacle
         # grown by the outer 8-segment buffer of half a cell diagonal (of a circle of radius r:
@@ -316,13 +319,23 @@ class LatticePlanner:
         self, x: NDArray[np.float64], y: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """Lower bounds (n,) on the distance (m) from points to the obstacles and the floor edge."""
-        e = self.settings.distance_cell_m
         x0, y0, x1, y1 = self.world.bounds
-        ix = np.clip(np.rint((x - x0) / e).astype(int), 0, self._dist.shape[1] - 1)
-        iy = np.clip(np.rint((y - y0) / e).astype(int), 0, self._dist.shape[0] - 1)
-        d = self._dist[iy, ix] - self._dist_err
+        d = self._dist_low[self._cells(x, y)]
         edge = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
         return np.asarray(np.minimum(d, edge), dtype=float)
+
+    def _cells(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.intp]:
+        """Flat indices (same shape as x, y) of the distance grid cells nearest the points."""
+        e = self.settings.distance_cell_m
+        x0, y0 = self.world.bounds[0], self.world.bounds[1]
+        ny, nx = self._dist.shape
+        ix = np.rint((x - x0) / e).astype(np.intp)
+        iy = np.rint((y - y0) / e).astype(np.intp)
+        np.minimum(np.maximum(ix, 0, out=ix), nx - 1, out=ix)
+        np.minimum(np.maximum(iy, 0, out=iy), ny - 1, out=iy)
+        iy *= nx
+        iy += ix
+        return iy
 
     def _build_heuristic_graph(self) -> None:
         h = self.settings.heuristic_cell_m
@@ -512,15 +525,12 @@ class LatticePlanner:
         the floor edge (the rectangle is then too). Free: every perimeter sample is surely
         farther than the clearance plus half the spacing, and no obstacle lies wholly inside.
         """
-        e = self.settings.distance_cell_m
         x0, y0, x1, y1 = self.world.bounds
         c, s = cos_psi[:, None], sin_psi[:, None]
         u, v = self._perim_u[None, :], self._perim_v[None, :]
         px = x[:, None] + c * u - s * v
         py = y[:, None] + s * u + c * v
-        ix = np.clip(np.rint((px - x0) / e).astype(np.intp), 0, self._dist.shape[1] - 1)
-        iy = np.clip(np.rint((py - y0) / e).astype(np.intp), 0, self._dist.shape[0] - 1)
-        grid = self._dist[iy, ix]
+        grid = self._dist_flat[self._cells(px, py)]
         edge = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
         gap = clear[:, None]
         sure_hit = (np.minimum(grid + self._dist_up, edge) < gap - 1e-9).any(axis=1)
@@ -541,9 +551,8 @@ class LatticePlanner:
     ) -> NDArray[np.float64]:
         """Search clearance per pose (n,): the world's within ``relax_radius_m`` of an end."""
         s = self.settings
-        near = np.zeros(poses.shape[0], dtype=bool)
-        for ex, ey in ends:
-            near |= np.hypot(poses[:, 0] - ex, poses[:, 1] - ey) < s.relax_radius_m
+        gap = np.hypot(poses[:, 0:1] - ends[None, :, 0], poses[:, 1:2] - ends[None, :, 1])
+        near = (gap < s.relax_radius_m).any(axis=1)
         c = self.world.clearance_m
         return np.where(near, c, c + s.extra_clearance_m)
 
@@ -596,11 +605,12 @@ class LatticePlanner:
         flat = field_.reshape(-1)
         radius, weight = self.radius_m, s.heading_field_weight
 
-        def heuristic(x: float, y: float, th: float) -> float:
+        def heuristic(x: float, y: float, th: float, lazy: bool = False) -> tuple[float, bool]:
+            """The heuristic (m), exact; or with ``lazy`` maybe a lower bound (then False)."""
             cy = min(max(int((y - by0) / cell), 0), hny - 1)
             cx = min(max(int((x - bx0) / cell), 0), hnx - 1)
             h = max(math.hypot(gx - x, gy - y), flat.item(cy * hnx + cx))
-            weighted = None
+            weighted, exact = None, True
             if coarse is not None:
                 hc = coarse.distance(x, y, th)
                 weighted = weight * hc if math.isfinite(hc) else None
@@ -608,24 +618,39 @@ class LatticePlanner:
                 # max(h, dubins, weighted) is max(h, weighted) when the Dubins length cannot
                 # exceed it: the exact length only when its upper bound says it might.
                 other = h if weighted is None else max(h, weighted)
-                if length_upper_bound((x, y, th), (gx, gy, gth), radius) > other:
+                if lazy:  # every step below is monotone: without the length, a lower bound
+                    exact = False
+                elif length_upper_bound((x, y, th), (gx, gy, gth), radius) > other:
                     h = max(h, shortest_length((x, y, th), (gx, gy, gth), radius))
             if coarse is not None:
                 # Coarse cells and bins make it a little long or short; inf: a dead end there.
                 h = max(h, weighted if weighted is not None else 4.0 * h + 50.0)
-            return h
+            return h, exact
 
         nodes = [_Node(sx, sy, sth, 0.0, 0.0, -1, np.zeros((0, 3)))]
         counter = 0
-        heap: list[tuple[float, int, int]] = [(heuristic(sx, sy, sth), counter, 0)]
+        heap: list[tuple[float, int, int]] = [(heuristic(sx, sy, sth)[0], counter, 0)]
         closed: set[tuple[int, int, int]] = set()
+        # Nodes queued under a lower bound of their key (the Dubins length left out): popped,
+        # they get the exact key, and are queued again unless it is the same. An entry is
+        # popped under its exact key just when the plain search pops it (every other entry's
+        # exact key is at least its own key), so the expansion order does not change, and the
+        # Dubins length is computed only for the nodes that come near the front.
+        pending: set[int] = set()
+        weight_h = s.heuristic_weight
         expansions = 0
         while heap:
-            _, _, i = heapq.heappop(heap)
+            f, tie, i = heapq.heappop(heap)
             node = nodes[i]
             key = self._key(node.x, node.y, node.th)
             if key in closed:
                 continue
+            if i in pending:
+                pending.discard(i)
+                exact_f = node.g + weight_h * heuristic(node.x, node.y, node.th)[0]
+                if exact_f != f:
+                    heapq.heappush(heap, (exact_f, tie, i))
+                    continue
             closed.add(key)
             expansions += 1
             if expansions > s.max_expansions or time.perf_counter() - began > s.time_limit_s:
@@ -635,18 +660,23 @@ class LatticePlanner:
                     f"{time.perf_counter() - began:.2f} s)"
                 )
             near = math.hypot(gx - node.x, gy - node.y) < 2.0 * self.radius_m
+            shots: list[DubinsPath] = []
             if near or expansions % s.shot_every == 1:
                 cy, cx = self._hcell(node.x, node.y)
-                shot = self._shot(node, gx, gy, gth, ends, float(field_[cy, cx]))
-                if shot is not None:
-                    return self._path(nodes, i, shot, expansions, began)
-            for child in self._children(node, i, ends):
+                shots = self._shot_candidates(node, gx, gy, gth, float(field_[cy, cx]))
+            # The children are checked with the first shot (one batch); a free shot ends it.
+            children, shot = self._expand(node, i, ends, shots, closed)
+            if shot is not None:
+                return self._path(nodes, i, shot, expansions, began)
+            for child in children:
                 if self._key(child.x, child.y, child.th) in closed:
                     continue
                 nodes.append(child)
                 counter += 1
-                f = child.g + s.heuristic_weight * heuristic(child.x, child.y, child.th)
-                heapq.heappush(heap, (f, counter, len(nodes) - 1))
+                h, exact = heuristic(child.x, child.y, child.th, lazy=True)
+                if not exact:
+                    pending.add(len(nodes) - 1)
+                heapq.heappush(heap, (child.g + weight_h * h, counter, len(nodes) - 1))
         raise NoLatticePathError(
             f"no forward path of radius {self.radius_m:.2f} m from ({sx:.3f}, {sy:.3f}, "
             f"{sth:.3f}) to ({gx:.3f}, {gy:.3f}) ({expansions} poses expanded)"
@@ -669,6 +699,22 @@ class LatticePlanner:
         )
 
     def _children(self, node: _Node, index: int, ends: NDArray[np.float64]) -> list[_Node]:
+        """The collision-free children of ``node`` (index ``index``), in primitive order."""
+        return self._expand(node, index, ends, [])[0]
+
+    def _expand(
+        self,
+        node: _Node,
+        index: int,
+        ends: NDArray[np.float64],
+        shots: list[DubinsPath],
+        closed: set[tuple[int, int, int]] | None = None,
+    ) -> tuple[list[_Node], tuple[NDArray[np.float64], NDArray[np.float64]] | None]:
+        """The children of ``node``, or the samples and curvatures of the first free shot.
+
+        The first shot's samples are checked in one batch with the children's. Children
+        ending in a ``closed`` cell are left out unchecked (the search drops them anyway).
+        """
         s = self.settings
         ps = self._pset
         c, sn = math.cos(node.th), math.sin(node.th)
@@ -677,18 +723,46 @@ class LatticePlanner:
         allp[:, 0] = node.x + c * ps.lx - sn * ps.ly
         allp[:, 1] = node.y + sn * ps.lx + c * ps.ly
         allp[:, 2] = node.th + ps.lth
+        last = allp[ps.ends].tolist()
+        n_prims = len(self._primitives)
+        wanted = [closed is None or self._key(*e) not in closed for e in last]
+        if all(wanted):
+            rows, psi, group = allp, allp[:, 2] - ps.body_offset, ps.group
+        else:
+            mask = np.array(wanted)[ps.group]
+            rows, group = allp[mask], ps.group[mask]
+            psi = rows[:, 2] - ps.body_offset[mask]
         far = s.relax_radius_m + ps.reach_m + 1e-6
         if all(math.hypot(node.x - ex, node.y - ey) > far for ex, ey in ends.tolist()):
             clear: float | NDArray[np.float64] = self.world.clearance_m + s.extra_clearance_m
         else:
-            clear = self._clearance(allp, ends)
-        n_prims = len(self._primitives)
-        psi = allp[:, 2] - ps.body_offset
-        blocked = self._collides_at(allp, psi, clear, ps.group, n_prims).tolist()
-        last = allp[ps.ends].tolist()
+            clear = self._clearance(rows, ends)
+        if shots:
+            shot, shot_psi = self._shot_samples(shots[0])
+            n = rows.shape[0]
+            blocked_all = self._collides_at(
+                np.concatenate((rows, shot[0])),
+                np.concatenate((psi, shot_psi)),
+                np.concatenate((np.broadcast_to(clear, (n,)), self._clearance(shot[0], ends))),
+                np.concatenate((group, np.full(shot[0].shape[0], n_prims, dtype=np.intp))),
+                n_prims + 1,
+            )
+            if not blocked_all[n_prims]:
+                return [], shot
+            for path in shots[1:]:
+                shot, shot_psi = self._shot_samples(path)
+                one = np.zeros(shot[0].shape[0], dtype=np.intp)
+                gap = self._clearance(shot[0], ends)
+                if not self._collides_at(shot[0], shot_psi, gap, one, 1)[0]:
+                    return [], shot
+            blocked = blocked_all[:n_prims].tolist()
+        elif rows.shape[0]:
+            blocked = self._collides_at(rows, psi, clear, group, n_prims).tolist()
+        else:
+            return [], None
         out = []
         for k, p in enumerate(self._primitives):
-            if not blocked[k]:
+            if wanted[k] and not blocked[k]:
                 cost = ps.costs[k]
                 if p.curvature != node.curvature:
                     cost += s.switch_penalty_m
@@ -697,18 +771,12 @@ class LatticePlanner:
                 out.append(
                     _Node(end[0], end[1], end[2], node.g + cost, p.curvature, index, allp[a:b])
                 )
-        return out
+        return out, None
 
-    def _shot(
-        self,
-        node: _Node,
-        gx: float,
-        gy: float,
-        gth: float | None,
-        ends: NDArray[np.float64],
-        grid_m: float,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-        """Samples and curvatures of a collision-free Dubins path to the goal, or None.
+    def _shot_candidates(
+        self, node: _Node, gx: float, gy: float, gth: float | None, grid_m: float
+    ) -> list[DubinsPath]:
+        """Dubins paths to the goal worth sampling, shortest first (the first free one is taken).
 
         A Dubins path much shorter than the grid distance ``grid_m`` (m) around the obstacles
         must cross one, so it is not sampled.
@@ -723,17 +791,20 @@ class LatticePlanner:
             best = shortest_or_none((node.x, node.y, node.th), (gx, gy, h), self.radius_m)
             cands += [] if best is None else [best]
         h_cell = self.settings.heuristic_cell_m
-        for path in sorted(cands, key=lambda p: p.length_m):
-            if path.length_m < 0.92 * grid_m - 2.0 * h_cell:
-                continue
-            poses, curv = path.sample(s.check_step_m)
-            curv[-1] = 0.0  # at rest at the goal the body is along the path (pose checked)
-            p, k = poses[1:], curv[1:]
-            psi = p[:, 2] - np.arctan(self._lb * k)
-            one = np.zeros(p.shape[0], dtype=np.intp)
-            if not self._collides_at(p, psi, self._clearance(p, ends), one, 1)[0]:
-                return poses[1:], curv[1:]
-        return None
+        return [
+            path
+            for path in sorted(cands, key=lambda p: p.length_m)
+            if not path.length_m < 0.92 * grid_m - 2.0 * h_cell
+        ]
+
+    def _shot_samples(
+        self, path: DubinsPath
+    ) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]:
+        """A shot's samples (m, 3) and curvatures (m,) after its start, and their body headings."""
+        poses, curv = path.sample(self.settings.check_step_m)
+        curv[-1] = 0.0  # at rest at the goal the body is along the path (pose checked)
+        p, k = poses[1:], curv[1:]
+        return (p, k), p[:, 2] - np.arctan(self._lb * k)
 
     def _path(
         self,

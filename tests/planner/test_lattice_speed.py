@@ -63,17 +63,20 @@ def test_shortest_dubins_length_equals_the_first_of_dubins_paths(radius: float) 
 
 
 @pytest.mark.parametrize("radius", [0.7, 3.6])
-def test_length_upper_bound_is_the_shorter_csc_path_never_below_the_shortest(
+def test_length_upper_bound_is_the_shortest_csc_path_never_below_the_shortest(
     radius: float,
 ) -> None:
     rng = np.random.default_rng(12)
+    tight = 0
     for s, g in _pairs(rng, 1500):
         paths = dubins_paths(s, g, radius)  # type: ignore[arg-type]
         bound = length_upper_bound(s, g, radius)  # type: ignore[arg-type]
         assert bound >= paths[0].length_m
-        csc = [p.length_m for p in paths if p.word in ("LSL", "RSR")]
-        assert csc  # both words always exist
+        csc = [p.length_m for p in paths if p.word[1] == "S"]
+        assert len(csc) >= 2  # LSL and RSR always exist
         assert bound == pytest.approx(min(csc), rel=1e-8, abs=2e-6 * radius)
+        tight += bound < min(p.length_m for p in paths if p.word in ("LSL", "RSR")) - 1e-3
+    assert tight > 300  # the inner tangents (LSR, RSL) count too
 
 
 def test_heading_field_distance_is_the_field_at_the_cell_and_nearest_bin() -> None:
