@@ -295,7 +295,7 @@ def _repaired(
         if not rep.collides or rep.first_index is None:
             return LatticeRoute("ok", path, points, res, repairs, time.perf_counter() - began, "")
         x, y = rep.poses[rep.first_index, :2]
-        more = insert_nearest(path, points, (float(x), float(y))) if repairs < max_repairs else None
+        more = repair_points(path, points, (float(x), float(y))) if repairs < max_repairs else None
         if more is None:
             return LatticeRoute(
                 "collides",
@@ -308,3 +308,36 @@ def _repaired(
             )
         points = more
         repairs += 1
+
+
+def repair_points(
+    path: LatticePath, points: NDArray[np.float64], xy: tuple[float, float], min_gap_m: float = 0.3
+) -> NDArray[np.float64] | None:
+    """``points`` with lattice path positions added where the spline hit an obstacle near ``xy``.
+
+    The path position nearest ``xy`` (:func:`planner.lattice.insert_nearest`); when that is
+    already a passing position, the path positions halfway along the two intervals next to it
+    (the spline then follows the collision-free path more closely there). None when no interval
+    there is longer than ``2 min_gap_m`` (m).
+    """
+    more = insert_nearest(path, points, xy, min_gap_m)
+    if more is not None:
+        return more
+    pos = path.poses[:, :2]
+    arcs = np.array(
+        [path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - y)))] for x, y in points]
+    )
+    hit_arc = path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - xy[0], pos[:, 1] - xy[1])))]
+    j = int(np.argmin(np.abs(arcs - hit_arc)))
+    halves = [
+        0.5 * (arcs[i] + arcs[i + 1])
+        for i in (j - 1, j)
+        if 0 <= i < len(arcs) - 1 and arcs[i + 1] - arcs[i] > 2.0 * min_gap_m
+    ]
+    if not halves:
+        return None
+    added = np.column_stack(
+        [np.interp(halves, path.arc_m, pos[:, 0]), np.interp(halves, path.arc_m, pos[:, 1])]
+    )
+    order = np.argsort(np.concatenate([arcs, halves]), kind="stable")
+    return np.asarray(np.vstack([points, added])[order], dtype=float)
