@@ -85,8 +85,7 @@ class DubinsPath:
                 continue
             k = _curvature(letter, self.radius_m)
             n = max(1, math.ceil(seg / step_m))
-            s = np.linspace(seg / n, seg, n)
-            poses = advance(x, y, th, k, s)
+            poses = advance(x, y, th, k, _linspace(seg / n, seg, n))
             yield poses, k
             x, y, th = (float(v) for v in poses[-1])
 
@@ -107,6 +106,25 @@ class DubinsPath:
         return x, y, th
 
 
+def _linspace(start: float, stop: float, num: int) -> NDArray[np.float64]:
+    """``np.linspace(start, stop, num)`` for floats, the same arithmetic with less overhead."""
+    y = np.arange(num, dtype=float)
+    delta = stop - start
+    if num > 1:
+        step = delta / (num - 1)
+        if step == 0.0:
+            y /= num - 1
+            y *= delta
+        else:
+            y *= step
+    else:
+        y *= delta
+    y += start
+    if num > 1:
+        y[-1] = stop
+    return y
+
+
 def _curvature(letter: str, radius_m: float) -> float:
     if letter == "S":
         return 0.0
@@ -117,16 +135,20 @@ def advance(
     x: float, y: float, theta: float, curvature: float, s: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """Poses (n, 3) after driving arc lengths ``s`` (n,) (m) at constant ``curvature`` (1/m)."""
-    s = np.asarray(s, dtype=float)
+    s = np.asarray(s, dtype=float).reshape(-1)
+    out = np.empty((s.shape[0], 3))
     if abs(curvature) < 1e-12:
-        return np.column_stack(
-            (x + s * math.cos(theta), y + s * math.sin(theta), np.full(s.shape, theta))
-        )
-    th = theta + curvature * s
+        out[:, 0] = x + s * math.cos(theta)
+        out[:, 1] = y + s * math.sin(theta)
+        out[:, 2] = theta
+        return out
+    th = out[:, 2]
+    np.multiply(curvature, s, out=th)
+    th += theta  # theta + curvature * s, the same rounding
     r = 1.0 / curvature
-    return np.column_stack(
-        (x + r * (np.sin(th) - math.sin(theta)), y - r * (np.cos(th) - math.cos(theta)), th)
-    )
+    out[:, 0] = x + r * (np.sin(th) - math.sin(theta))
+    out[:, 1] = y - r * (np.cos(th) - math.cos(theta))
+    return out
 
 
 def _words(d: float, a: float, b: float) -> list[tuple[str, float, float, float]]:

@@ -311,8 +311,14 @@ class LatticePlanner:
         self._perim_u = np.concatenate(us)
         self._perim_v = np.concatenate(vs)
         self._perim_half_gap = 0.5 * gap
-        anchors = [o.vertices[0] for o in self.world.polygons]
-        anchors += [c.center for c in self.world.circles]
+        # Only an obstacle no wider (in x or y) than the rectangle's diagonal can lie inside.
+        diag = math.hypot(front + rear, 2.0 * hw)
+        anchors = []
+        for o in self.world.polygons:
+            xs, ys = [v[0] for v in o.vertices], [v[1] for v in o.vertices]
+            if max(max(xs) - min(xs), max(ys) - min(ys)) <= diag + 1e-9:
+                anchors.append(o.vertices[0])
+        anchors += [c.center for c in self.world.circles if 2.0 * c.radius <= diag + 1e-9]
         self._anchors = np.array(anchors, dtype=float).reshape(-1, 2)
 
     def obstacle_distance(
@@ -463,12 +469,13 @@ class LatticePlanner:
         pose of each group hits (``n_groups``,): the poses of a group already hit are skipped.
         """
         n = poses.shape[0]
-        clear = np.broadcast_to(np.asarray(clearance_m, dtype=float), (n,))
+        scalar = np.ndim(clearance_m) == 0
+        clear = np.asarray(clearance_m, dtype=float)  # () or (n,)
         c, sn = np.cos(psi), np.sin(psi)
         dx = poses[:, 0:1] + self._disc_offsets[None, :] * c[:, None]
         dy = poses[:, 1:2] + self._disc_offsets[None, :] * sn[:, None]
         d = self.obstacle_distance(dx.ravel(), dy.ravel()).reshape(dx.shape)
-        need = clear[:, None]
+        need = float(clear) if scalar else clear[:, None]
         unsure = (d < self._disc_radius + need).any(axis=1)
         if group is None:
             group, n_groups = np.arange(n), n
@@ -482,14 +489,16 @@ class LatticePlanner:
         if todo.size == 0:
             return hit
         sure_hit, sure_free = self._footprint_bounds(
-            poses[todo, 0], poses[todo, 1], c[todo], sn[todo], clear[todo]
+            poses[todo, 0], poses[todo, 1], c[todo], sn[todo], clear if scalar else clear[todo]
         )
         hit[group[todo[sure_hit]]] = True
         rest = todo[~(sure_hit | sure_free)]
         rest = rest[~hit[group[rest]]]
-        rest_clear = clear[rest]
-        for value in np.unique(rest_clear):
-            sel = rest[rest_clear == value]
+        if rest.size == 0:
+            return hit
+        rest_clear = np.broadcast_to(clear, (n,))[rest]
+        for value in [float(clear)] if scalar else np.unique(rest_clear):
+            sel = rest if scalar else rest[rest_clear == value]
             p = poses[sel]
             exact = pose_collisions(
                 self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
@@ -516,7 +525,7 @@ class LatticePlanner:
         y: NDArray[np.float64],
         cos_psi: NDArray[np.float64],
         sin_psi: NDArray[np.float64],
-        clear: NDArray[np.float64],
+        clear: float | NDArray[np.float64],
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """Footprints (n) the distance grid proves hit, and those it proves free (both (n,)).
 
@@ -532,7 +541,7 @@ class LatticePlanner:
         py = y[:, None] + s * u + c * v
         grid = self._dist_flat[self._cells(px, py)]
         edge = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
-        gap = clear[:, None]
+        gap = clear if np.ndim(clear) == 0 else np.asarray(clear)[:, None]
         sure_hit = (np.minimum(grid + self._dist_up, edge) < gap - 1e-9).any(axis=1)
         low = np.minimum(grid - self._dist_err, edge)
         sure_free = (low >= gap + self._perim_half_gap + 1e-9).all(axis=1) & ~sure_hit

@@ -22,7 +22,13 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from planner.collision import pose_collisions
-from planner.dubins import dubins_paths, length_upper_bound, shortest_length, shortest_or_none
+from planner.dubins import (
+    _linspace,
+    dubins_paths,
+    length_upper_bound,
+    shortest_length,
+    shortest_or_none,
+)
 from planner.lattice import LatticePlanner, _Node
 from planner.lattice_heuristic import HeadingField
 from planner.vehicle import Vehicle
@@ -77,6 +83,43 @@ def test_length_upper_bound_is_the_shortest_csc_path_never_below_the_shortest(
         assert bound == pytest.approx(min(csc), rel=1e-8, abs=2e-6 * radius)
         tight += bound < min(p.length_m for p in paths if p.word in ("LSL", "RSR")) - 1e-3
     assert tight > 300  # the inner tangents (LSR, RSL) count too
+
+
+def test_dubins_samples_use_numpys_linspace_arithmetic() -> None:
+    rng = np.random.default_rng(8)
+    for _ in range(3000):
+        n = int(rng.integers(1, 80))
+        seg = float(rng.choice([rng.uniform(1e-6, 40.0), rng.uniform(1e-6, 1e-3)]))
+        assert np.array_equal(_linspace(seg / n, seg, n), np.linspace(seg / n, seg, n))
+    # The samples bit for bit as numpy's linspace and the arc closed forms give them.
+    for s, g in _pairs(rng, 300):
+        path = shortest_or_none(s, g, 2.9)  # type: ignore[arg-type]
+        assert path is not None
+        poses, _ = path.sample(0.25)
+        x, y, th = path.start
+        ref = [np.array([[x, y, th]])]
+        for letter, seg in zip(path.word, path.segments_m, strict=True):
+            if seg <= 1e-6:
+                continue
+            n = max(1, math.ceil(seg / 0.25))
+            arc = np.linspace(seg / n, seg, n)
+            if letter == "S":
+                block = np.column_stack(
+                    (x + arc * math.cos(th), y + arc * math.sin(th), np.full(n, th))
+                )
+            else:
+                k = 1.0 / 2.9 if letter == "L" else -1.0 / 2.9
+                t = th + k * arc
+                block = np.column_stack(
+                    (
+                        x + (1.0 / k) * (np.sin(t) - math.sin(th)),
+                        y - (1.0 / k) * (np.cos(t) - math.cos(th)),
+                        t,
+                    )
+                )
+            ref.append(block)
+            x, y, th = (float(v) for v in block[-1])
+        assert np.array_equal(poses, np.vstack(ref))
 
 
 def test_heading_field_distance_is_the_field_at_the_cell_and_nearest_bin() -> None:
