@@ -70,9 +70,14 @@ class HeadingField:
         free2 = free_distance(gx.ravel(), gy.ravel()).reshape(ny, nx) >= need_m - 0.5 * cell_m
         bin_rad = 2.0 * math.pi / n_headings
         length = radius_m * bin_rad
-        iy, ix, k = np.meshgrid(np.arange(ny), np.arange(nx), np.arange(n_headings), indexing="ij")
-        src = np.ravel_multi_index((iy, ix, k), self.shape)
+        # Every move depends on the heading bin only: offsets per bin, broadcast over the cells
+        # (iy, ix, k: shapes (ny, 1, 1), (1, nx, 1), (1, 1, nh); arrays in C order of states).
+        iy = np.arange(ny).reshape(ny, 1, 1)
+        ix = np.arange(nx).reshape(1, nx, 1)
+        k = np.arange(n_headings).reshape(1, 1, n_headings)
+        src = (iy * nx + ix) * n_headings + k  # (ny, nx, nh), C order
         th = k * bin_rad
+        free_here = free2[:, :, None]
         rows, cols, wts = [], [], []
         # Straight moves of one cell as well as of the arc's length: every cell on a straight
         # line to the goal is then reachable along it (the arc-length step alone, rounded to
@@ -84,26 +89,23 @@ class HeadingField:
                 chord = 2.0 * radius_m * math.sin(0.5 * bin_rad)
                 mid = th + 0.5 * turn * bin_rad
                 dx, dy = chord * np.cos(mid), chord * np.sin(mid)
-            jx = ix + np.rint(dx / cell_m).astype(int)
-            jy = iy + np.rint(dy / cell_m).astype(int)
+            ox, oy = np.rint(dx / cell_m).astype(int), np.rint(dy / cell_m).astype(int)
+            jx, jy = ix + ox, iy + oy  # (1, nx, nh), (ny, 1, nh)
             jk = (k + turn) % n_headings
+            jxc, jyc = np.clip(jx, 0, nx - 1), np.clip(jy, 0, ny - 1)
             inside = (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
-            ok = inside & free2[iy, ix]
-            ok[inside] &= free2[jy[inside], jx[inside]]
+            ok = inside & free_here & free2[jyc, jxc]
             # The move's midpoint must be free too (a move that jumps a thin wall is no move).
             mx = np.clip(ix + np.rint(0.5 * dx / cell_m).astype(int), 0, nx - 1)
             my = np.clip(iy + np.rint(0.5 * dy / cell_m).astype(int), 0, ny - 1)
             ok &= free2[my, mx]
-            dst = np.ravel_multi_index(
-                (np.clip(jy, 0, ny - 1), np.clip(jx, 0, nx - 1), jk), self.shape
-            )
-            same = dst == src
-            ok &= ~same
+            dst = (jyc * nx + jxc) * n_headings + jk
+            ok &= dst != src
             rows.append(dst[ok])  # reversed edges: the Dijkstra runs from the goal backwards
             cols.append(src[ok])
             if turn == 0:  # the snapped displacement, so a move never counts less than it goes
-                snapped = cell_m * np.hypot(jx - ix, jy - iy)
-                wts.append(np.maximum(snapped, 0.5 * step)[ok])
+                snapped = cell_m * np.hypot(ox, oy)
+                wts.append(np.broadcast_to(np.maximum(snapped, 0.5 * step), ok.shape)[ok])
             else:
                 wts.append(np.full(int(ok.sum()), length))
         n = ny * nx * n_headings

@@ -15,10 +15,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import Point, Polygon
 
 from planner.collision import pose_collisions
@@ -140,6 +143,77 @@ def test_heading_field_distance_is_the_field_at_the_cell_and_nearest_bin() -> No
     got = np.array([f.distance(*p) for p in pts])
     assert np.array_equal(got, ref)
     assert np.isfinite(got).sum() > 1000  # most of the floor reaches the goal
+
+
+def _reference_field(
+    bounds: tuple[float, float, float, float],
+    free_distance: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    need_m: float,
+    radius_m: float,
+    goal: tuple[float, float, float],
+    cell_m: float,
+    n_headings: int,
+) -> np.ndarray:
+    """The coarse field computed state by state (every state's own moves, no broadcasting)."""
+    x0, y0, x1, y1 = bounds
+    nx, ny = max(1, math.ceil((x1 - x0) / cell_m)), max(1, math.ceil((y1 - y0) / cell_m))
+    shape = (ny, nx, n_headings)
+    gx, gy = np.meshgrid(x0 + cell_m * (np.arange(nx) + 0.5), y0 + cell_m * (np.arange(ny) + 0.5))
+    free2 = free_distance(gx.ravel(), gy.ravel()).reshape(ny, nx) >= need_m - 0.5 * cell_m
+    bin_rad = 2.0 * math.pi / n_headings
+    length = radius_m * bin_rad
+    iy, ix, k = np.meshgrid(np.arange(ny), np.arange(nx), np.arange(n_headings), indexing="ij")
+    src = np.ravel_multi_index((iy, ix, k), shape)
+    th = k * bin_rad
+    rows, cols, wts = [], [], []
+    for turn, step in ((-1, length), (0, length), (0, cell_m), (1, length)):
+        if turn == 0:
+            dx, dy = step * np.cos(th), step * np.sin(th)
+        else:
+            chord = 2.0 * radius_m * math.sin(0.5 * bin_rad)
+            mid = th + 0.5 * turn * bin_rad
+            dx, dy = chord * np.cos(mid), chord * np.sin(mid)
+        jx = ix + np.rint(dx / cell_m).astype(int)
+        jy = iy + np.rint(dy / cell_m).astype(int)
+        inside = (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
+        ok = inside & free2[iy, ix]
+        ok[inside] &= free2[jy[inside], jx[inside]]
+        mx = np.clip(ix + np.rint(0.5 * dx / cell_m).astype(int), 0, nx - 1)
+        my = np.clip(iy + np.rint(0.5 * dy / cell_m).astype(int), 0, ny - 1)
+        ok &= free2[my, mx]
+        dst = np.ravel_multi_index(
+            (np.clip(jy, 0, ny - 1), np.clip(jx, 0, nx - 1), (k + turn) % n_headings), shape
+        )
+        ok &= dst != src
+        rows.append(dst[ok])
+        cols.append(src[ok])
+        if turn == 0:
+            wts.append(np.maximum(cell_m * np.hypot(jx - ix, jy - iy), 0.5 * step)[ok])
+        else:
+            wts.append(np.full(int(ok.sum()), length))
+    n = ny * nx * n_headings
+    graph = csr_matrix(
+        (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    )
+    kx = min(max(int((goal[0] - x0) / cell_m), 0), nx - 1)
+    ky = min(max(int((goal[1] - y0) / cell_m), 0), ny - 1)
+    gk = round((goal[2] % (2.0 * math.pi)) / bin_rad) % n_headings
+    goals = [int(np.ravel_multi_index((ky, kx, (gk + d) % n_headings), shape)) for d in (-1, 0, 1)]
+    return np.asarray(dijkstra(graph, directed=True, indices=goals, min_only=True)).reshape(shape)
+
+
+@pytest.mark.parametrize(("radius", "cell", "bins"), [(2.9, 0.5, 24), (3.6, 1.0, 16)])
+def test_heading_field_equals_the_state_by_state_construction(
+    radius: float, cell: float, bins: int
+) -> None:
+    world = _world()
+    lp = LatticePlanner(world, V)
+    need = lp.footprint.half_width_m + world.clearance_m
+    for goal in ((17.0, 2.0, 0.3), (2.0, 6.0, -1.5708), (8.0, 10.5, 3.0)):
+        got = HeadingField(world.bounds, lp.obstacle_distance, need, radius, goal, cell, bins)
+        ref = _reference_field(world.bounds, lp.obstacle_distance, need, radius, goal, cell, bins)
+        assert np.array_equal(got._dist, ref)
+        assert np.isfinite(ref).mean() > 0.3
 
 
 def _world() -> World:
