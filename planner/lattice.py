@@ -270,8 +270,14 @@ class LatticePlanner:
             # Grown by half a cell diagonal: every cell that meets an obstacle is occupied.
             grown = self.world.union(e * math.sqrt(0.5), quad_segs=8, outer=True)
             shapely.prepare(grown)
+            # Only the grid points within a part's bounding box can be in it.
+            near = np.zeros((ny, nx), dtype=bool)
+            for bx0, by0, bx1, by1 in shapely.bounds(shapely.get_parts(grown)):
+                i0, i1 = np.searchsorted(ys, by0, "left"), np.searchsorted(ys, by1, "right")
+                j0, j1 = np.searchsorted(xs, bx0, "left"), np.searchsorted(xs, bx1, "right")
+                near[i0:i1, j0:j1] = True
             gx, gy = np.meshgrid(xs, ys)
-            occ = shapely.contains_xy(grown, gx, gy)
+            occ[near] = shapely.contains_xy(grown, gx[near], gy[near])
         if occ.any():
             dist = ndimage.distance_transform_edt(~occ) * e
         else:

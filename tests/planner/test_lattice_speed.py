@@ -20,6 +20,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 import shapely
+from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import Point, Polygon
@@ -242,6 +243,17 @@ def _near_poses(rng: np.random.Generator, world: World, n: int) -> np.ndarray:
         if min(union.distance(Point(x, y)), edge) < 2.5:
             out.append((x, y, rng.uniform(-math.pi, math.pi)))
     return np.array(out)
+
+
+def test_distance_grid_equals_the_one_from_every_grid_point() -> None:
+    world = _world()
+    lp = LatticePlanner(world, V)
+    e = lp.settings.distance_cell_m
+    ny, nx = lp._dist.shape
+    gx, gy = np.meshgrid(e * np.arange(nx), e * np.arange(ny))
+    grown = world.union(e * math.sqrt(0.5), quad_segs=8, outer=True)
+    occ = shapely.contains_xy(grown, gx, gy)  # every point, no bounding boxes
+    assert np.array_equal(lp._dist, ndimage.distance_transform_edt(~occ) * e)
 
 
 def test_grid_bounds_hold_against_exact_distances() -> None:
