@@ -222,9 +222,11 @@ def _plan_with_straight_leads(
         gth = float(goal[2])
         back = (goal[0] - 2.0 * lead_m * math.cos(gth), goal[1] - 2.0 * lead_m * math.sin(gth), gth)
         into = _straight(back, 2.0 * lead_m, step)
+    # Close pairs too (beyond one lead length): next to a fixture, a spline that meets the goal
+    # heading only at the stop swings the body into it (warehouse dock-out -> dock-in, 4.4 m).
     gap = math.hypot(goal[0] - start[0], goal[1] - start[1])
     clear = planner.world.clearance_m
-    free = gap > 6.0 * lead_m and not planner.collides(out, np.zeros(len(out)), clear).any()
+    free = gap > 2.0 * lead_m and not planner.collides(out, np.zeros(len(out)), clear).any()
     if into is not None:
         free = free and not planner.collides(into, np.zeros(len(into)), clear).any()
     if not free:
