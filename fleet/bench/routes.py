@@ -19,6 +19,7 @@ import argparse
 import functools
 import itertools
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -101,7 +102,17 @@ def run(args: argparse.Namespace) -> int:
                         (str(path), a, b, payload, method, args.time_limit, pairs[0])
                         for a, b in pairs
                     ]
-                    rows = list(pool.map(plan_pair, tasks) if pool else map(plan_pair, tasks))
+                    rows = []
+                    for row in pool.map(plan_pair, tasks) if pool else map(plan_pair, tasks):
+                        rows.append(row)
+                        if args.verbose:  # as they arrive: a long row shows its progress
+                            state = "found" if row["ok"] else f"NOT FOUND: {row['message']}"
+                            print(
+                                f"  [{len(rows)}/{len(tasks)}] {row['from']} -> {row['to']}: "
+                                f"{row['compute_s']:.1f} s, {state}",
+                                file=sys.stderr,
+                                flush=True,
+                            )
                     _print_row(layout.name, method, payload, rows)
                     for row in rows:
                         if not row["ok"] and args.verbose:
