@@ -91,19 +91,45 @@ class DubinsPath:
 
     def end(self) -> Pose3:
         """The pose at the end of the path, integrated in closed form."""
-        x, y, th = self.start
-        for letter, seg in zip(self.word, self.segments_m, strict=True):
-            k = _curvature(letter, self.radius_m)
-            if k == 0.0:
-                x, y = x + seg * math.cos(th), y + seg * math.sin(th)
-            else:
-                th1 = th + k * seg
-                x, y = (
-                    x + (math.sin(th1) - math.sin(th)) / k,
-                    y - (math.cos(th1) - math.cos(th)) / k,
-                )
-                th = th1
-        return x, y, th
+        return _end_pose(self.start, self.word, self.segments_m, self.radius_m)
+
+
+def _end_pose(
+    start: Pose3, word: str, segments_m: tuple[float, float, float], radius_m: float
+) -> Pose3:
+    """The pose after driving ``word``'s segments (m) from ``start``, in closed form."""
+    x, y, th = start
+    for letter, seg in zip(word, segments_m, strict=True):
+        k = _curvature(letter, radius_m)
+        if k == 0.0:
+            x, y = x + seg * math.cos(th), y + seg * math.sin(th)
+        else:
+            th1 = th + k * seg
+            x, y = (
+                x + (math.sin(th1) - math.sin(th)) / k,
+                y - (math.cos(th1) - math.cos(th)) / k,
+            )
+            th = th1
+    return x, y, th
+
+
+def _candidates(
+    start: Pose3, goal: Pose3, radius_m: float
+) -> tuple[list[tuple[str, float, float, float]], float]:
+    """The words (word, t, p, q) of the normalised problem, and the end-pose tolerance (m)."""
+    if radius_m <= 0.0:
+        raise ValueError(f"radius_m must be positive, got {radius_m}")
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    d = math.hypot(dx, dy) / radius_m
+    phi = math.atan2(dy, dx) if d > 0.0 else 0.0
+    a, b = _mod(start[2] - phi), _mod(goal[2] - phi)
+    return _words(d, a, b), 1e-6 * max(1.0, radius_m)
+
+
+def _reaches(end: Pose3, goal: Pose3, tol_m: float) -> bool:
+    """Whether a word's end pose is the goal (a word whose closed form misses it is invalid)."""
+    dth = (end[2] - goal[2] + math.pi) % TWO_PI - math.pi
+    return math.hypot(end[0] - goal[0], end[1] - goal[1]) < tol_m and abs(dth) < 1e-6
 
 
 def _linspace(start: float, stop: float, num: int) -> NDArray[np.float64]:
@@ -197,24 +223,16 @@ def dubins_paths(start: Pose3, goal: Pose3, radius_m: float) -> list[DubinsPath]
     radius_m : float
         Turning radius (m), positive.
     """
-    if radius_m <= 0.0:
-        raise ValueError(f"radius_m must be positive, got {radius_m}")
-    dx, dy = goal[0] - start[0], goal[1] - start[1]
-    d = math.hypot(dx, dy) / radius_m
-    phi = math.atan2(dy, dx) if d > 0.0 else 0.0
-    a, b = _mod(start[2] - phi), _mod(goal[2] - phi)
-    tol = 1e-6 * max(1.0, radius_m)
+    words, tol = _candidates(start, goal, radius_m)
     paths = []
-    for word, t, p, q in _words(d, a, b):
+    for word, t, p, q in words:
         path = DubinsPath(
             start=(float(start[0]), float(start[1]), float(start[2])),
             word=word,
             segments_m=(t * radius_m, p * radius_m, q * radius_m),
             radius_m=radius_m,
         )
-        ex, ey, eth = path.end()
-        dth = (eth - goal[2] + math.pi) % TWO_PI - math.pi
-        if math.hypot(ex - goal[0], ey - goal[1]) < tol and abs(dth) < 1e-6:
+        if _reaches(path.end(), goal, tol):
             paths.append(path)
     return sorted(paths, key=lambda pth: pth.length_m)
 
@@ -228,35 +246,15 @@ def _shortest_valid(
     closed-form end pose test, the length summed as ``sum(segments_m)``), but only the
     candidates up to the first valid one in length order are integrated.
     """
-    if radius_m <= 0.0:
-        raise ValueError(f"radius_m must be positive, got {radius_m}")
-    sx, sy, sth = float(start[0]), float(start[1]), float(start[2])
-    gx, gy, gth = goal[0], goal[1], goal[2]
-    dx, dy = gx - start[0], gy - start[1]
-    d = math.hypot(dx, dy) / radius_m
-    phi = math.atan2(dy, dx) if d > 0.0 else 0.0
-    a, b = _mod(start[2] - phi), _mod(goal[2] - phi)
-    tol = 1e-6 * max(1.0, radius_m)
+    words, tol = _candidates(start, goal, radius_m)
+    origin = (float(start[0]), float(start[1]), float(start[2]))
     cands = []
-    for word, t, p, q in _words(d, a, b):
+    for word, t, p, q in words:
         segs = (t * radius_m, p * radius_m, q * radius_m)
         cands.append((float(segs[0] + segs[1] + segs[2]), word, segs, t, p, q))
     cands.sort(key=lambda c: c[0])  # stable, as the sort of dubins_paths
     for length, word, segs, t, p, q in cands:
-        x, y, th = sx, sy, sth
-        for letter, seg in zip(word, segs, strict=True):
-            k = _curvature(letter, radius_m)
-            if k == 0.0:
-                x, y = x + seg * math.cos(th), y + seg * math.sin(th)
-            else:
-                th1 = th + k * seg
-                x, y = (
-                    x + (math.sin(th1) - math.sin(th)) / k,
-                    y - (math.cos(th1) - math.cos(th)) / k,
-                )
-                th = th1
-        dth = (th - gth + math.pi) % TWO_PI - math.pi
-        if math.hypot(x - gx, y - gy) < tol and abs(dth) < 1e-6:
+        if _reaches(_end_pose(origin, word, segs, radius_m), goal, tol):
             return length, word, t, p, q
     return None
 
@@ -325,7 +323,7 @@ def shortest_or_none(start: Pose3, goal: Pose3, radius_m: float) -> DubinsPath |
 
 def shortest_dubins(start: Pose3, goal: Pose3, radius_m: float) -> DubinsPath:
     """The shortest Dubins path from ``start`` to ``goal`` with turning radius ``radius_m``."""
-    paths = dubins_paths(start, goal, radius_m)
-    if not paths:  # pragma: no cover - some word always exists; kept as a guard
+    path = shortest_or_none(start, goal, radius_m)
+    if path is None:  # pragma: no cover - some word always exists; kept as a guard
         raise ArithmeticError("no Dubins word connects the poses")
-    return paths[0]
+    return path

@@ -899,6 +899,14 @@ def seed_points(
     return np.asarray(p[keep, :2], dtype=float)
 
 
+def arc_positions(path: LatticePath, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arc length (m) along ``path`` of the path sample nearest each of ``points`` (n, 2)."""
+    pos = path.poses[:, :2]
+    return np.array(
+        [path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - y)))] for x, y in points]
+    )
+
+
 def insert_nearest(
     path: LatticePath, points: NDArray[np.float64], xy: tuple[float, float], min_gap_m: float = 0.3
 ) -> NDArray[np.float64] | None:
@@ -909,9 +917,7 @@ def insert_nearest(
     """
     pos = path.poses[:, :2]
     j = int(np.argmin(np.hypot(pos[:, 0] - xy[0], pos[:, 1] - xy[1])))
-    arc_pts = np.array(
-        [path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - y)))] for x, y in points]
-    )
+    arc_pts = arc_positions(path, points)
     if np.min(np.abs(arc_pts - path.arc_m[j])) < min_gap_m:
         return None
     at = int(np.searchsorted(arc_pts, path.arc_m[j]))

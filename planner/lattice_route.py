@@ -19,7 +19,13 @@ from numpy.typing import NDArray
 from planner.collision import check_trajectory
 from planner.dubins import Pose3
 from planner.errors import PlannerError, UnreachableGoalError
-from planner.lattice import LatticePath, LatticePlanner, insert_nearest, seed_points
+from planner.lattice import (
+    LatticePath,
+    LatticePlanner,
+    arc_positions,
+    insert_nearest,
+    seed_points,
+)
 from planner.lower_bound import profile_time
 from planner.min_time import MinTimeResult, PlannerSettings, solve_min_time
 from planner.vehicle import Vehicle
@@ -326,10 +332,8 @@ def repair_points(
     if more is not None:
         return more
     pos = path.poses[:, :2]
-    arcs = np.array(
-        [path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - y)))] for x, y in points]
-    )
-    hit_arc = path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - xy[0], pos[:, 1] - xy[1])))]
+    arcs = arc_positions(path, points)
+    hit_arc = float(arc_positions(path, np.array([xy]))[0])
     j = int(np.argmin(np.abs(arcs - hit_arc)))
     halves = [
         0.5 * (arcs[i] + arcs[i + 1])
