@@ -48,6 +48,13 @@ def _goal(text: str) -> tuple[float, ...]:
     return parse_numbers(text, (2, 3), "goal X,Y[,THETA]")
 
 
+def _seconds(text: str) -> float:
+    (value,) = parse_numbers(text, (1,), "time limit")
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"time limit {text!r}: must be positive (s)")
+    return value
+
+
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "plan",
@@ -77,6 +84,12 @@ def register(subparsers: Any) -> None:
         default="graph",
         help="layout form: roadmap-seeded search (graph, default) or the paper's search (seed)",
     )
+    parser.add_argument(
+        "--time-limit",
+        type=_seconds,
+        default=None,
+        help="layout form: wall-time limit of the route search (s) [20]",
+    )
     parser.set_defaults(handler=run)
 
 
@@ -88,10 +101,12 @@ def plan_layout_route(
     payload_kg: float = 0.0,
     method: str = "graph",
     vehicle_spec: str | None = None,
+    time_limit_s: float | None = None,
 ) -> tuple[Any, Any, Any, tuple[float, float, float], tuple[float, float, float | None]]:
     """Plan a route in a layout between stations or poses.
 
     Between two stations the world is the layout's route world (the other stations kept out).
+    ``time_limit_s`` replaces the search's wall-time limit (None: the planner's default).
 
     Returns
     -------
@@ -99,7 +114,7 @@ def plan_layout_route(
     """
     from fleet.layout import load_layout
     from fleet.vehicles import load_vehicle
-    from planner.search import plan_route
+    from planner.search import RouteSettings, plan_route
 
     vehicle = load_vehicle(vehicle_spec).with_payload(payload_kg)
     layout = load_layout(layout_path, vehicle)
@@ -112,7 +127,15 @@ def plan_layout_route(
         destination if destination in layout.stations else None,
         vehicle,
     )
-    result = plan_route(world, vehicle, start, goal, method=method)  # type: ignore[arg-type]
+    settings = RouteSettings() if time_limit_s is None else RouteSettings(time_limit_s=time_limit_s)
+    result = plan_route(
+        world,
+        vehicle,
+        start,
+        goal,
+        method=method,  # type: ignore[arg-type]
+        settings=settings,
+    )
     return layout, vehicle, result, start, goal
 
 
@@ -129,9 +152,11 @@ def _run_layout(args: argparse.Namespace) -> int:
         payload_kg=args.payload,
         method=args.method,
         vehicle_spec=args.vehicle,
+        time_limit_s=args.time_limit,
     )
     if not result.ok:
-        raise SearchLimitError(f"no route from {args.from_} to {args.to}: {result.message}")
+        hint = " (a longer --time-limit may find it)" if result.status == "limit" else ""
+        raise SearchLimitError(f"no route from {args.from_} to {args.to}: {result.message}{hint}")
     traj = result.trajectory
     write_outputs(
         args,

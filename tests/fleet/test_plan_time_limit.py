@@ -1,0 +1,41 @@
+"""`fleet plan --layout ... --time-limit S`: the search stops at the given wall time with a clear
+error that names the stations and the option, and a bad limit is refused by the parser."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from fleet.cli import main
+
+PAPER_SITE = Path(__file__).resolve().parents[2] / "layouts" / "paper-site.yaml"
+
+
+def test_a_short_time_limit_stops_the_search_with_a_clear_error(tmp_path: Path, capsys) -> None:
+    # The paper's pure search needs more than 20 s for example 1 (README); 0.5 s stops it.
+    out = tmp_path / "route.json"
+    args = ["plan", "--layout", str(PAPER_SITE), "--from", "ex1-start", "--to", "70.0,64.4"]
+    began = time.perf_counter()
+    code = main([*args, "--method", "seed", "--time-limit", "0.5", "--json", str(out)])
+    elapsed = time.perf_counter() - began
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "no route from ex1-start to 70.0,64.4" in err
+    assert "search limit" in err or "time limit" in err
+    assert "--time-limit" in err
+    assert "Traceback" not in err
+    assert not out.exists()
+    # Bounded by the limit plus the solve under way when it passed (solver builds included).
+    assert elapsed < 15.0
+
+
+@pytest.mark.parametrize("value", ["0", "-3", "nan", "soon"])
+def test_a_bad_time_limit_is_refused(value: str, tmp_path: Path, capsys) -> None:
+    args = ["plan", "--layout", str(PAPER_SITE), "--from", "ex1-start", "--to", "ex3-start"]
+    with pytest.raises(SystemExit) as exc:
+        main([*args, "--time-limit", value, "--json", str(tmp_path / "r.json")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--time-limit" in err and "time limit" in err
