@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -413,13 +413,27 @@ def route_settings(scenario: Scenario) -> RouteSettings:
     return RouteSettings(**scenario.spec.route_settings)  # type: ignore[arg-type]
 
 
+WALL_TIME_SETTINGS = ("time_limit_s", "lattice_time_limit_s")
+"""Route settings that bound the search's wall time: they decide whether a route is found on
+a given machine, not which route a finished search returns, so they stay out of the cache key
+(raising a limit to plan the one pair that failed keeps every route already planned)."""
+
+
+def key_settings(settings: RouteSettings) -> dict[str, Any]:
+    """The route settings that enter the cache key: all but :data:`WALL_TIME_SETTINGS`."""
+    out = {f.name: getattr(settings, f.name) for f in fields(settings)}
+    for name in WALL_TIME_SETTINGS:
+        del out[name]
+    return out
+
+
 def route_tasks(scenario: Scenario) -> dict[str, dict[str, Any]]:
     """Cache key -> planning task (for :func:`plan_one`) of every route of the scenario.
 
     The key (:func:`planner.route_cache.route_key`) covers the route's world (the layout
     geometry and the other stations' docked footprints), the vehicle with its payload, the start
-    and goal poses, the search method, the planner settings and the planner version (a hash of
-    the planner's source).
+    and goal poses, the search method, the planner settings except its wall-time limits
+    (:func:`key_settings`) and the planner version (a hash of the planner's source).
     """
     from planner.route_cache import route_key
 
@@ -438,7 +452,7 @@ def route_tasks(scenario: Scenario) -> dict[str, dict[str, Any]]:
             start=task["start"],
             goal=task["goal"],
             method=task["method"],
-            settings=task["settings"],
+            settings=key_settings(task["settings"]),
             version=version,
         )
         out[key] = task
@@ -475,6 +489,11 @@ def plan_one(task: Mapping[str, Any]) -> dict[str, Any]:
     elapsed = time.perf_counter() - started
     if not result.ok or result.trajectory is None:
         reason = f"planner status {result.status}: {result.message}"
+        if result.status == "limit":
+            reason += (
+                "; raise route_settings.time_limit_s (the routes already planned are kept) or"
+                " max_expansions"
+            )
         raise RouteTableError(_no_route_message(task["scenario_path"], spec, reason))
     traj = result.trajectory
     doc = trajectory_document(

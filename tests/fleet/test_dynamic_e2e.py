@@ -65,6 +65,19 @@ def test_dynamic_routes_planned_cached_and_simulated(tmp_path):
     again = build_route_table(sc, cache_path=cache, workers=1)
     assert (again.planned, again.cache_hits) == (0, 2)
     assert again.frame()["time_s"].tolist() == table.frame()["time_s"].tolist()
+    # A longer search limit (what the "no route" error suggests) reuses the routes planned.
+    longer = write_case(
+        tmp_path / "longer",
+        PAIR_SCENARIO,
+        LOOP_LAYOUT,
+        travel_model="dynamic",
+        route_settings={"time_limit_s": 180},
+        horizon_s=7200.0,
+        warmup_s=600.0,
+    )
+    relaxed = build_route_table(load_scenario(longer), cache_path=cache, workers=1)
+    assert (relaxed.planned, relaxed.cache_hits) == (0, 2)
+    assert relaxed.frame()["time_s"].tolist() == table.frame()["time_s"].tolist()
 
     result = run_scenario(sc, table, 1)
     iv = result.agv_intervals

@@ -94,19 +94,51 @@ def test_station_no_route_can_reach_is_named(tmp_path):
     assert "station 'C' cannot be reached" in msg and str(path) in msg
 
 
-def test_route_settings_change_the_cache_keys(tmp_path):
+def test_route_settings_change_the_cache_keys_but_wall_time_limits_do_not(tmp_path):
     from fleet.errors import InputFileError
     from fleet.routes import route_tasks
 
     base = load_scenario(write_case(tmp_path / "a", PAIR_SCENARIO, PAIR_LAYOUT))
-    slow = load_scenario(
-        write_case(tmp_path / "b", PAIR_SCENARIO, PAIR_LAYOUT, route_settings={"time_limit_s": 60})
+    finer = load_scenario(
+        write_case(tmp_path / "b", PAIR_SCENARIO, PAIR_LAYOUT, route_settings={"step_m": 1.0})
     )
-    keys_a, keys_b = set(route_tasks(base)), set(route_tasks(slow))
+    keys_a, keys_b = set(route_tasks(base)), set(route_tasks(finer))
     assert len(keys_a) == len(keys_b) == 2 and not keys_a & keys_b
+    # A longer search limit decides whether a route is found in time, not which route a
+    # finished search returns: the routes already planned keep their keys.
+    limits = {"time_limit_s": 60, "lattice_time_limit_s": 30}
+    slow = load_scenario(
+        write_case(tmp_path / "c", PAIR_SCENARIO, PAIR_LAYOUT, route_settings=limits)
+    )
+    assert set(route_tasks(slow)) == keys_a
     assert {t["settings"].time_limit_s for t in route_tasks(slow).values()} == {60}
+    assert {t["settings"].lattice_time_limit_s for t in route_tasks(slow).values()} == {30}
     with pytest.raises(InputFileError) as info:
         load_scenario(
-            write_case(tmp_path / "c", PAIR_SCENARIO, PAIR_LAYOUT, route_settings={"speed": 1})
+            write_case(tmp_path / "d", PAIR_SCENARIO, PAIR_LAYOUT, route_settings={"speed": 1})
         )
     assert info.value.key == "route_settings.speed" and "unknown key" in info.value.reason
+
+
+def test_a_route_at_its_search_limit_names_the_stations_and_the_setting(tmp_path):
+    # The paper's pure search with a 0.05 s limit: the straight interval through the box collides
+    # and the search stops at its limit before the first offspring is taken out.
+    layout = dict(PAIR_LAYOUT, bounds=[0, 0, 40, 16])
+    layout["stations"] = [
+        {"name": "A", "pose": [5.0, 5.0, 0.0], "kind": "load"},
+        {"name": "B", "pose": [35.0, 5.0, 0.0], "kind": "unload"},
+    ]
+    layout["obstacles"] = [{"name": "box", "polygon": [[18, 0], [22, 0], [22, 8], [18, 8]]}]
+    path = write_case(
+        tmp_path,
+        PAIR_SCENARIO,
+        layout,
+        travel_model="dynamic",
+        route_method="seed",
+        route_settings={"time_limit_s": 0.05},
+    )
+    with pytest.raises(RouteTableError) as info:
+        build_route_table(load_scenario(path), cache_path=tmp_path / "routes.sqlite", workers=1)
+    msg = str(info.value)
+    assert str(path) in msg and "station 'A'" in msg and "station 'B'" in msg
+    assert "planner status limit" in msg and "route_settings.time_limit_s" in msg
