@@ -11,8 +11,9 @@ part type or AGV state).
 - ``agv_state_share.STATE``: share of AGV time in each state (mean over AGVs);
   ``agv_utilisation``: share not idle and not parking.
 - ``empty_travel_share``: empty over all travel time with or to a job (parking excluded).
-- ``machine_utilisation.M`` / ``machine_blocked.M``: share of time processing / holding a finished
-  part because the output buffer is full; ``input_queue_mean.M`` / ``output_queue_mean.M``: time
+- ``machine_utilisation.M`` / ``machine_blocked.M`` / ``machine_down.M``: share of time processing
+  / holding a finished part because the output buffer is full / broken down (time down counts as
+  down only, not as processing or blocked); ``input_queue_mean.M`` / ``output_queue_mean.M``: time
   averages of the buffer contents; ``requests_waiting_mean``: time average of waiting requests.
 - ``traction_power_mean_kw``: traction energy of the trips started after warm-up (each trip's
   route energy from the planner) per hour, summed over the fleet, as a mean power;
@@ -52,6 +53,7 @@ KPI_UNITS: dict[str, str] = {
     "empty_travel_share": "share",
     "machine_utilisation": "share",
     "machine_blocked": "share",
+    "machine_down": "share",
     "input_queue_mean": "parts",
     "output_queue_mean": "parts",
     "requests_waiting_mean": "requests",
@@ -81,6 +83,30 @@ def _overlap(
         return 0.0
     e = np.where(np.isnan(ends), hi, ends)
     return float(np.clip(np.minimum(e, hi) - np.maximum(starts, lo), 0.0, None).sum())
+
+
+def _overlap_with(
+    starts: npt.NDArray[np.float64],
+    ends: npt.NDArray[np.float64],
+    other_starts: npt.NDArray[np.float64],
+    other_ends: npt.NDArray[np.float64],
+    lo: float,
+    hi: float,
+) -> float:
+    """Total length (s) inside [lo, hi] common to two sets of disjoint intervals (nan ends: hi)."""
+    if len(starts) == 0 or len(other_starts) == 0:
+        return 0.0
+    e = np.minimum(np.where(np.isnan(ends), hi, ends), hi)
+    s = np.maximum(starts, lo)
+    oe = np.minimum(np.where(np.isnan(other_ends), hi, other_ends), hi)
+    os_ = np.maximum(other_starts, lo)
+    if len(s) < len(os_):  # loop over the smaller set (memory stays linear)
+        s, e, os_, oe = os_, oe, s, e
+    pieces = (
+        np.clip(np.minimum(e, b) - np.maximum(s, a), 0.0, None).sum()
+        for a, b in zip(os_, oe, strict=True)
+    )
+    return float(sum(pieces))
 
 
 def _pair(
@@ -177,14 +203,23 @@ def compute_kpis(
     k["empty_travel_share"] = share["travel_empty"] / travel if travel > 0 else math.nan
 
     # machines
+    is_machine = events["kind"].to_numpy(dtype=object) == "machine"
+    m_t = events["time_s"].to_numpy(dtype=float)[is_machine]
+    m_ev = events["event"].to_numpy(dtype=object)[is_machine]
+    m_name = events["state"].to_numpy(dtype=object)[is_machine]
     for name in sorted(spec.machines):
         m = spec.machines[name]
         at_in = station == m.input_station
         at_out = station == m.pickup_station
+        mine = m_name == name
+        d_s, d_e = _pair(m_t, m_name, mine & (m_ev == "down"), mine & (m_ev == "up"))
+        k[f"machine_down.{name}"] = _overlap(d_s, d_e, lo, hi) / span
         s_, e_ = _pair(t, pid, is_ev["start"] & at_in, is_ev["finish"] & at_in)
-        k[f"machine_utilisation.{name}"] = _overlap(s_, e_, lo, hi) / span
+        busy = _overlap(s_, e_, lo, hi) - _overlap_with(s_, e_, d_s, d_e, lo, hi)
+        k[f"machine_utilisation.{name}"] = busy / span
         s_, e_ = _pair(t, pid, is_ev["finish"] & at_in, is_ev["output"] & at_out)
-        k[f"machine_blocked.{name}"] = _overlap(s_, e_, lo, hi) / span
+        held = _overlap(s_, e_, lo, hi) - _overlap_with(s_, e_, d_s, d_e, lo, hi)
+        k[f"machine_blocked.{name}"] = held / span
         s_, e_ = _pair(t, pid, is_ev["deliver"] & at_in, is_ev["start"] & at_in)
         k[f"input_queue_mean.{name}"] = _overlap(s_, e_, lo, hi) / span
         s_, e_ = _pair(t, pid, is_ev["output"] & at_out, is_ev["pickup"] & at_out)

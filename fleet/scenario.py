@@ -17,7 +17,9 @@ Example::
       unload_time_s: 20
       idle_delay_s: 60
     machines:
-      M1: {input_station: M1-in, output_station: M1-out, input_buffer: 2, output_buffer: 2}
+      M1: {input_station: M1-in, output_station: M1-out, input_buffer: 2, output_buffer: 2,
+           breakdowns: {uptime: {dist: exponential, mean_s: 7200},   # optional: MTBF 2 h,
+                        repair: {dist: exponential, mean_s: 600}}}   # MTTR 10 min
     part_types:
       housing:
         mass_kg: 120
@@ -86,6 +88,24 @@ class FleetSpec(_Model):
         return self
 
 
+class BreakdownSpec(_Model):
+    """Failures of a machine in clock time: up for ``uptime``, then down for ``repair``, again.
+
+    A failure during an operation interrupts it; the operation resumes with its remaining time
+    once the machine is repaired (preempt-resume). A machine that is down starts no new part; its
+    buffers still take and give parts.
+    """
+
+    uptime: Distribution
+    repair: Distribution
+
+    @model_validator(mode="after")
+    def _uptime_positive(self) -> BreakdownSpec:
+        if not self.uptime.mean() > 0.0:
+            raise ValueError("uptime must have a positive mean (s): a machine never up never works")
+        return self
+
+
 class MachineSpec(_Model):
     """A machine: where AGVs drop parts (input) and pick them up (output), and its buffers."""
 
@@ -93,6 +113,7 @@ class MachineSpec(_Model):
     output_station: str | None = None
     input_buffer: int = Field(2, ge=1)
     output_buffer: int = Field(2, ge=1)
+    breakdowns: BreakdownSpec | None = None
 
     @property
     def pickup_station(self) -> str:

@@ -199,11 +199,13 @@ def summary_text(
     )
     lines.append("")
     lines.append(
-        f"{'machine':<10}{'utilisation':>12}{'blocked':>10}{'input q':>10}{'output q':>10}"
+        f"{'machine':<10}{'utilisation':>12}{'blocked':>10}{'down':>8}{'input q':>10}"
+        f"{'output q':>10}"
     )
     for m in sorted(spec.machines):
         lines.append(
             f"{m:<10}{k[f'machine_utilisation.{m}']:>12.3f}{k[f'machine_blocked.{m}']:>10.3f}"
+            f"{k[f'machine_down.{m}']:>8.3f}"
             f"{k[f'input_queue_mean.{m}']:>10.2f}{k[f'output_queue_mean.{m}']:>10.2f}"
         )
     lines.append("")

@@ -4,6 +4,11 @@ A machine takes parts from its input buffer one at a time, processes them, and p
 output buffer; when the output buffer is full the finished part stays on the machine, which is
 blocked until an AGV picks a part up. A part in the output buffer (or at its source) raises a
 transport request to its next stop.
+
+A machine with breakdowns alternates, in clock time, between up (an ``uptime`` draw) and down (a
+``repair`` draw) from its own random stream. A failure during an operation interrupts it and the
+operation resumes with its remaining time after the repair; a machine that is down starts no new
+part, while AGVs still deliver to and collect from its buffers.
 """
 
 from __future__ import annotations
@@ -67,6 +72,7 @@ class Machine:
         recorder: Recorder,
         on_output: Callable[[Part, Machine], None],
         on_input_slot: Callable[[Machine], None],
+        breakdowns: tuple[Sampler, Sampler, np.random.Generator] | None = None,
     ) -> None:
         self.env = env
         self.name = name
@@ -84,7 +90,12 @@ class Machine:
         self._part_arrived: simpy.Event | None = None
         self._output_freed: simpy.Event | None = None
         self._slot_waiters: deque[simpy.Event] = deque()
+        self.down = False
+        self._processing = False  # in an operation's timeout (a failure interrupts it)
+        self._repaired: simpy.Event | None = None  # fires when a down machine is up again
         self.process = env.process(self._run())
+        if breakdowns is not None:
+            env.process(self._breakdowns(*breakdowns))
 
     # --- input side -----------------------------------------------------------------------
     def input_free(self) -> int:
@@ -117,12 +128,49 @@ class Machine:
             ev, self._output_freed = self._output_freed, None
             ev.succeed()
 
+    def _breakdowns(
+        self, uptime: Sampler, repair: Sampler, rng: np.random.Generator
+    ) -> Generator[simpy.Event, Any, None]:
+        env, rec = self.env, self.rec
+        while True:
+            yield env.timeout(uptime(rng))
+            self.down = True
+            self._repaired = env.event()
+            rec.machine_event(env.now, "down", self.name, self.input_station)
+            if self._processing:
+                self.process.interrupt("breakdown")
+            yield env.timeout(repair(rng))
+            self.down = False
+            rec.machine_event(env.now, "up", self.name, self.input_station)
+            self._repaired.succeed()
+
+    def _operate(self, duration_s: float) -> Generator[simpy.Event, Any, None]:
+        """Process for ``duration_s`` (s) of up time: a failure pauses it until the repair."""
+        env = self.env
+        remaining = duration_s
+        while True:
+            if self.down:
+                assert self._repaired is not None
+                yield self._repaired
+            began = env.now
+            self._processing = True
+            try:
+                yield env.timeout(remaining)
+                self._processing = False
+                return
+            except simpy.Interrupt:
+                self._processing = False
+                remaining = max(0.0, remaining - (env.now - began))
+
     def _run(self) -> Generator[simpy.Event, Any, None]:
         env, rec = self.env, self.rec
         while True:
             if not self.queue:
                 self._part_arrived = env.event()
                 yield self._part_arrived
+            if self.down:  # the part stays in the input buffer until the repair
+                assert self._repaired is not None
+                yield self._repaired
             part = self.queue.popleft()
             if self._slot_waiters:
                 self.reserved_inputs += 1
@@ -131,7 +179,7 @@ class Machine:
             sampler = part.samplers[part.stop]
             assert sampler is not None
             rec.part_event(env.now, "start", part.id, part.part_type, self.input_station)
-            yield env.timeout(sampler(self.rng))
+            yield from self._operate(sampler(self.rng))
             rec.part_event(env.now, "finish", part.id, part.part_type, self.input_station)
             while self.output_count >= self.output_capacity:
                 self._output_freed = env.event()

@@ -38,7 +38,8 @@ class CellModel:
         Travel times (s) of every route the scenario needs.
     seed : int
         Seed of this run; every random stream (releases per part type, processing per machine,
-        dispatching) is spawned from it, so the same seed gives the same run.
+        dispatching, breakdowns per machine) is derived from it, so the same seed gives the same
+        run.
     """
 
     def __init__(self, scenario: Scenario, route_table: RouteTable, seed: int) -> None:
@@ -63,8 +64,14 @@ class CellModel:
             for n, s in zip(machine_names, streams[len(part_names) :], strict=False)
         }
         self.machines: dict[str, Machine] = {}
-        for name in machine_names:
+        for i, name in enumerate(machine_names):
             m = spec.machines[name]
+            breakdowns = None
+            if m.breakdowns is not None:
+                # Its own stream, beside the spawned ones: adding breakdowns to one machine
+                # changes no other random draw of the run.
+                rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(10_000 + i,)))
+                breakdowns = (m.breakdowns.uptime.sampler(), m.breakdowns.repair.sampler(), rng)
             self.machines[name] = Machine(
                 self.env,
                 name,
@@ -76,6 +83,7 @@ class CellModel:
                 self.rec,
                 self._on_output,
                 self._on_input_slot,
+                breakdowns,
             )
         tables = {vt: route_table.travel_table(vt) for vt in scenario.vehicles}
         self._oracle_table: TravelTable = tables[next(iter(scenario.vehicles))]

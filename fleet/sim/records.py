@@ -32,7 +32,8 @@ PART_EVENTS = (
     "output",  # the part is in the machine's output buffer (later than finish when blocked)
     "exit",  # the part has reached its sink and leaves the cell
 )
-"""The ``event`` values of part rows (``kind == "part"``); AGV rows have ``event == "state"``."""
+"""The ``event`` values of part rows (``kind == "part"``); AGV rows have ``event == "state"``;
+machine rows (``kind == "machine"``) have ``event`` ``down`` or ``up``."""
 
 EVENT_COLUMNS = (
     "time_s",
@@ -141,6 +142,13 @@ class Recorder:
                 payload_kg,
                 event,
             )
+        )
+
+    def machine_event(self, time_s: float, event: str, machine: str, station: str) -> None:
+        """A machine goes ``down`` or comes back ``up`` (kind ``machine``; ``state`` holds the
+        machine's name, ``station`` its input station)."""
+        self.events.append(
+            (time_s, "machine", "", machine, "", "", station, "", "", "", 0.0, event)
         )
 
     def close(self, time_s: float) -> None:
