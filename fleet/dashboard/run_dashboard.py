@@ -363,6 +363,18 @@ def run_dashboard_html(
             "(the agv_state_share KPIs).",
         )
     )
+    machine_shares = rd.machine_state_shares(folder.kpis)
+    if len(machine_shares):
+        sections.append(
+            PageSection(
+                "machines",
+                "Machine states",
+                run_figs.machine_states_figure(machine_shares),
+                note=f"Share of {warmup:g} s to {horizon:g} s per machine: processing, blocked "
+                "(a finished part waits for room in the output buffer), down (breakdowns) and "
+                "idle (the rest: no part to work on); the machine_* KPIs.",
+            )
+        )
     sections.append(
         PageSection(
             "throughput",

@@ -132,6 +132,35 @@ def state_times(intervals: pd.DataFrame, window: tuple[float, float] | None = No
     return out
 
 
+MACHINE_STATES = ("processing", "blocked", "down", "idle")
+"""A machine's states in the run dashboard, from its ``machine_*`` KPIs (idle: the rest)."""
+
+
+def machine_state_shares(kpis: pd.DataFrame) -> pd.DataFrame:
+    """``machine, state, share`` per machine from ``kpis.csv`` (:data:`MACHINE_STATES`).
+
+    Processing, blocked and down are the ``machine_utilisation``, ``machine_blocked`` and
+    ``machine_down`` KPIs (down is 0 in results written before breakdowns existed); idle (no part
+    to work on) is what remains of the window.
+    """
+    import pandas as pd
+
+    value = dict(zip(kpis["kpi"], kpis["value"], strict=True))
+    machines = sorted(
+        str(k).split(".", 1)[1] for k in value if str(k).startswith("machine_utilisation.")
+    )
+    rows: list[dict[str, object]] = []
+    for m in machines:
+        shares = {
+            "processing": float(value[f"machine_utilisation.{m}"]),
+            "blocked": float(value.get(f"machine_blocked.{m}", 0.0)),
+            "down": float(value.get(f"machine_down.{m}", 0.0)),
+        }
+        shares["idle"] = max(0.0, 1.0 - sum(shares.values()))
+        rows.extend({"machine": m, "state": s, "share": shares[s]} for s in MACHINE_STATES)
+    return pd.DataFrame(rows, columns=["machine", "state", "share"])
+
+
 def part_events(events: pd.DataFrame, event: str) -> pd.DataFrame:
     """The part rows of one event kind (``release``, ``exit``, ...), sorted by time."""
     rows = events[(events["kind"] == "part") & (events["event"] == event)]

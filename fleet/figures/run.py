@@ -135,6 +135,43 @@ def utilisation_figure(times: pd.DataFrame, *, title: str = "Time per state") ->
     return fig
 
 
+MACHINE_STATE_COLORS = {
+    "processing": "#009E73",
+    "blocked": "#CC0000",
+    "down": "#000000",
+    "idle": "#c7c7c7",
+}
+
+
+def machine_states_figure(shares: pd.DataFrame, *, title: str = "Machine states") -> go.Figure:
+    """Share of the observation window each machine spent processing, blocked, down and idle.
+
+    Parameters
+    ----------
+    shares : DataFrame
+        ``machine, state, share`` (0..1) as from
+        :func:`fleet.dashboard.run_data.machine_state_shares`.
+    """
+    fig = go.Figure()
+    fig.update_layout(**base_layout(title, height=320))
+    machines = sorted(shares["machine"].unique())
+    for state, color in MACHINE_STATE_COLORS.items():
+        rows = shares[shares["state"] == state].set_index("machine").reindex(machines)
+        share = rows["share"].fillna(0.0).to_numpy(float)
+        fig.add_trace(
+            go.Bar(
+                name=state,
+                x=machines,
+                y=share * 100.0,
+                marker={"color": color},
+                hovertemplate="%{x} " + state + ": %{y:.1f} %<extra></extra>",
+            )
+        )
+    fig.update_layout(barmode="stack")
+    fig.update_yaxes(title_text="share of time (%)", range=[0, 100])
+    return fig
+
+
 def throughput_wip_figure(
     throughput: pd.DataFrame, wip: pd.DataFrame, *, warmup_s: float | None = None
 ) -> go.Figure:

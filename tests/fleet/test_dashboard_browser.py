@@ -143,14 +143,25 @@ def _screenshot(page: Any, shots: Path, name: str, *, docs_copy: bool = True) ->
     return path
 
 
-RUN_FIGURES = ["timeline", "floor", "utilisation", "throughput", "queues", "route-times"]
+RUN_FIGURES = [
+    "timeline",
+    "floor",
+    "utilisation",
+    "machines",
+    "throughput",
+    "queues",
+    "route-times",
+]
 
 
 @pytest.fixture(scope="module")
 def line_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A real 4-hour run of the line cell through ``fleet run`` (dashboard included)."""
+    """A real 4-hour run of the line cell through ``fleet run`` (dashboard included); M2 breaks
+    down every 30 minutes for 5 minutes."""
     folder = tmp_path_factory.mktemp("line")
-    scenario = write_case(folder, LINE_SCENARIO, LINE_LAYOUT)
+    machines = {**LINE_SCENARIO["machines"]}
+    machines["M2"] = {**machines["M2"], "breakdowns": {"uptime": 1800, "repair": 300}}
+    scenario = write_case(folder, LINE_SCENARIO, LINE_LAYOUT, machines=machines)
     out = folder / "results"
     args = ["--out", str(out), "--quiet", "--workers", "1", "--cache", str(folder / "c.sqlite")]
     code = main(["run", str(scenario), *args])
@@ -189,6 +200,17 @@ def _check_run_dashboard(
         for state, agv, percent in bars:
             assert agv == "mean"
             assert percent / 100.0 == pytest.approx(kpis[f"agv_state_share.{state}"], abs=1e-9)
+        # machine state bars, read in the browser, against the machine_* KPIs
+        machine_bars = page.evaluate(
+            """() => document.getElementById('fig-machines').data.map(
+                t => [t.name, __dec(t.x), __dec(t.y)])"""
+        )
+        kpi_of = {"processing": "utilisation", "blocked": "blocked", "down": "down"}
+        for state, names, percents in machine_bars:
+            for m, percent in zip(names, percents, strict=True):
+                if state in kpi_of:
+                    want = kpis.get(f"machine_{kpi_of[state]}.{m}", 0.0)
+                    assert percent / 100.0 == pytest.approx(want, abs=1e-9), (state, m)
         # throughput bars: parts leaving after warm-up over the KPI window (hourly bins)
         meta = yaml.safe_load((results / "run.json").read_text(encoding="utf-8"))
         warmup, horizon = float(meta["warmup_s"]), float(meta["horizon_s"])

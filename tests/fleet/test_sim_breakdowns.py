@@ -178,3 +178,31 @@ def test_bad_breakdowns_name_the_key(tmp_path, breakdowns, key, reason) -> None:
         load_scenario(path)
     assert info.value.key == key and reason in info.value.reason
     assert str(path) in str(info.value)
+
+
+def test_run_dashboard_shows_the_machine_states_of_the_kpis(tmp_path) -> None:
+    import pandas as pd
+
+    from fleet.cli import main
+    from fleet.dashboard import run_data as rd
+    from fleet.figures.run import machine_states_figure
+
+    up, repair = 1000.0, 250.0
+    sc, _ = _saturated(
+        tmp_path, {"uptime": up, "repair": repair}, horizon_s=12 * 1250.0, warmup_s=2 * 1250.0
+    )
+    out = tmp_path / "results"
+    assert main(["run", str(sc.path), "--out", str(out)]) == 0
+    kpis = pd.read_csv(out / "kpis.csv")
+    value = dict(zip(kpis["kpi"], kpis["value"], strict=True))
+    assert value["machine_down.M1"] == pytest.approx(repair / (up + repair), abs=1e-12)
+    shares = rd.machine_state_shares(kpis).set_index(["machine", "state"])["share"]
+    assert shares[("M1", "down")] == value["machine_down.M1"]
+    assert shares[("M1", "processing")] == value["machine_utilisation.M1"]
+    assert shares[("M1", "blocked")] == value["machine_blocked.M1"]
+    assert shares.loc["M1"].sum() == pytest.approx(1.0)
+    fig = machine_states_figure(rd.machine_state_shares(kpis))
+    bars = {trace.name: trace.y[0] for trace in fig.data}
+    assert bars["down"] == pytest.approx(100.0 * value["machine_down.M1"])
+    html = (out / "dashboard.html").read_text(encoding="utf-8")
+    assert 'id="fig-machines"' in html and "Machine states" in html
