@@ -110,15 +110,18 @@ def _print_summary(summary: Any, sweep_keys: tuple[str, ...]) -> None:
         for k in ("throughput_per_h", "wait_mean_s", "agv_utilisation")
         if k in set(summary["kpi"])
     ]
-    header = f"{'configuration':<40}" + "".join(f"{k:>26}" for k in shown)
+    groups = list(summary.groupby("configuration", sort=True))
+    # The label column is as wide as the longest label: a cut label could show 300 as 30.
+    width = max([len("configuration"), *(len(str(g["label"].iloc[0])) for _, g in groups)]) + 1
+    header = f"{'configuration':<{width}}" + "".join(f"{k:>26}" for k in shown)
     print(header)
-    for _, group in summary.groupby("configuration", sort=True):
+    for _, group in groups:
         rows = group.set_index("kpi")
-        label = str(group["label"].iloc[0])[:39]
+        label = str(group["label"].iloc[0])
         cells = "".join(
             f"{_cell(rows.loc[k, 'mean'], rows.loc[k, 'half_width']):>26}" for k in shown
         )
-        print(f"{label:<40}{cells}")
+        print(f"{label:<{width}}{cells}")
 
 
 def _cell(mean: float, half: float) -> str:

@@ -188,10 +188,24 @@ def load_experiment(path: Path | str) -> Experiment:
 
         raise _input_error(scenario_path, exc) from None
 
-    for section, entries in (("set", spec.set), ("sweep", spec.sweep)):
-        for key in entries:
-            if not _has_path(full, _split(path, f"{section}.{key}", key)):
-                raise InputFileError(path, f"{section}.{key}", "no such key in the scenario")
+    for key in spec.set:
+        if not _has_path(full, _split(path, f"set.{key}", key)):
+            raise InputFileError(path, f"set.{key}", "no such key in the scenario")
+    # A sweep may vary a key inside a section that `set` switches on (a machine's breakdowns).
+    with_set = copy.deepcopy(base)
+    for key, value in spec.set.items():
+        _set_path(with_set, _split(path, f"set.{key}", key), copy.deepcopy(value))
+    try:
+        full_set = ScenarioSpec.model_validate(with_set).model_dump()
+    except ValidationError as exc:
+        from fleet.scenario import _input_error
+
+        first = _input_error(path, exc)
+        reason = f"makes the scenario invalid: {first.key}: {first.reason}"
+        raise InputFileError(path, "set", reason) from None
+    for key in spec.sweep:
+        if not _has_path(full_set, _split(path, f"sweep.{key}", key)):
+            raise InputFileError(path, f"sweep.{key}", "no such key in the scenario")
     for key, values in spec.sweep.items():
         if not values:
             raise InputFileError(path, f"sweep.{key}", "empty list of values: the grid is empty")

@@ -206,3 +206,49 @@ def test_run_dashboard_shows_the_machine_states_of_the_kpis(tmp_path) -> None:
     assert bars["down"] == pytest.approx(100.0 * value["machine_down.M1"])
     html = (out / "dashboard.html").read_text(encoding="utf-8")
     assert 'id="fig-machines"' in html and "Machine states" in html
+
+
+def test_a_study_sweeps_the_repair_time_of_a_machine_its_set_breaks_down(tmp_path, capsys) -> None:
+    import yaml
+    from study_cases import line_study
+
+    from fleet.cli import main
+    from fleet.study.experiment import load_experiment
+
+    line_study(tmp_path)  # writes line.yaml and base.yaml (machine M1)
+    study = {
+        "study": {
+            "name": "repairs",
+            "scenario": "base.yaml",
+            "set": {
+                "machines.M1.breakdowns": {
+                    "uptime": 900,
+                    "repair": {"dist": "constant", "value_s": 60},
+                }
+            },
+            "sweep": {"machines.M1.breakdowns.repair.value_s": [300, 1200]},
+            "replications": 1,
+        }
+    }
+    path = tmp_path / "repairs.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    exp = load_experiment(path)
+    repairs = [c.data["machines"]["M1"]["breakdowns"]["repair"] for c in exp.configurations]
+    assert [r["value_s"] for r in repairs] == [300, 1200]
+    args = ["--serial", "--no-progress", "--no-dashboard", "--results", str(tmp_path / "out")]
+    assert main(["study", str(path), *args]) == 0
+    printed = capsys.readouterr().out
+    # whole labels: a cut label would show 1200 as 120
+    assert "machines.M1.breakdowns.repair.value_s=1200 " in printed
+    import pandas as pd
+
+    summary = pd.read_csv(tmp_path / "out" / "repairs" / "summary.csv")
+    down = summary[summary["kpi"] == "machine_down.M1"].sort_values("configuration")["mean"]
+    # constant cycles of 900 s up: repair / (900 + repair) of the window, about
+    assert list(down) == sorted(down) and down.iloc[1] > 0.4
+
+    bad = dict(study["study"], set={"machines.M1.breakdowns": {"uptime": 0, "repair": 60}})
+    path.write_text(yaml.safe_dump({"study": bad}, sort_keys=False))
+    with pytest.raises(InputFileError) as info:
+        load_experiment(path)
+    assert info.value.key == "set" and "positive mean" in info.value.reason
