@@ -17,8 +17,12 @@ import numpy as np
 
 from scheduler.errors import SchedulerError
 
-TravelTime = Callable[[str, str, float], float]
-"""Planned travel time (s) from one station to another carrying a payload (kg); ``inf`` if none."""
+TravelTime = Callable[..., float]
+"""Planned travel time (s) from one station to another carrying a payload (kg); ``inf`` if none.
+
+Called as ``travel_time(origin, destination, payload_kg)``, or with the vehicle type as a fourth
+argument for a vehicle whose :attr:`VehicleView.vehicle_type` is set (a mixed fleet, where each
+type has its own route times)."""
 
 
 def _check_finite(owner: str, name: str, value: float, *, non_negative: bool = False) -> None:
@@ -81,6 +85,8 @@ class VehicleView:
     max_payload_kg : float
         Heaviest part the vehicle may carry (kg); requests heavier than this are never assigned
         to it.
+    vehicle_type : str
+        The vehicle's type, passed to the travel-time oracle; empty: the oracle's only type.
     """
 
     id: str
@@ -90,6 +96,7 @@ class VehicleView:
     busy_time_s: float = 0.0
     in_service_since_s: float = 0.0
     max_payload_kg: float = math.inf
+    vehicle_type: str = ""
 
     def __post_init__(self) -> None:
         owner = f"vehicle {self.id!r}"

@@ -29,28 +29,33 @@ class EmptyTravel:
     snapshot : Snapshot
         The state being decided.
     travel_time : TravelTime
-        Oracle of planned travel times (s); called with payload 0 for empty trips. A trip that
-        starts and ends at the same station takes 0 s without asking the oracle.
+        Oracle of planned travel times (s); called with payload 0 for empty trips, and with the
+        vehicle's type when its view has one. A trip that starts and ends at the same station
+        takes 0 s without asking the oracle.
     """
 
     def __init__(self, snapshot: Snapshot, travel_time: TravelTime) -> None:
         self._snapshot = snapshot
         self._travel_time = travel_time
-        self._memo: dict[tuple[str, str], float] = {}
+        self._memo: dict[tuple[str, str, str], float] = {}
 
     def seconds(self, vehicle: VehicleView, request: TransportRequest) -> float:
         """Empty travel time (s) of ``vehicle`` to the pickup of ``request`` (``inf`` if none)."""
-        pair = (vehicle.station, request.pickup_station)
-        if pair[0] == pair[1]:
+        a, b, kind = vehicle.station, request.pickup_station, vehicle.vehicle_type
+        if a == b:
             return 0.0
-        if pair not in self._memo:
-            value = float(self._travel_time(pair[0], pair[1], 0.0))
+        key = (a, b, kind)
+        if key not in self._memo:
+            value = float(
+                self._travel_time(a, b, 0.0, kind) if kind else self._travel_time(a, b, 0.0)
+            )
             if math.isnan(value) or value < 0.0:
+                of = f" (vehicle type {kind!r})" if kind else ""
                 raise SchedulerError(
-                    f"travel time {pair[0]!r} -> {pair[1]!r} must be >= 0 or inf, got {value!r}"
+                    f"travel time {a!r} -> {b!r}{of} must be >= 0 or inf, got {value!r}"
                 )
-            self._memo[pair] = value
-        return self._memo[pair]
+            self._memo[key] = value
+        return self._memo[key]
 
     def pickup_at_s(self, vehicle: VehicleView, request: TransportRequest) -> float:
         """Planned arrival time (s) of ``vehicle`` at the pickup of ``request``."""

@@ -3,7 +3,8 @@
 Dispatching happens whenever a request is raised, an AGV becomes free or a machine input slot
 frees up: the model builds a :class:`scheduler.Snapshot` of the free AGVs and the dispatchable
 requests and carries out the rule's assignments. The travel-time oracle the rule sees is the route
-table of the first vehicle type of the fleet.
+table of each AGV's own vehicle type (in a fleet of one type, the views carry no type and the
+oracle answers with that type's table).
 """
 
 from __future__ import annotations
@@ -86,7 +87,9 @@ class CellModel:
                 breakdowns,
             )
         tables = {vt: route_table.travel_table(vt) for vt in scenario.vehicles}
+        self._tables = tables
         self._oracle_table: TravelTable = tables[next(iter(scenario.vehicles))]
+        self._mixed = len(tables) > 1
         self.agvs: list[Agv] = []
         self.parking = tuple(spec.fleet.parking_stations)
         self.parking_set = frozenset(self.parking)
@@ -209,10 +212,13 @@ class CellModel:
     def _dispatchable(self, req: Request) -> bool:
         return not self.reserve or req.target_machine is None or req.target_machine.input_free() > 0
 
-    def _oracle(self, origin: str, destination: str, payload_kg: float) -> float:
+    def _oracle(
+        self, origin: str, destination: str, payload_kg: float, vehicle_type: str = ""
+    ) -> float:
         if origin == destination:
             return 0.0
-        return self._oracle_table.get((origin, destination, payload_kg), math.inf)
+        table = self._tables[vehicle_type] if vehicle_type else self._oracle_table
+        return table.get((origin, destination, payload_kg), math.inf)
 
     def dispatch(self) -> None:
         """Ask the rule to match free AGVs with dispatchable requests, and carry it out."""
@@ -233,6 +239,7 @@ class CellModel:
                     a.busy_time_s,
                     0.0,
                     a.max_payload_kg,
+                    a.vehicle_type if self._mixed else "",
                 )
                 for a in free
             )
