@@ -15,7 +15,8 @@ fleet:
   idle_delay_s: 60
 # A machine can also break down: add e.g.
 #   breakdowns: {uptime: {dist: exponential, mean_s: 7200}, repair: {dist: exponential, mean_s: 600}}
-# to its entry (MTBF 2 h, MTTR 10 min, clock time; an operation resumes after the repair).
+# to its entry (MTBF 2 h, MTTR 10 min, clock time; `counts: processing` for wear by use; an
+# interrupted operation resumes after the repair).
 machines:
   M1: {input_station: M1-in, output_station: M1-out, input_buffer: 2, output_buffer: 2}
   M2: {input_station: M2-in, output_station: M2-out, input_buffer: 3, output_buffer: 2}

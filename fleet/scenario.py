@@ -89,15 +89,18 @@ class FleetSpec(_Model):
 
 
 class BreakdownSpec(_Model):
-    """Failures of a machine in clock time: up for ``uptime``, then down for ``repair``, again.
+    """Failures of a machine: up for ``uptime``, then down for ``repair``, again.
 
-    A failure during an operation interrupts it; the operation resumes with its remaining time
-    once the machine is repaired (preempt-resume). A machine that is down starts no new part; its
-    buffers still take and give parts.
+    ``counts: clock`` (default): the uptime runs in clock time, whatever the machine does;
+    ``counts: processing``: only while it processes (wear by use). A failure during an operation
+    interrupts it; the operation resumes with its remaining time once the machine is repaired
+    (preempt-resume). A machine that is down starts no new part; its buffers still take and give
+    parts.
     """
 
     uptime: Distribution
     repair: Distribution
+    counts: Literal["clock", "processing"] = "clock"
 
     @model_validator(mode="after")
     def _uptime_positive(self) -> BreakdownSpec:

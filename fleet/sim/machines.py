@@ -5,14 +5,16 @@ output buffer; when the output buffer is full the finished part stays on the mac
 blocked until an AGV picks a part up. A part in the output buffer (or at its source) raises a
 transport request to its next stop.
 
-A machine with breakdowns alternates, in clock time, between up (an ``uptime`` draw) and down (a
-``repair`` draw) from its own random stream. A failure during an operation interrupts it and the
-operation resumes with its remaining time after the repair; a machine that is down starts no new
-part, while AGVs still deliver to and collect from its buffers.
+A machine with breakdowns alternates between up (an ``uptime`` draw, in clock time or in processing
+time) and down (a ``repair`` draw), from its own random stream. A failure during an operation
+interrupts it and the operation resumes with its remaining time after the repair (a failure due
+exactly at an operation's end comes before its finish); a machine that is down starts no new part,
+while AGVs still deliver to and collect from its buffers.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
@@ -39,6 +41,17 @@ class Part:
     machines: list[str | None]  # machine name per stop (None at source and sink)
     samplers: list[Sampler | None]  # processing time per stop
     stop: int = 0  # index of the stop the part is at
+
+
+@dataclass(frozen=True)
+class Breakdowns:
+    """How a machine fails: up-time and repair-time draws, their stream, and what the up time
+    counts (clock time, or processing time only)."""
+
+    uptime: Sampler
+    repair: Sampler
+    rng: np.random.Generator
+    processing_time: bool = False
 
 
 @dataclass(eq=False)
@@ -72,7 +85,7 @@ class Machine:
         recorder: Recorder,
         on_output: Callable[[Part, Machine], None],
         on_input_slot: Callable[[Machine], None],
-        breakdowns: tuple[Sampler, Sampler, np.random.Generator] | None = None,
+        breakdowns: Breakdowns | None = None,
     ) -> None:
         self.env = env
         self.name = name
@@ -93,9 +106,13 @@ class Machine:
         self.down = False
         self._processing = False  # in an operation's timeout (a failure interrupts it)
         self._repaired: simpy.Event | None = None  # fires when a down machine is up again
+        self._wear = breakdowns if breakdowns is not None and breakdowns.processing_time else None
+        self._to_failure = math.inf  # processing time left before the next wear failure (s)
+        if self._wear is not None:
+            self._to_failure = self._wear.uptime(self._wear.rng)
         self.process = env.process(self._run())
-        if breakdowns is not None:
-            env.process(self._breakdowns(*breakdowns))
+        if breakdowns is not None and self._wear is None:
+            env.process(self._breakdowns(breakdowns.uptime, breakdowns.repair, breakdowns.rng))
 
     # --- input side -----------------------------------------------------------------------
     def input_free(self) -> int:
@@ -146,6 +163,9 @@ class Machine:
 
     def _operate(self, duration_s: float) -> Generator[simpy.Event, Any, None]:
         """Process for ``duration_s`` (s) of up time: a failure pauses it until the repair."""
+        if self._wear is not None:
+            yield from self._operate_wearing(duration_s, self._wear)
+            return
         env = self.env
         remaining = duration_s
         while True:
@@ -161,6 +181,30 @@ class Machine:
             except simpy.Interrupt:
                 self._processing = False
                 remaining = max(0.0, remaining - (env.now - began))
+
+    def _operate_wearing(
+        self, duration_s: float, wear: Breakdowns
+    ) -> Generator[simpy.Event, Any, None]:
+        """Process for ``duration_s`` (s); the up time runs down only while processing."""
+        env = self.env
+        remaining = duration_s
+        while remaining > self._to_failure:
+            yield env.timeout(self._to_failure)
+            remaining -= self._to_failure
+            yield from self._fail_and_repair(wear)
+        yield env.timeout(remaining)
+        self._to_failure -= remaining
+        if self._to_failure <= 0.0:  # due exactly at the end: down before the finish
+            yield from self._fail_and_repair(wear)
+
+    def _fail_and_repair(self, wear: Breakdowns) -> Generator[simpy.Event, Any, None]:
+        env, rec = self.env, self.rec
+        self.down = True
+        rec.machine_event(env.now, "down", self.name, self.input_station)
+        yield env.timeout(wear.repair(wear.rng))
+        self.down = False
+        rec.machine_event(env.now, "up", self.name, self.input_station)
+        self._to_failure = wear.uptime(wear.rng)
 
     def _run(self) -> Generator[simpy.Event, Any, None]:
         env, rec = self.env, self.rec

@@ -18,7 +18,7 @@ import simpy
 
 from fleet.errors import FleetError
 from fleet.sim.agvs import Agv, TravelTable
-from fleet.sim.machines import Machine, Part, Request
+from fleet.sim.machines import Breakdowns, Machine, Part, Request
 from fleet.sim.records import Recorder
 from scheduler import Snapshot, TransportRequest, VehicleView, get_rule
 
@@ -72,7 +72,12 @@ class CellModel:
                 # Its own stream, beside the spawned ones: adding breakdowns to one machine
                 # changes no other random draw of the run.
                 rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(10_000 + i,)))
-                breakdowns = (m.breakdowns.uptime.sampler(), m.breakdowns.repair.sampler(), rng)
+                breakdowns = Breakdowns(
+                    m.breakdowns.uptime.sampler(),
+                    m.breakdowns.repair.sampler(),
+                    rng,
+                    m.breakdowns.counts == "processing",
+                )
             self.machines[name] = Machine(
                 self.env,
                 name,

@@ -252,3 +252,31 @@ def test_a_study_sweeps_the_repair_time_of_a_machine_its_set_breaks_down(tmp_pat
     with pytest.raises(InputFileError) as info:
         load_experiment(path)
     assert info.value.key == "set" and "positive mean" in info.value.reason
+
+
+def test_wear_failures_count_processing_time_only(tmp_path) -> None:
+    # 600 s of processing between failures, 100 s repairs, 60 s per part, never starved: every
+    # tenth operation ends in a repair, so 10 parts take 700 s (51.43 parts/h) instead of 600 s.
+    up, repair = 600.0, 100.0
+    spec = {"uptime": up, "repair": repair, "counts": "processing"}
+    sc, table = _saturated(tmp_path, spec, horizon_s=7 * 3600.0, warmup_s=3600.0)
+    result = run_scenario(sc, table, 1)
+    ev = result.events
+    t, kind = _machine_rows(ev, "M1")
+    assert list(kind[:6]) == ["down", "up"] * 3
+    np.testing.assert_allclose(t[1::2] - t[0::2][: len(t[1::2])], repair, rtol=0, atol=1e-9)
+    # processing (start -> finish, minus down time) between consecutive failures is 600 s
+    parts = ev[(ev["kind"] == "part") & (ev["station"] == "M1-in")]
+    start = parts[parts["event"] == "start"].set_index("part_id")["time_s"]
+    finish = parts[parts["event"] == "finish"].set_index("part_id")["time_s"]
+    spans = finish - start.loc[finish.index]
+    # every tenth operation holds a repair (the failure falls due at its end), the others none
+    held = np.sort(spans.to_numpy())
+    assert np.allclose(held[held < PROCESS_S + 1.0], PROCESS_S)
+    assert np.allclose(held[held > PROCESS_S + 1.0], PROCESS_S + repair)
+    repaired_before_last_finish = int((t[1::2] <= finish.max()).sum())
+    assert len(held[held > PROCESS_S + 1.0]) == repaired_before_last_finish >= 30
+    k = result.kpis
+    assert k["throughput_per_h"] == pytest.approx(10 * 3600.0 / (up + repair), rel=0.01)
+    assert k["machine_down.M1"] == pytest.approx(repair / (up + repair), abs=0.01)
+    assert k["machine_utilisation.M1"] == pytest.approx(up / (up + repair), abs=0.01)
