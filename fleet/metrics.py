@@ -15,6 +15,8 @@ part type or AGV state).
   / holding a finished part because the output buffer is full / broken down (time down counts as
   down only, not as processing or blocked); ``input_queue_mean.M`` / ``output_queue_mean.M``: time
   averages of the buffer contents; ``requests_waiting_mean``: time average of waiting requests.
+- ``battery_charges``: charges begun in the window (all AGVs); ``battery_soc_min``: the lowest
+  state of charge of any AGV over the whole run (nan without batteries; from the simulator).
 - ``traction_power_mean_kw``: traction energy of the trips started after warm-up (each trip's
   route energy from the planner) per hour, summed over the fleet, as a mean power;
   ``traction_energy_per_part_kj``: the same energy per part that left the cell. Both nan with the
@@ -54,6 +56,8 @@ KPI_UNITS: dict[str, str] = {
     "machine_utilisation": "share",
     "machine_blocked": "share",
     "machine_down": "share",
+    "battery_soc_min": "share",
+    "battery_charges": "charges",
     "input_queue_mean": "parts",
     "output_queue_mean": "parts",
     "requests_waiting_mean": "requests",
@@ -199,6 +203,7 @@ def compute_kpis(
         share[state] = _overlap(starts[sel], ends[sel], lo, hi) / (span * n_agv)
         k[f"agv_state_share.{state}"] = share[state]
     k["agv_utilisation"] = sum(share[s] for s in BUSY_STATES)
+    k["battery_charges"] = float(((states == "charging") & (starts >= lo) & (starts < hi)).sum())
     travel = share["travel_empty"] + share["travel_loaded"]
     k["empty_travel_share"] = share["travel_empty"] / travel if travel > 0 else math.nan
 

@@ -174,6 +174,14 @@ class RouteTable:
             if (s := r.spec).vehicle_type == vehicle_type
         }
 
+    def energy_table(self, vehicle_type: str) -> dict[tuple[str, str, float], float]:
+        """(from, to, payload kg) -> traction energy (J) of one vehicle type (nan: none)."""
+        return {
+            (s.from_station, s.to_station, float(s.payload_kg)): r.energy_j
+            for r in self.routes
+            if (s := r.spec).vehicle_type == vehicle_type
+        }
+
     def trajectory(
         self, from_station: str, to_station: str, payload_kg: float, vehicle_type: str | None = None
     ) -> Trajectory | None:
@@ -237,6 +245,8 @@ def required_routes(scenario: Scenario) -> list[RouteSpec]:
     Loaded: each leg of each part type's routing with the part's mass. Empty: from every station
     where an AGV can be free (homes, parking stations, drop-off stations) to every pickup station,
     and to every parking station from where an AGV can decide to park (not from a parking station).
+    With batteries also from every such station to every charging station, and from every
+    charging station to every parking station (an idle AGV makes room at a charger).
     """
     fleet = scenario.spec.fleet
     parking = list(dict.fromkeys(fleet.parking_stations))
@@ -251,6 +261,10 @@ def required_routes(scenario: Scenario) -> list[RouteSpec]:
             for d in parking:
                 if o != d:
                     empty[(o, d)] = None
+    if fleet.battery is not None:
+        chargers = fleet.battery.charging_stations
+        empty |= {(o, c): None for o in origins for c in chargers if o != c}
+        empty |= {(c, d): None for c in chargers for d in parking if c != d}
     out: list[RouteSpec] = []
     for vtype in scenario.vehicles:
         out.extend(RouteSpec(vtype, a, b, p) for a, b, p in scenario.loaded_legs())

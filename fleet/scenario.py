@@ -64,6 +64,39 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class BatterySpec(_Model):
+    """The AGVs' batteries (every AGV of the fleet has one), and where they charge.
+
+    Each trip draws its planned traction energy (the route's ``energy_j``: the dynamic travel
+    model) and the base load ``base_power_kw`` runs all the time. An AGV that ends a job below
+    ``charge_below_soc`` drives to the nearest free charging station (a parking station) and
+    charges at ``charge_power_kw`` (less the base load) up to ``charge_to_soc``; with every
+    charging station taken it works on and tries again after its next job.
+    """
+
+    capacity_kwh: float = Field(gt=0)
+    initial_soc: float = Field(1.0, ge=0, le=1)
+    charge_below_soc: float = Field(ge=0, le=1)
+    charge_to_soc: float = Field(1.0, gt=0, le=1)
+    charge_power_kw: float = Field(gt=0)
+    base_power_kw: float = Field(0.0, ge=0)
+    charging_stations: list[str] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _levels(self) -> BatterySpec:
+        if not self.charge_below_soc < self.charge_to_soc:
+            raise ValueError(
+                f"charge_below_soc ({self.charge_below_soc}) must be below charge_to_soc "
+                f"({self.charge_to_soc})"
+            )
+        if not self.base_power_kw < self.charge_power_kw:
+            raise ValueError(
+                f"base_power_kw ({self.base_power_kw}) must be below charge_power_kw "
+                f"({self.charge_power_kw}): the battery would never charge"
+            )
+        return self
+
+
 class FleetSpec(_Model):
     """The AGVs: how many of each vehicle type, where they start and park, handling times (s).
 
@@ -80,6 +113,7 @@ class FleetSpec(_Model):
     unload_time_s: float = Field(ge=0)
     idle_delay_s: float = Field(60.0, ge=0)
     reserve_dropoff: bool = True
+    battery: BatterySpec | None = None
 
     @model_validator(mode="after")
     def _counts(self) -> FleetSpec:
@@ -344,6 +378,21 @@ def _check_references(
         station(f"fleet.home_stations[{i}]", name)
     for i, name in enumerate(spec.fleet.parking_stations):
         station(f"fleet.parking_stations[{i}]", name)
+    battery = spec.fleet.battery
+    if battery is not None:
+        for i, name in enumerate(battery.charging_stations):
+            key = f"fleet.battery.charging_stations[{i}]"
+            station(key, name)
+            if name not in spec.fleet.parking_stations:
+                raise InputFileError(
+                    path, key, f"charging station {name!r} must also be a parking station"
+                )
+        if spec.travel_model != "dynamic":
+            raise InputFileError(
+                path,
+                "fleet.battery",
+                "batteries need the trips' traction energies: set travel_model: dynamic",
+            )
     for mname, m in spec.machines.items():
         station(f"machines.{mname}.input_station", m.input_station)
         if m.output_station is not None:

@@ -16,6 +16,7 @@ STATE_COLORS: dict[str, str] = {
     "unloading": "#D55E00",
     "parking": "#999999",
     "blocked": "#CC0000",
+    "charging": "#009E73",
 }
 STATE_ORDER = tuple(STATE_COLORS)
 

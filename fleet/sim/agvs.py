@@ -6,7 +6,9 @@ station after ``idle_delay_s`` of idleness) and ``blocked`` (at a drop-off whose
 full; only when drop-off slots are not reserved; or, with traffic management, waiting at the start
 of a trip for a conflict-free departure). An AGV driving to a parking station can be given a job;
 it takes it up when it arrives. An idle AGV that finds every parking station taken (or promised)
-stays where it is until it gets a job.
+stays where it is until it gets a job. With batteries (``fleet.battery``), an AGV that ends a job
+below the charge threshold drives to the nearest free charging station (state ``parking``) and is
+``charging`` there, not available, until it holds the target charge.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 if TYPE_CHECKING:
+    from fleet.sim.battery import Battery
     from fleet.sim.machines import Request
     from fleet.sim.model import CellModel
 
@@ -34,6 +37,8 @@ class Agv:
         home: str,
         travel: TravelTable,
         max_payload_kg: float,
+        battery: Battery | None = None,
+        energy: TravelTable | None = None,
     ) -> None:
         self.model = model
         self.name = name
@@ -46,6 +51,8 @@ class Agv:
         self.available_at_s = 0.0
         self.idle_since_s = 0.0
         self.busy_time_s = 0.0
+        self.battery = battery
+        self.energy = energy if energy is not None else {}  # (from, to, payload) -> J
         self._wake: simpy.Event | None = None
         self.process = model.env.process(self._run())
 
@@ -75,6 +82,12 @@ class Agv:
             return True
         return False
 
+    def make_room(self) -> None:
+        """An idle AGV at a charging station that another AGV waits for drives to parking."""
+        if self.assignment is None and self._wake is not None:
+            wake, self._wake = self._wake, None
+            wake.succeed()
+
     def _run(self) -> Generator[simpy.Event, Any, None]:
         model, env, rec = self.model, self.model.env, self.model.rec
         idle_delay = model.idle_delay_s
@@ -100,13 +113,36 @@ class Agv:
                         yield self._wake
                 else:
                     yield self._wake
+                if self.assignment is None:
+                    continue  # woken to make room at a charging station
             request = self.assignment
             assert request is not None
             yield from self._serve(request)
             self.assignment = None
+            if self.battery is not None and self.battery.needs_charge(env.now):
+                yield from self._charge(self.battery)
+
+    def _charge(self, battery: Battery) -> Generator[simpy.Event, Any, None]:
+        """Drive to the nearest free charging station and charge to the target level; with every
+        charging station taken, wait (idle, not available) at a parking station for one."""
+        model, env = self.model, self.model.env
+        target = model.nearest_free_charger(self)
+        while target is None:
+            if self.station not in model.parking_set:
+                parking = model.nearest_free_parking(self)
+                if parking is not None:
+                    yield from self._park(parking)
+            model.rec.agv_state(env.now, self.name, "idle", self.station)
+            yield model.wait_for_charger(self)
+            target = model.nearest_free_charger(self)
+        yield from self._park(target)
+        model.rec.agv_state(env.now, self.name, "charging", target)
+        yield env.timeout(battery.charge_time_s(env.now))
+        battery.charged(env.now)
 
     def _park(self, target: str) -> Generator[simpy.Event, Any, None]:
         env = self.model.env
+        self.model.release_parking(self)
         self.model.claim_parking(self, target)
         origin = self.station
         self.available_at_s = env.now + self.travel_time(origin, target, 0.0)
@@ -136,7 +172,13 @@ class Agv:
             payload_kg=payload_kg,
             **fields,
         )
+        self.depart(origin, destination, payload_kg)
         yield env.timeout(self.travel_time(origin, destination, payload_kg))
+
+    def depart(self, origin: str, destination: str, payload_kg: float) -> None:
+        """The AGV sets off on a trip now: the battery gives the trip's traction energy."""
+        if self.battery is not None and origin != destination:
+            self.battery.use(self.energy[(origin, destination, payload_kg)], self.model.env.now)
 
     def _serve(self, req: Request) -> Generator[simpy.Event, Any, None]:
         model, env, rec = self.model, self.model.env, self.model.rec

@@ -18,6 +18,7 @@ import simpy
 
 from fleet.errors import FleetError
 from fleet.sim.agvs import Agv, TravelTable
+from fleet.sim.battery import Battery
 from fleet.sim.machines import Breakdowns, Machine, Part, Request
 from fleet.sim.records import Recorder
 from scheduler import Snapshot, TransportRequest, VehicleView, get_rule
@@ -104,10 +105,29 @@ class CellModel:
             from fleet.traffic import TrafficManager
 
             self.traffic = TrafficManager(self, scenario, route_table, spec.traffic)
+        battery = spec.fleet.battery
+        self.chargers = tuple(battery.charging_stations) if battery is not None else ()
+        self.charger_waiters: list[simpy.Event] = []
+        energies = {vt: route_table.energy_table(vt) for vt in scenario.vehicles} if battery else {}
+        for vt, energy in energies.items():
+            bad = sorted(k for k, e in energy.items() if not math.isfinite(e))
+            if bad:
+                raise FleetError(
+                    f"{scenario.path}: fleet.battery needs each trip's traction energy, but the "
+                    f"route {bad[0][0]} -> {bad[0][1]} ({bad[0][2]:g} kg, vehicle type {vt!r}) "
+                    "has none (a constant-speed route table?)"
+                )
         for a in scenario.agvs():
             vehicle = scenario.vehicles[a.vehicle_type]
             agv = Agv(
-                self, a.name, a.vehicle_type, a.home, tables[a.vehicle_type], vehicle.max_payload_kg
+                self,
+                a.name,
+                a.vehicle_type,
+                a.home,
+                tables[a.vehicle_type],
+                vehicle.max_payload_kg,
+                Battery(battery) if battery is not None else None,
+                energies.get(a.vehicle_type),
             )
             if a.home in self.parking_set and a.home not in self.parking_claims:
                 self.parking_claims[a.home] = agv
@@ -284,19 +304,48 @@ class CellModel:
 
     # --- parking -------------------------------------------------------------------------------
     def wants_parking(self, agv: Agv) -> bool:
-        """Whether an idle AGV should drive to a parking station after the idle delay."""
+        """Whether an idle AGV should drive to a parking station after the idle delay (also from
+        a charging station that another AGV waits for)."""
+        if agv.station in self.chargers and self.charger_waiters:
+            return True
         return bool(self.parking) and agv.station not in self.parking_set
 
     def nearest_free_parking(self, agv: Agv) -> str | None:
-        """The free parking station this AGV reaches first (ties by name), or None."""
+        """The free parking station this AGV reaches first (ties by name), or None; with
+        batteries, charging stations are kept for charging."""
         best: tuple[float, str] | None = None
         for station in self.parking:
-            if station in self.parking_claims:
+            if station in self.parking_claims or station in self.chargers:
                 continue
             t = agv.travel_time(agv.station, station, 0.0)
             if best is None or (t, station) < best:
                 best = (t, station)
         return None if best is None else best[1]
+
+    def wait_for_charger(self, agv: Agv) -> simpy.Event:
+        """An event that fires when a charging station is released; idle AGVs standing at a
+        charging station are asked to make room (they drive to a parking station)."""
+        ev = self.env.event()
+        self.charger_waiters.append(ev)
+        for other in self.agvs:
+            if other is not agv and other.station in self.chargers:
+                other.make_room()
+        return ev
+
+    def nearest_free_charger(self, agv: Agv) -> str | None:
+        """The free charging station this AGV reaches first (ties by name), or None."""
+        free = [c for c in self.chargers if c not in self.parking_claims or c == agv.station]
+        if not free:
+            return None
+        return min(free, key=lambda c: (agv.travel_time(agv.station, c, 0.0), c))
+
+    def battery_kpis(self) -> dict[str, float]:
+        """``battery_soc_min``: the lowest state of charge of any AGV over the whole run (nan
+        without batteries)."""
+        batteries = [a.battery for a in self.agvs if a.battery is not None]
+        for b in batteries:
+            b.drain(self.env.now)
+        return {"battery_soc_min": min((b.min_soc for b in batteries), default=math.nan)}
 
     def claim_parking(self, agv: Agv, station: str) -> None:
         self.parking_claims[station] = agv
@@ -304,6 +353,8 @@ class CellModel:
     def release_parking(self, agv: Agv) -> None:
         if self.parking_claims.get(agv.station) is agv:
             del self.parking_claims[agv.station]
+            if agv.station in self.chargers and self.charger_waiters:
+                self.charger_waiters.pop(0).succeed()
 
     def run(self, until_s: float, progress: Callable[[float], None] | None = None) -> Recorder:
         """Simulate to ``until_s`` (s) and close the AGV intervals there.

@@ -19,6 +19,7 @@ AGV_STATES = (
     "unloading",
     "parking",
     "blocked",
+    "charging",
 )
 """Every state an AGV can be in (the ``state`` column of both frames)."""
 

@@ -88,6 +88,7 @@ def run_scenario(
     events, intervals = recorder.frames()
     kpis = compute_kpis(scenario, events, intervals)
     kpis.update(energy_kpis(scenario, intervals, route_table, kpis["parts_exited"]))
+    kpis.update(model.battery_kpis())
     traffic = model.traffic.record() if model.traffic is not None else None
     if traffic is not None:
         from fleet.traffic.kpis import traffic_kpis

@@ -386,6 +386,7 @@ class TrafficManager:
             payload_kg=payload_kg,
             **fields,
         )
+        agv.depart(origin, destination, payload_kg)
         yield env.timeout(agv.travel_time(origin, destination, payload_kg))
 
     # --- helpers ---------------------------------------------------------------------------------

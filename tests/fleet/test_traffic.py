@@ -167,7 +167,11 @@ def test_head_on_in_warehouse_aisle_is_resolved_by_waiting() -> None:
     travel = {(a, b, 0.0): t.total_time for (a, b), t in routes.items()}
     agvs = [
         SimpleNamespace(
-            name=n, vehicle_type="rbk", travel=travel, travel_time=lambda o, d, p: travel[(o, d, p)]
+            name=n,
+            vehicle_type="rbk",
+            travel=travel,
+            travel_time=lambda o, d, p: travel[(o, d, p)],
+            depart=lambda o, d, p: None,
         )
         for n in ("A", "B")
     ]
@@ -215,6 +219,7 @@ def _manager(
             vehicle_type="rbk",
             travel=travel,
             travel_time=lambda o, d, p, tr=travel: tr[(o, d, p)],
+            depart=lambda o, d, p: None,
             make_way=lambda: False,
         )
         for n in ("A", "B")
