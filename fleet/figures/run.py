@@ -112,20 +112,34 @@ def utilisation_figure(times: pd.DataFrame, *, title: str = "Time per state") ->
         ``agv, state, share`` (0..1) as from :func:`fleet.dashboard.run_data.state_times`, with
         a row per AGV and state; an AGV named ``"mean"`` is drawn last as the fleet mean.
     """
-    fig = go.Figure()
-    fig.update_layout(**base_layout(title, height=360))
     agvs = sorted(a for a in times["agv"].unique() if a != "mean")
     if "mean" in set(times["agv"]):
         agvs.append("mean")
-    for state in _states_in(times):
-        rows = times[times["state"] == state].set_index("agv").reindex(agvs)
+    colors = {state: state_color(state) for state in _states_in(times)}
+    return _stacked_shares(times, "agv", agvs, colors, title, 360)
+
+
+def _stacked_shares(
+    frame: pd.DataFrame,
+    by: str,
+    order: list[str],
+    colors: dict[str, str],
+    title: str,
+    height: int,
+) -> go.Figure:
+    """Bars of ``frame``'s ``share`` (0..1) per ``by`` value in ``order``, a trace per state,
+    stacked to 100 %."""
+    fig = go.Figure()
+    fig.update_layout(**base_layout(title, height=height))
+    for state, color in colors.items():
+        rows = frame[frame["state"] == state].set_index(by).reindex(order)
         share = rows["share"].fillna(0.0).to_numpy(float)
         fig.add_trace(
             go.Bar(
                 name=state,
-                x=agvs,
+                x=order,
                 y=share * 100.0,
-                marker={"color": state_color(state)},
+                marker={"color": color},
                 customdata=share,
                 hovertemplate="%{x} " + state + ": %{y:.1f} %<extra></extra>",
             )
@@ -152,24 +166,8 @@ def machine_states_figure(shares: pd.DataFrame, *, title: str = "Machine states"
         ``machine, state, share`` (0..1) as from
         :func:`fleet.dashboard.run_data.machine_state_shares`.
     """
-    fig = go.Figure()
-    fig.update_layout(**base_layout(title, height=320))
     machines = sorted(shares["machine"].unique())
-    for state, color in MACHINE_STATE_COLORS.items():
-        rows = shares[shares["state"] == state].set_index("machine").reindex(machines)
-        share = rows["share"].fillna(0.0).to_numpy(float)
-        fig.add_trace(
-            go.Bar(
-                name=state,
-                x=machines,
-                y=share * 100.0,
-                marker={"color": color},
-                hovertemplate="%{x} " + state + ": %{y:.1f} %<extra></extra>",
-            )
-        )
-    fig.update_layout(barmode="stack")
-    fig.update_yaxes(title_text="share of time (%)", range=[0, 100])
-    return fig
+    return _stacked_shares(shares, "machine", machines, MACHINE_STATE_COLORS, title, 320)
 
 
 def throughput_wip_figure(
