@@ -2,6 +2,7 @@
 
 The results folder (default ``results/<scenario name>/``) holds ``events.parquet``,
 ``agv_intervals.parquet``, ``kpis.csv``, ``route_table.csv``, ``routes.json``, ``run.json``,
+``battery.parquet`` (with batteries),
 ``traffic_waits.csv`` (with traffic management) and
 ``dashboard.html``. It is written to a temporary folder beside it and renamed at the end, so a
 failed run leaves nothing that looks complete.
@@ -110,6 +111,8 @@ def write_results(
         table.frame().to_csv(tmp / "route_table.csv", index=False)
         if result.traffic is not None:  # who waited on whom (fleet.traffic.WAIT_COLUMNS)
             result.traffic.waits.to_csv(tmp / "traffic_waits.csv", index=False)
+        if result.battery is not None:  # state of charge samples (fleet.sim.BATTERY_COLUMNS)
+            result.battery.to_parquet(tmp / "battery.parquet", index=False)
         (tmp / "routes.json").write_text(json.dumps(table.routes_json()), encoding="utf-8")
         meta = {
             "format": "fleet-run/1",

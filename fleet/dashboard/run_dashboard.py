@@ -68,6 +68,8 @@ class RunFolder:
         ``"dynamic"`` or ``"constant_speed"``.
     meta : dict
         ``run.json`` when present, else empty.
+    battery : DataFrame or None
+        ``battery.parquet`` (``time_s, agv, soc``) when the run had batteries.
     """
 
     path: Path
@@ -79,6 +81,7 @@ class RunFolder:
     vehicle: Vehicle | None
     travel_model: str
     meta: dict[str, Any]
+    battery: pd.DataFrame | None = None
 
     def kpi(self, name: str) -> float:
         """One KPI's value from ``kpis.csv`` (nan when absent)."""
@@ -143,6 +146,11 @@ def read_run_folder(results_dir: Path) -> RunFolder:
         vehicle=vehicle,
         travel_model=travel_model,
         meta=meta,
+        battery=(
+            _read(folder / "battery.parquet", pd.read_parquet)
+            if (folder / "battery.parquet").is_file()
+            else None
+        ),
     )
 
 
@@ -363,6 +371,16 @@ def run_dashboard_html(
             "(the agv_state_share KPIs).",
         )
     )
+    if folder.battery is not None and len(folder.battery):
+        sections.append(
+            PageSection(
+                "battery",
+                "State of charge",
+                run_figs.battery_figure(folder.battery, warmup_s=warmup),
+                note="Each AGV's battery (battery.parquet): steps down where a trip draws its "
+                "planned traction energy, slopes down with the base load, up while charging.",
+            )
+        )
     machine_shares = rd.machine_state_shares(folder.kpis)
     if len(machine_shares):
         sections.append(

@@ -149,6 +149,33 @@ def _stacked_shares(
     return fig
 
 
+def battery_figure(
+    samples: pd.DataFrame, *, warmup_s: float | None = None, title: str = "State of charge"
+) -> go.Figure:
+    """Each AGV's state of charge over the run: a line through its ``time_s, agv, soc`` samples
+    (linear between them), in percent, the time axis in hours."""
+    fig = go.Figure()
+    fig.update_layout(**base_layout(title, height=340))
+    for i, (agv, rows) in enumerate(samples.groupby("agv", sort=True)):
+        fig.add_trace(
+            go.Scatter(
+                name=str(agv),
+                x=rows["time_s"].to_numpy(float) / 3600.0,
+                y=rows["soc"].to_numpy(float) * 100.0,
+                mode="lines",
+                line={"color": PALETTE[i % len(PALETTE)], "width": 1.5},
+                hovertemplate=f"{agv}" + " %{x:.2f} h: %{y:.1f} %<extra></extra>",
+            )
+        )
+    if warmup_s:
+        fig.add_vrect(
+            x0=0.0, x1=warmup_s / 3600.0, fillcolor="#eeeeee", line_width=0, layer="below"
+        )
+    fig.update_xaxes(title_text="time (h)")
+    fig.update_yaxes(title_text="state of charge (%)")
+    return fig
+
+
 MACHINE_STATE_COLORS = {
     "processing": "#009E73",
     "blocked": "#CC0000",

@@ -137,8 +137,10 @@ class Agv:
             target = model.nearest_free_charger(self)
         yield from self._park(target)
         model.rec.agv_state(env.now, self.name, "charging", target)
+        self._sample_soc()
         yield env.timeout(battery.charge_time_s(env.now))
         battery.charged(env.now)
+        self._sample_soc()
 
     def _park(self, target: str) -> Generator[simpy.Event, Any, None]:
         env = self.model.env
@@ -178,7 +180,16 @@ class Agv:
     def depart(self, origin: str, destination: str, payload_kg: float) -> None:
         """The AGV sets off on a trip now: the battery gives the trip's traction energy."""
         if self.battery is not None and origin != destination:
-            self.battery.use(self.energy[(origin, destination, payload_kg)], self.model.env.now)
+            now = self.model.env.now
+            self._sample_soc()  # before the step down
+            self.battery.use(self.energy[(origin, destination, payload_kg)], now)
+            self._sample_soc()
+
+    def _sample_soc(self) -> None:
+        assert self.battery is not None
+        now = self.model.env.now
+        self.battery.drain(now)
+        self.model.rec.battery_soc(now, self.name, self.battery.soc)
 
     def _serve(self, req: Request) -> Generator[simpy.Event, Any, None]:
         model, env, rec = self.model, self.model.env, self.model.rec

@@ -129,6 +129,8 @@ class CellModel:
                 Battery(battery) if battery is not None else None,
                 energies.get(a.vehicle_type),
             )
+            if agv.battery is not None:
+                self.rec.battery_soc(0.0, agv.name, agv.battery.soc)
             if a.home in self.parking_set and a.home not in self.parking_claims:
                 self.parking_claims[a.home] = agv
             if self.traffic is not None:
@@ -368,5 +370,9 @@ class CellModel:
                 t = until_s * i / 50
                 self.env.run(until=t)
                 progress(t)
+        for agv in self.agvs:
+            if agv.battery is not None:
+                agv.battery.drain(float(until_s))
+                self.rec.battery_soc(float(until_s), agv.name, agv.battery.soc)
         self.rec.close(float(until_s))
         return self.rec

@@ -50,6 +50,9 @@ EVENT_COLUMNS = (
     "payload_kg",
     "event",
 )
+BATTERY_COLUMNS = ("time_s", "agv", "soc")
+"""Columns of ``battery.parquet`` (runs with batteries)."""
+
 INTERVAL_COLUMNS = (
     "agv",
     "state",
@@ -69,13 +72,14 @@ IntervalRow = tuple[str, str, float, float, str, str, str, str, float]
 class Recorder:
     """Collects event rows and AGV state intervals as tuples (cheap to append)."""
 
-    __slots__ = ("_open", "events", "intervals")
+    __slots__ = ("_open", "battery", "events", "intervals")
 
     def __init__(self) -> None:
         self.events: list[EventRow] = []
         self.intervals: list[IntervalRow] = []
         # agv -> (state, start_s, request_id, part_id, from, to, payload_kg)
         self._open: dict[str, tuple[str, float, str, str, str, str, float]] = {}
+        self.battery: list[tuple[float, str, float]] = []  # (time_s, agv, soc)
 
     def agv_state(
         self,
@@ -151,6 +155,16 @@ class Recorder:
         self.events.append(
             (time_s, "machine", "", machine, "", "", station, "", "", "", 0.0, event)
         )
+
+    def battery_soc(self, time_s: float, agv: str, soc: float) -> None:
+        """A state of charge (share of the capacity); linear in time between two samples."""
+        self.battery.append((time_s, agv, soc))
+
+    def battery_frame(self) -> pd.DataFrame:
+        """``time_s, agv, soc`` in the order recorded (a step down is two rows at one time)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.battery, columns=list(BATTERY_COLUMNS))
 
     def close(self, time_s: float) -> None:
         """Close every open AGV interval at the end of the run (s)."""

@@ -40,6 +40,9 @@ class RunResult:
         Wall time of the simulation proper (s), records and KPIs excluded.
     traffic : TrafficRecord or None
         The waits of traffic management (:mod:`fleet.traffic`); None when it was off.
+    battery : DataFrame or None
+        With batteries: ``time_s, agv, soc`` samples, linear in time between them
+        (:data:`fleet.sim.records.BATTERY_COLUMNS`); None without.
     """
 
     events: pd.DataFrame
@@ -50,6 +53,7 @@ class RunResult:
     n_events: int
     wall_time_s: float
     traffic: TrafficRecord | None = None
+    battery: pd.DataFrame | None = None
 
     def kpi_table(self) -> pd.DataFrame:
         """KPIs as a table: columns ``kpi, value, unit``."""
@@ -105,4 +109,5 @@ def run_scenario(
         n_events=len(recorder.events),
         wall_time_s=wall,
         traffic=traffic,
+        battery=recorder.battery_frame() if scenario.spec.fleet.battery is not None else None,
     )

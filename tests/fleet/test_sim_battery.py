@@ -9,6 +9,7 @@ the replayed charge needs to reach the target at the net charge power.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import pytest
 from sim_cases import PAIR_LAYOUT, PAIR_SCENARIO, write_case
@@ -218,3 +219,44 @@ def test_batteries_need_the_dynamic_model(tmp_path) -> None:
     with pytest.raises(InputFileError) as info:
         load_scenario(_case(tmp_path, travel_model="constant_speed"))
     assert info.value.key == "fleet.battery" and "travel_model: dynamic" in info.value.reason
+
+
+def test_state_of_charge_log_the_results_folder_and_the_dashboard(tmp_path) -> None:
+    import numpy as np
+    import pandas as pd
+
+    from fleet.analytic import estimate_fleet
+    from fleet.commands.run import write_results
+    from fleet.dashboard.run_dashboard import read_run_folder, write_run_dashboard
+    from fleet.figures.run import battery_figure
+
+    sc = load_scenario(_case(tmp_path))
+    table = _table_with_energies(tmp_path)
+    result = run_scenario(sc, table, 0)
+    log = result.battery
+    assert log is not None and list(log.columns) == ["time_s", "agv", "soc"]
+    assert log["time_s"].is_monotonic_increasing
+    assert log.iloc[0]["soc"] == 1.0 and log.iloc[-1]["time_s"] == sc.spec.horizon_s
+    assert log["soc"].min() == pytest.approx(result.kpis["battery_soc_min"], abs=1e-12)
+    # every charge ends at the target, and the log holds each charge's start and end
+    iv = result.agv_intervals
+    for row in iv[(iv["state"] == "charging") & (iv["end_s"] < sc.spec.horizon_s)].itertuples():
+        at_end = log[np.isclose(log["time_s"], row.end_s)]["soc"]
+        assert TARGET in set(np.round(at_end, 12))
+    # between two samples the base load alone: the slope is -base / capacity (per s)
+    rows = log.to_numpy()
+    for (t0, _, s0), (t1, _, s1) in itertools.pairwise(rows):
+        if t1 > t0 and s1 < s0:
+            assert (s0 - s1) / (t1 - t0) == pytest.approx(BASE_KW / CAPACITY_KWH / 3600.0, rel=1e-6)
+
+    out = tmp_path / "results"
+    write_results(out, sc, table, result, estimate_fleet(sc, table), dashboard=False)
+    stored = pd.read_parquet(out / "battery.parquet")
+    pd.testing.assert_frame_equal(stored, log)
+    folder = read_run_folder(out)
+    assert folder.battery is not None
+    fig = battery_figure(folder.battery)
+    assert fig.data[0].name == "AGV1"
+    np.testing.assert_allclose(fig.data[0].y, log["soc"].to_numpy() * 100.0)
+    html = write_run_dashboard(out, layout=sc.layout).read_text(encoding="utf-8")
+    assert 'id="fig-battery"' in html and "State of charge" in html
