@@ -431,3 +431,38 @@ def test_route_table_links_to_route_pages(
         assert errors == []
     finally:
         page.close()
+
+
+def test_battery_dashboard_in_chromium(browser: Any, tmp_path: Path) -> None:
+    """A run with batteries: the state-of-charge lines, read in the browser, are battery.parquet."""
+    import test_sim_battery as cases
+
+    from fleet.analytic import estimate_fleet
+    from fleet.commands.run import write_results
+    from fleet.dashboard.run_dashboard import write_run_dashboard
+    from fleet.scenario import load_scenario
+    from fleet.sim import run_scenario
+
+    sc = load_scenario(cases._case(tmp_path))
+    table = cases._table_with_energies(tmp_path)
+    result = run_scenario(sc, table, 0)
+    out = tmp_path / "results"
+    write_results(out, sc, table, result, estimate_fleet(sc, table), dashboard=False)
+    html = write_run_dashboard(out, layout=sc.layout)
+    page, errors = _open(browser, html)
+    try:
+        # the pair cell has no machines, so no machine-states figure
+        _check_figures(page, [*(f for f in RUN_FIGURES if f != "machines"), "battery"])
+        assert errors == []
+        lines = page.evaluate(
+            """() => document.getElementById('fig-battery').data.map(
+                t => [t.name, __dec(t.x), __dec(t.y)])"""
+        )
+        log = pd.read_parquet(out / "battery.parquet")
+        assert [name for name, _, _ in lines] == sorted(log["agv"].unique())
+        for name, hours, percent in lines:
+            own = log[log["agv"] == name]
+            assert hours == pytest.approx(list(own["time_s"] / 3600.0), abs=1e-9)
+            assert percent == pytest.approx(list(own["soc"] * 100.0), abs=1e-9)
+    finally:
+        page.close()
