@@ -15,6 +15,7 @@ from scheduler import DISPATCH_RULES
 def test_public_api():
     assert sorted(fleet.sim.__all__) == [
         "AGV_STATES",
+        "BATTERY_COLUMNS",
         "EVENT_COLUMNS",
         "INTERVAL_COLUMNS",
         "PART_EVENTS",
