@@ -144,13 +144,17 @@ def _traffic_factor(runs: Any, sweep_keys: list[str], folder: Path) -> None:
 
 
 def _print_means(summary: Any, kpis: list[str]) -> None:
-    print(f"\n{'configuration':<44}" + "".join(f"{k:>24}" for k in kpis))
+    from fleet.commands.study import label_width
+
+    width = label_width(summary)
+    print(f"\n{'configuration':<{width}}" + "".join(f"{k:>24}" for k in kpis))
     for _, group in summary.groupby("configuration", sort=True):
         rows = group.set_index("kpi")
         cells = "".join(
             f"{rows.loc[k, 'mean']:>13.4g} ± {rows.loc[k, 'half_width']:<8.2g}" for k in kpis
         )
-        print(f"{str(group['label'].iloc[0])[:43]:<44}{cells}")
+        label = str(group["label"].iloc[0])
+        print(f"{label:<{width}}{cells}")
 
 
 def _print_curve(curve: Any, key: str) -> None:

@@ -103,6 +103,12 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def label_width(summary: Any) -> int:
+    """Width of a printed table's configuration column: the longest label and a space (a cut
+    label could show 300 as 30, or two configurations alike)."""
+    return max([len("configuration"), *(len(str(v)) for v in summary["label"])]) + 1
+
+
 def _print_summary(summary: Any, sweep_keys: tuple[str, ...]) -> None:
     """Throughput and waiting time per configuration (mean ± 95% half-width)."""
     shown = [
@@ -111,8 +117,7 @@ def _print_summary(summary: Any, sweep_keys: tuple[str, ...]) -> None:
         if k in set(summary["kpi"])
     ]
     groups = list(summary.groupby("configuration", sort=True))
-    # The label column is as wide as the longest label: a cut label could show 300 as 30.
-    width = max([len("configuration"), *(len(str(g["label"].iloc[0])) for _, g in groups)]) + 1
+    width = label_width(summary)
     header = f"{'configuration':<{width}}" + "".join(f"{k:>26}" for k in shown)
     print(header)
     for _, group in groups:

@@ -240,6 +240,9 @@ def test_a_study_sweeps_the_repair_time_of_a_machine_its_set_breaks_down(tmp_pat
     printed = capsys.readouterr().out
     # whole labels: a cut label would show 1200 as 120
     assert "machines.M1.breakdowns.repair.value_s=1200 " in printed
+    compare = ["compare", str(path), "--kpi", "machine_down.M1", "--results", str(tmp_path / "out")]
+    assert main(compare) == 0
+    assert "machines.M1.breakdowns.repair.value_s=1200 " in capsys.readouterr().out
     import pandas as pd
 
     summary = pd.read_csv(tmp_path / "out" / "repairs" / "summary.csv")
