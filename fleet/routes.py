@@ -168,16 +168,15 @@ class RouteTable:
 
     def travel_table(self, vehicle_type: str) -> dict[tuple[str, str, float], float]:
         """(from, to, payload kg) -> time (s) of one vehicle type, for the simulation's lookups."""
-        return {
-            (s.from_station, s.to_station, float(s.payload_kg)): r.time_s
-            for r in self.routes
-            if (s := r.spec).vehicle_type == vehicle_type
-        }
+        return self._per_trip(vehicle_type, "time_s")
 
     def energy_table(self, vehicle_type: str) -> dict[tuple[str, str, float], float]:
         """(from, to, payload kg) -> traction energy (J) of one vehicle type (nan: none)."""
+        return self._per_trip(vehicle_type, "energy_j")
+
+    def _per_trip(self, vehicle_type: str, value: str) -> dict[tuple[str, str, float], float]:
         return {
-            (s.from_station, s.to_station, float(s.payload_kg)): r.energy_j
+            (s.from_station, s.to_station, float(s.payload_kg)): getattr(r, value)
             for r in self.routes
             if (s := r.spec).vehicle_type == vehicle_type
         }

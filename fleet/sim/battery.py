@@ -22,7 +22,6 @@ class Battery:
         self.spec = spec
         self.charge_kwh = spec.initial_soc * spec.capacity_kwh
         self.updated_s = now_s
-        self.min_soc = spec.initial_soc
 
     @property
     def soc(self) -> float:
@@ -32,13 +31,11 @@ class Battery:
         """Take the base load since the last update."""
         self.charge_kwh -= self.spec.base_power_kw * (now_s - self.updated_s) / 3600.0
         self.updated_s = now_s
-        self.min_soc = min(self.min_soc, self.soc)
 
     def use(self, energy_j: float, now_s: float) -> None:
         """A trip's traction energy (J), drawn at its start."""
         self.drain(now_s)
         self.charge_kwh -= energy_j / J_PER_KWH
-        self.min_soc = min(self.min_soc, self.soc)
 
     def needs_charge(self, now_s: float) -> bool:
         self.drain(now_s)

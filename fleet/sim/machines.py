@@ -112,7 +112,7 @@ class Machine:
             self._to_failure = self._wear.uptime(self._wear.rng)
         self.process = env.process(self._run())
         if breakdowns is not None and self._wear is None:
-            env.process(self._breakdowns(breakdowns.uptime, breakdowns.repair, breakdowns.rng))
+            env.process(self._clock_breakdowns(breakdowns))
 
     # --- input side -----------------------------------------------------------------------
     def input_free(self) -> int:
@@ -145,21 +145,26 @@ class Machine:
             ev, self._output_freed = self._output_freed, None
             ev.succeed()
 
-    def _breakdowns(
-        self, uptime: Sampler, repair: Sampler, rng: np.random.Generator
-    ) -> Generator[simpy.Event, Any, None]:
-        env, rec = self.env, self.rec
+    def _clock_breakdowns(self, breakdowns: Breakdowns) -> Generator[simpy.Event, Any, None]:
+        """Fail after each up time of the clock, interrupting an operation under way."""
         while True:
-            yield env.timeout(uptime(rng))
-            self.down = True
-            self._repaired = env.event()
-            rec.machine_event(env.now, "down", self.name, self.input_station)
-            if self._processing:
-                self.process.interrupt("breakdown")
-            yield env.timeout(repair(rng))
-            self.down = False
-            rec.machine_event(env.now, "up", self.name, self.input_station)
-            self._repaired.succeed()
+            yield self.env.timeout(breakdowns.uptime(breakdowns.rng))
+            yield from self._down_for_repair(breakdowns, interrupt=self._processing)
+
+    def _down_for_repair(
+        self, breakdowns: Breakdowns, *, interrupt: bool = False
+    ) -> Generator[simpy.Event, Any, None]:
+        """Down now (interrupting the operation if asked), up again after a repair draw."""
+        env, rec = self.env, self.rec
+        self.down = True
+        self._repaired = env.event()
+        rec.machine_event(env.now, "down", self.name, self.input_station)
+        if interrupt:
+            self.process.interrupt("breakdown")
+        yield env.timeout(breakdowns.repair(breakdowns.rng))
+        self.down = False
+        rec.machine_event(env.now, "up", self.name, self.input_station)
+        self._repaired.succeed()
 
     def _operate(self, duration_s: float) -> Generator[simpy.Event, Any, None]:
         """Process for ``duration_s`` (s) of up time: a failure pauses it until the repair."""
@@ -191,20 +196,13 @@ class Machine:
         while remaining > self._to_failure:
             yield env.timeout(self._to_failure)
             remaining -= self._to_failure
-            yield from self._fail_and_repair(wear)
+            yield from self._down_for_repair(wear)
+            self._to_failure = wear.uptime(wear.rng)
         yield env.timeout(remaining)
         self._to_failure -= remaining
         if self._to_failure <= 0.0:  # due exactly at the end: down before the finish
-            yield from self._fail_and_repair(wear)
-
-    def _fail_and_repair(self, wear: Breakdowns) -> Generator[simpy.Event, Any, None]:
-        env, rec = self.env, self.rec
-        self.down = True
-        rec.machine_event(env.now, "down", self.name, self.input_station)
-        yield env.timeout(wear.repair(wear.rng))
-        self.down = False
-        rec.machine_event(env.now, "up", self.name, self.input_station)
-        self._to_failure = wear.uptime(wear.rng)
+            yield from self._down_for_repair(wear)
+            self._to_failure = wear.uptime(wear.rng)
 
     def _run(self) -> Generator[simpy.Event, Any, None]:
         env, rec = self.env, self.rec

@@ -341,14 +341,6 @@ class CellModel:
             return None
         return min(free, key=lambda c: (agv.travel_time(agv.station, c, 0.0), c))
 
-    def battery_kpis(self) -> dict[str, float]:
-        """``battery_soc_min``: the lowest state of charge of any AGV over the whole run (nan
-        without batteries)."""
-        batteries = [a.battery for a in self.agvs if a.battery is not None]
-        for b in batteries:
-            b.drain(self.env.now)
-        return {"battery_soc_min": min((b.min_soc for b in batteries), default=math.nan)}
-
     def claim_parking(self, agv: Agv, station: str) -> None:
         self.parking_claims[station] = agv
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -92,7 +93,9 @@ def run_scenario(
     events, intervals = recorder.frames()
     kpis = compute_kpis(scenario, events, intervals)
     kpis.update(energy_kpis(scenario, intervals, route_table, kpis["parts_exited"]))
-    kpis.update(model.battery_kpis())
+    battery = recorder.battery_frame() if scenario.spec.fleet.battery is not None else None
+    # The charge is linear between samples, so its lowest value over the run is a sample's.
+    kpis["battery_soc_min"] = float(battery["soc"].min()) if battery is not None else math.nan
     traffic = model.traffic.record() if model.traffic is not None else None
     if traffic is not None:
         from fleet.traffic.kpis import traffic_kpis
@@ -109,5 +112,5 @@ def run_scenario(
         n_events=len(recorder.events),
         wall_time_s=wall,
         traffic=traffic,
-        battery=recorder.battery_frame() if scenario.spec.fleet.battery is not None else None,
+        battery=battery,
     )

@@ -28,18 +28,22 @@ LOOP_LAYOUT = {
 }
 
 
-@pytest.mark.slow
-def test_dynamic_routes_planned_cached_and_simulated(tmp_path):
-    path = write_case(
-        tmp_path,
+def _dynamic_case(folder, time_limit_s: float):
+    return write_case(
+        folder,
         PAIR_SCENARIO,
         LOOP_LAYOUT,
         travel_model="dynamic",
-        # a generous search limit: the 2-core machine is shared while the suite runs
-        route_settings={"time_limit_s": 90},
+        route_settings={"time_limit_s": time_limit_s},
         horizon_s=7200.0,
         warmup_s=600.0,
     )
+
+
+@pytest.mark.slow
+def test_dynamic_routes_planned_cached_and_simulated(tmp_path):
+    # a generous search limit: the 2-core machine is shared while the suite runs
+    path = _dynamic_case(tmp_path, 90)
     sc = load_scenario(path)
     cache = tmp_path / "routes.sqlite"
     table = build_route_table(sc, cache_path=cache, workers=1)
@@ -66,15 +70,7 @@ def test_dynamic_routes_planned_cached_and_simulated(tmp_path):
     assert (again.planned, again.cache_hits) == (0, 2)
     assert again.frame()["time_s"].tolist() == table.frame()["time_s"].tolist()
     # A longer search limit (what the "no route" error suggests) reuses the routes planned.
-    longer = write_case(
-        tmp_path / "longer",
-        PAIR_SCENARIO,
-        LOOP_LAYOUT,
-        travel_model="dynamic",
-        route_settings={"time_limit_s": 180},
-        horizon_s=7200.0,
-        warmup_s=600.0,
-    )
+    longer = _dynamic_case(tmp_path / "longer", 180)
     relaxed = build_route_table(load_scenario(longer), cache_path=cache, workers=1)
     assert (relaxed.planned, relaxed.cache_hits) == (0, 2)
     assert relaxed.frame()["time_s"].tolist() == table.frame()["time_s"].tolist()
