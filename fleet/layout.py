@@ -32,10 +32,10 @@ from shapely.geometry import Polygon
 
 from fleet.errors import InputFileError
 from fleet.vehicles import read_yaml
-from planner.collision import Footprint, pose_obstacles
 from planner.errors import WorldError
-from planner.vehicle import Vehicle
-from planner.world import Bounds, CircleObstacle, Obstacle, PolygonObstacle, World
+from planner.geometry.collision import Footprint, pose_obstacles
+from planner.geometry.world import Bounds, CircleObstacle, Obstacle, PolygonObstacle, World
+from planner.vehicle.parameters import Vehicle
 
 StationKind = Literal[
     "machine-input",  # an AGV drops a part at a machine

@@ -3,7 +3,8 @@
 :func:`required_routes` lists the trips (vehicle type, from station, to station, payload): every
 loaded leg of every part type with that part's mass, and every empty trip an AGV can make (from
 where it can become free to where it can be sent). :func:`build_route_table` plans them with
-:func:`planner.search.plan_route` through the SQLite route cache (in parallel processes when many
+:func:`planner.search.route.plan_route` through the SQLite route cache (in parallel processes when
+many
 are missing), or, with ``travel_model: constant_speed``, drives the shortest collision-free path
 with a trapezoidal speed profile. A station no route can reach is a :class:`RouteTableError`
 naming it.
@@ -31,10 +32,10 @@ if TYPE_CHECKING:
 
     from fleet.layout import Layout
     from fleet.scenario import Scenario
-    from planner.search import RouteSettings
-    from planner.trajectory import Trajectory
-    from planner.vehicle import Vehicle
-    from planner.world import World
+    from planner.geometry.world import World
+    from planner.search.route import RouteSettings
+    from planner.timing.trajectory import Trajectory
+    from planner.vehicle.parameters import Vehicle
 
 ROUTE_COLUMNS = (
     "vehicle_type",
@@ -187,7 +188,7 @@ class RouteTable:
         """The planned trajectory of a trip (None with the constant-speed model)."""
         import numpy as np
 
-        from planner.trajectory import Trajectory
+        from planner.timing.trajectory import Trajectory
 
         doc = self.route(from_station, to_station, payload_kg, vehicle_type).document
         if doc is None:
@@ -374,7 +375,7 @@ def _shortest_distances(
     stations are not kept out; one roadmap serves every trip).
     """
     from planner.errors import PlannerError
-    from planner.lower_bound import lower_bound_roadmap
+    from planner.search.lower_bound import lower_bound_roadmap
 
     world = scenario.layout.world()
     roadmaps = {vt: lower_bound_roadmap(world, v) for vt, v in scenario.vehicles.items()}
@@ -421,7 +422,7 @@ def _route_task(scenario: Scenario, spec: RouteSpec) -> dict[str, Any]:
 
 def route_settings(scenario: Scenario) -> RouteSettings:
     """The planner's route settings: defaults with the scenario's ``route_settings`` overrides."""
-    from planner.search import RouteSettings
+    from planner.search.route import RouteSettings
 
     return RouteSettings(**scenario.spec.route_settings)  # type: ignore[arg-type]
 
@@ -481,9 +482,9 @@ def plan_one(task: Mapping[str, Any]) -> dict[str, Any]:
         When the planner finds no route (nothing is cached then); names the stations.
     """
     from fleet.trajectory_io import trajectory_document
-    from planner.dynamics import traction_energy_j
     from planner.errors import PlannerError
-    from planner.search import plan_route
+    from planner.search.route import plan_route
+    from planner.vehicle.dynamics import traction_energy_j
 
     vehicle = task["vehicle"]
     spec: RouteSpec = task["route"]
@@ -574,8 +575,8 @@ def _planner_version() -> str:
     import planner
 
     digest = hashlib.sha256()
-    for source in sorted(Path(planner.__file__).parent.glob("*.py")):
-        digest.update(source.name.encode())
+    for source in sorted(Path(planner.__file__).parent.rglob("*.py")):
+        digest.update(source.relative_to(Path(planner.__file__).parent).as_posix().encode())
         digest.update(source.read_bytes())
     return digest.hexdigest()[:16]
 

@@ -34,7 +34,7 @@ Example::
     seed: 1
     travel_model: dynamic                     # or constant_speed
     constant_speed: {speed_mps: 1.5, acceleration_mps2: 0.5}
-    route_settings: {time_limit_s: 60}        # planner.search.RouteSettings overrides
+    route_settings: {time_limit_s: 60}        # planner.search.route.RouteSettings overrides
     traffic: {enabled: true, clearance_m: 0.1}  # fleet.traffic.TrafficSpec; dynamic model only
 """
 
@@ -54,7 +54,7 @@ from fleet.distributions import Distribution
 from fleet.errors import InputFileError
 from fleet.traffic.spec import TrafficSpec
 from fleet.vehicles import DEFAULT_VEHICLE_FILE, load_vehicles, read_yaml
-from planner.vehicle import Vehicle
+from planner.vehicle.parameters import Vehicle
 
 if TYPE_CHECKING:
     from fleet.layout import Layout
@@ -420,10 +420,10 @@ def _check_references(
 
 
 def _check_route_settings(path: Path, overrides: dict[str, float | int | bool]) -> None:
-    """The ``route_settings`` keys must be scalar fields of planner.search.RouteSettings."""
+    """The ``route_settings`` keys must be scalar fields of planner.search.route.RouteSettings."""
     import dataclasses
 
-    from planner.search import RouteSettings
+    from planner.search.route import RouteSettings
 
     known = {f.name for f in dataclasses.fields(RouteSettings) if f.name != "planner"}
     for name, value in overrides.items():

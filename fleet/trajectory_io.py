@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from fleet.errors import InputFileError
-from planner.trajectory import Trajectory
-from planner.vehicle import Vehicle
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import Vehicle
 
 FORMAT = "agv-trajectory/1"
 

@@ -9,7 +9,7 @@ import yaml
 
 from fleet.errors import InputFileError
 from planner.errors import VehicleError
-from planner.vehicle import Vehicle
+from planner.vehicle.parameters import Vehicle
 
 DEFAULT_VEHICLE_FILE = Path(__file__).resolve().parent.parent / "vehicles" / "default.yaml"
 

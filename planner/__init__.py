@@ -1,12 +1,5 @@
 """The paper's planner: vehicle model, trajectories, minimum-time optimisation, route search."""
 
-from planner.collision import CollisionReport, Footprint, check_trajectory, pose_collisions
-from planner.dynamics import (
-    DynamicsSamples,
-    dynamics_from_derivatives,
-    evaluate_dynamics,
-    traction_energy_j,
-)
 from planner.errors import (
     PlannerError,
     PoseError,
@@ -17,13 +10,20 @@ from planner.errors import (
     VehicleError,
     WorldError,
 )
-from planner.feasibility import FeasibilityReport, check_feasibility
-from planner.lower_bound import LowerBound, lower_bound
-from planner.min_time import MinTimeResult, PlannerSettings, solve_min_time
-from planner.search import RouteResult, RouteSettings, plan_route
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle, rbk
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.collision import CollisionReport, Footprint, check_trajectory, pose_collisions
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.search.lower_bound import LowerBound, lower_bound
+from planner.search.route import RouteResult, RouteSettings, plan_route
+from planner.timing.feasibility import FeasibilityReport, check_feasibility
+from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import (
+    DynamicsSamples,
+    dynamics_from_derivatives,
+    evaluate_dynamics,
+    traction_energy_j,
+)
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 __all__ = [
     "GRAVITY_MPS2",

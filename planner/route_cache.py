@@ -131,7 +131,7 @@ def route_key(**parts: Any) -> str:
     """SHA-256 (hex) of the canonical JSON of the named parts of a route.
 
     Pass everything that changes the planned result, for example ``world=World(...)`` (or its
-    ``content_hash()``), ``vehicle=vehicle`` (a :class:`~planner.vehicle.Vehicle`; its
+    ``content_hash()``), ``vehicle=vehicle`` (a :class:`~planner.vehicle.parameters.Vehicle`; its
     ``to_dict()`` is used), ``payload_kg=120.0``, ``start=(x, y, theta)``, ``goal=(x, y, None)``,
     ``settings=RouteSettings(...)`` and ``version="..."``. The names are part of the key.
 

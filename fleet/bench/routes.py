@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from fleet.layout import load_layout
-    from planner.vehicle import rbk
+    from planner.vehicle.parameters import rbk
 
     paths = args.layout or [LAYOUT_DIR / f"{n}.yaml" for n in SHIPPED]
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -140,9 +140,9 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
     uncounted: it builds the CasADi solvers of the common sizes.
     """
     from planner.errors import RouteError
-    from planner.lower_bound import lower_bound, lower_bound_roadmap
-    from planner.search import RouteSettings, plan_route
-    from planner.vehicle import rbk
+    from planner.search.lower_bound import lower_bound, lower_bound_roadmap
+    from planner.search.route import RouteSettings, plan_route
+    from planner.vehicle.parameters import rbk
 
     path, a, b, payload, method, time_limit, warm = task
     layout = _layout(path)
@@ -207,9 +207,9 @@ def run_paper(args: argparse.Namespace) -> int:
     """The paper's examples 1-3 beside its published route and compute times."""
     from fleet.layout import load_layout
     from planner.errors import RouteError
-    from planner.lower_bound import lower_bound
-    from planner.search import RouteSettings, plan_route
-    from planner.vehicle import rbk
+    from planner.search.lower_bound import lower_bound
+    from planner.search.route import RouteSettings, plan_route
+    from planner.vehicle.parameters import rbk
 
     layout = load_layout(args.layout[0] if args.layout else LAYOUT_DIR / "paper-site.yaml")
     world = layout.world()

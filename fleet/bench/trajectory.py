@@ -41,10 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def random_route(m: int, rng: Any) -> tuple[Any, float]:
     """Passing points (m+1, 2) and start heading (rad) of one random route (see module doc)."""
-    from planner.feasibility import start_direction
-    from planner.min_time_guess import trapezoid_durations
-    from planner.trajectory import Trajectory
-    from planner.vehicle import rbk
+    from planner.timing.feasibility import start_direction
+    from planner.timing.guess import trapezoid_durations
+    from planner.timing.trajectory import Trajectory
+    from planner.vehicle.parameters import rbk
 
     width, height = AREA_M
     while True:
@@ -95,10 +95,10 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from planner.feasibility import check_feasibility
-    from planner.min_time import PlannerSettings, solve_min_time
-    from planner.min_time_model import build_solver
-    from planner.vehicle import rbk
+    from planner.timing.feasibility import check_feasibility
+    from planner.timing.min_time import PlannerSettings, solve_min_time
+    from planner.timing.min_time_model import build_solver
+    from planner.vehicle.parameters import rbk
 
     sizes = [int(s) for s in str(args.intervals).split(",") if s.strip()]
     settings = PlannerSettings() if args.samples is None else PlannerSettings(args.samples)

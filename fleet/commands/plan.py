@@ -114,7 +114,7 @@ def plan_layout_route(
     """
     from fleet.layout import load_layout
     from fleet.vehicles import load_vehicle
-    from planner.search import RouteSettings, plan_route
+    from planner.search.route import RouteSettings, plan_route
 
     vehicle = load_vehicle(vehicle_spec).with_payload(payload_kg)
     layout = load_layout(layout_path, vehicle)
@@ -197,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     if args.layout is not None:
         return _run_layout(args)
     from fleet.vehicles import load_vehicle
-    from planner.min_time import solve_min_time
+    from planner.timing.min_time import solve_min_time
 
     if args.start is None or args.goal is None:
         print("fleet plan: error: --start and --goal are required", file=sys.stderr)
@@ -242,7 +242,7 @@ def write_outputs(
 ) -> None:
     """Write the trajectory JSON and, if asked, the HTML page with the figures."""
     from fleet.trajectory_io import trajectory_document, write_trajectory_json
-    from planner.dynamics import evaluate_dynamics, traction_energy_j
+    from planner.vehicle.dynamics import evaluate_dynamics, traction_energy_j
 
     energy = traction_energy_j(trajectory, vehicle)
     doc = trajectory_document(

@@ -1,6 +1,7 @@
 """Geometry prepared for the figures: footprint polygons along a trajectory.
 
-The footprint is :class:`planner.collision.Footprint` (the very rectangle the collision checks
+The footprint is :class:`planner.geometry.collision.Footprint` (the very rectangle the collision
+checks
 use), placed at the CG and turned by the body heading ψ; where ψ is undefined (at rest) the path
 direction θ is used, as the collision checks do.
 """
@@ -12,11 +13,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.collision import Footprint
+from planner.geometry.collision import Footprint
 
 if TYPE_CHECKING:
-    from planner.dynamics import DynamicsSamples
-    from planner.vehicle import Vehicle
+    from planner.vehicle.dynamics import DynamicsSamples
+    from planner.vehicle.parameters import Vehicle
 
 
 def footprint_polygons(

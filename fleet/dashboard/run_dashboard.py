@@ -35,7 +35,7 @@ from fleet.figures.layout_map import MapPath
 
 if TYPE_CHECKING:
     from fleet.layout import Layout
-    from planner.vehicle import Vehicle
+    from planner.vehicle.parameters import Vehicle
 
 RESULT_FILES = (
     "events.parquet",
@@ -99,8 +99,8 @@ def _read(path: Path, reader: Any) -> Any:
 
 
 def _routes(path: Path) -> tuple[dict[rd.RouteKey, rd.PlannedRoute], Vehicle | None, str]:
-    from planner.trajectory import Trajectory
-    from planner.vehicle import Vehicle
+    from planner.timing.trajectory import Trajectory
+    from planner.vehicle.parameters import Vehicle
 
     doc = _read(path, lambda p: json.loads(p.read_text(encoding="utf-8")))
     if not isinstance(doc, dict) or not isinstance(doc.get("routes"), list):
@@ -193,7 +193,7 @@ def write_route_pages(
     """
     from fleet.figures.html import write_plotlyjs
     from fleet.figures.trajectory import trajectory_page
-    from planner.dynamics import evaluate_dynamics
+    from planner.vehicle.dynamics import evaluate_dynamics
 
     out_dir.mkdir(parents=True, exist_ok=True)
     write_plotlyjs(out_dir)

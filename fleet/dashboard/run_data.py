@@ -27,11 +27,11 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from fleet.dashboard.geometry import footprint_polygons
-from planner.dynamics import evaluate_dynamics
+from planner.vehicle.dynamics import evaluate_dynamics
 
 if TYPE_CHECKING:
-    from planner.trajectory import Trajectory
-    from planner.vehicle import Vehicle
+    from planner.timing.trajectory import Trajectory
+    from planner.vehicle.parameters import Vehicle
 
 TRAVEL_STATES = ("travel_empty", "travel_loaded", "parking")
 """AGV states in which the AGV drives a planned route."""
@@ -81,11 +81,11 @@ def shortest_paths(
 ) -> dict[RouteKey, NDArray[np.float64]]:
     """The shortest collision-free CG path (k, 2) (m) of each route, for the disc of the half width.
 
-    The path the constant-speed travel model measures (``planner.lower_bound``); routes whose
+    The path the constant-speed travel model measures (``planner.search.lower_bound``); routes whose
     path cannot be found are left out.
     """
     from planner.errors import PlannerError
-    from planner.lower_bound import lower_bound_roadmap
+    from planner.search.lower_bound import lower_bound_roadmap
 
     if not keys:
         return {}

@@ -1,8 +1,9 @@
 """The paper's figures for one trajectory (its figures 6-8 and 12-18), and the route page.
 
-Every function takes finished results: a :class:`planner.trajectory.Trajectory`, the
-:class:`planner.dynamics.DynamicsSamples` evaluated along it, and the
-:class:`planner.vehicle.Vehicle` they were computed for. Nothing here evaluates the model.
+Every function takes finished results: a :class:`planner.timing.trajectory.Trajectory`, the
+:class:`planner.vehicle.dynamics.DynamicsSamples` evaluated along it, and the
+:class:`planner.vehicle.parameters.Vehicle` they were computed for. Nothing here evaluates the
+model.
 Lateral quantities (steering, slip and sideslip angles) are drawn only where the samples mark them
 valid (speed at or above the creep speed, ``samples.lateral_valid``); elsewhere the lateral
 constraints are not enforced and a rest-to-rest spline's curvature is unbounded.
@@ -22,9 +23,9 @@ from fleet.figures.style import LIMIT_LINE, PALETTE, base_layout
 
 if TYPE_CHECKING:
     from fleet.figures.layout_map import LayoutLike
-    from planner.dynamics import DynamicsSamples
-    from planner.trajectory import Trajectory
-    from planner.vehicle import Vehicle
+    from planner.timing.trajectory import Trajectory
+    from planner.vehicle.dynamics import DynamicsSamples
+    from planner.vehicle.parameters import Vehicle
 
 
 def _lateral(samples: DynamicsSamples, values: NDArray[np.float64]) -> NDArray[np.float64]:

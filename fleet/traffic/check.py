@@ -4,8 +4,8 @@ Each AGV's timeline is rebuilt from the run's ``agv_intervals``: during a travel
 (``travel_empty``, ``travel_loaded``, ``parking``) it follows the planned trajectory of that trip
 from the interval's start; otherwise it stands docked at the station it last reached (its home at
 first). Moving footprints are compared on time-aligned samples no more than ``spacing_m`` of motion
-apart (:mod:`planner.spacetime`), after a conservative prefilter
-(:func:`planner.spacetime.may_conflict`); standing ones exactly.
+apart (:mod:`fleet.traffic.spacetime`), after a conservative prefilter
+(:func:`fleet.traffic.spacetime.may_conflict`); standing ones exactly.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import shapely
 
 from fleet.errors import FleetError
 from fleet.traffic.manager import TRAVEL_STATES
-from planner.spacetime import (
+from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,

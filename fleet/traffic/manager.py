@@ -27,8 +27,8 @@ What could keep a wait from ending is handled at once:
 The checks go from cheap to exact: the held poses a route meets at all (cached per route and
 pose); an AGV held at the trip's goal, or arriving there to stay, blocks without a search;
 committed motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
-(:func:`planner.spacetime.first_conflict`) of leaving now; the search for the earliest
-conflict-free departure (:func:`planner.spacetime.earliest_conflict_free_departure`) only when
+(:func:`fleet.traffic.spacetime.first_conflict`) of leaving now; the search for the earliest
+conflict-free departure (:func:`fleet.traffic.spacetime.earliest_conflict_free_departure`) only when
 that fails. Motions and their cached pair tests are shared by every run of a route table.
 
 An AGV that still finds no slot after ``max_wait_s`` departs anyway: the run records this as a
@@ -50,7 +50,7 @@ import numpy as np
 from fleet.errors import FleetError
 from fleet.traffic.prefilter import SweptBoxes, may_meet
 from fleet.traffic.reservations import ReservationTable
-from planner.spacetime import (
+from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,
@@ -69,7 +69,7 @@ if TYPE_CHECKING:
     from fleet.sim.agvs import Agv
     from fleet.sim.model import CellModel
     from fleet.traffic.spec import TrafficSpec
-    from planner.collision import Footprint
+    from planner.geometry.collision import Footprint
 
 WAIT_COLUMNS = (
     "agv",

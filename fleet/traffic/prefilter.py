@@ -5,7 +5,8 @@ A trip departing at ``dep >= now`` can meet another AGV's committed motion (plac
 ``e``) only while both move: at own times ``tau <= e - now`` of the trip and ``t >= now - s`` of
 the other. So the box swept by the trip's first ``e - now`` seconds must meet the box swept by the
 other's remainder; or, since the trip then holds its goal, the goal footprint must meet that
-remainder. The boxes are the motions' chunk boxes (:attr:`planner.spacetime.Motion.chunk_boxes`,
+remainder. The boxes are the motions' chunk boxes
+(:attr:`fleet.traffic.spacetime.Motion.chunk_boxes`,
 which hold the footprint between samples too), accumulated from the start (prefix) and from the
 end (suffix) once per motion, so one test costs two binary searches.
 """
@@ -19,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from planner.spacetime import Motion, Placed
+    from fleet.traffic.spacetime import Motion, Placed
 
 
 @dataclass(frozen=True, eq=False)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from planner.collision import Footprint
-from planner.spacetime import Placed, Pose, Standing
+from fleet.traffic.spacetime import Placed, Pose, Standing
+from planner.geometry.collision import Footprint
 
 
 class ReservationTable:

@@ -18,8 +18,8 @@ import pandas as pd
 from fleet.layout import load_layout
 from fleet.sim.records import EVENT_COLUMNS, INTERVAL_COLUMNS
 from fleet.trajectory_io import trajectory_document
-from planner.trajectory import Trajectory
-from planner.vehicle import rbk
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import rbk
 
 LAYOUT = Path(__file__).resolve().parents[2] / "layouts" / "fmc-cell.yaml"
 TRIP_S = 20.0  # every trip lasts 20 s

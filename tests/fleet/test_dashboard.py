@@ -19,7 +19,7 @@ from fleet.errors import InputFileError
 from fleet.figures.study import kpi_ci_figure
 from fleet.layout import load_layout
 from fleet.study.results import summary_table
-from planner.vehicle import rbk
+from planner.vehicle.parameters import rbk
 
 
 @pytest.fixture(scope="module")

@@ -15,8 +15,8 @@ from sim_cases import PAIR_SCENARIO, write_case
 from fleet.routes import build_route_table
 from fleet.scenario import load_scenario
 from fleet.sim import run_scenario
-from planner.feasibility import check_feasibility
-from planner.lower_bound import lower_bound
+from planner.search.lower_bound import lower_bound
+from planner.timing.feasibility import check_feasibility
 
 LOOP_LAYOUT = {
     "name": "loop",

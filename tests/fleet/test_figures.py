@@ -15,10 +15,10 @@ from fleet.figures.html import PageSection, render_page
 from fleet.figures.layout_map import MapPath, layout_map_figure
 from fleet.figures.trajectory import trajectory_figures, trajectory_page
 from fleet.layout import Station
-from planner.dynamics import evaluate_dynamics
-from planner.trajectory import Trajectory
-from planner.vehicle import rbk
-from planner.world import CircleObstacle, PolygonObstacle
+from planner.geometry.world import CircleObstacle, PolygonObstacle
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import evaluate_dynamics
+from planner.vehicle.parameters import rbk
 
 
 @dataclass(frozen=True)

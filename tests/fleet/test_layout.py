@@ -11,9 +11,9 @@ import yaml
 
 from fleet.errors import InputFileError
 from fleet.layout import STATION_KINDS, Layout, load_layout, parse_layout
-from planner.collision import pose_obstacles
-from planner.vehicle import Vehicle
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.collision import pose_obstacles
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.vehicle.parameters import Vehicle
 
 LAYOUTS = Path(__file__).resolve().parents[2] / "layouts"
 BASE: dict[str, Any] = {

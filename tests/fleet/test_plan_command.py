@@ -2,7 +2,7 @@
 
 The re-computation below works only from the JSON (coefficients and vehicle parameters) with its own
 polynomial evaluation and a per-sample ``numpy.linalg.solve`` of the single-track balance, so it
-shares no code with ``planner.dynamics`` or ``planner.feasibility``.
+shares no code with ``planner.vehicle.dynamics`` or ``planner.timing.feasibility``.
 """
 
 from __future__ import annotations

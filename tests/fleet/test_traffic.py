@@ -31,10 +31,10 @@ from fleet.traffic import (
     traffic_factor_curve,
     traffic_kpis,
 )
-from planner.collision import check_trajectory
-from planner.dynamics import evaluate_dynamics
-from planner.trajectory import Trajectory
-from planner.vehicle import Vehicle, rbk
+from planner.geometry.collision import check_trajectory
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import evaluate_dynamics
+from planner.vehicle.parameters import Vehicle, rbk
 
 ROOT = Path(__file__).resolve().parents[2]
 VEH = rbk()

@@ -3,7 +3,8 @@
 
 The keep-out is checked independently: the docked footprint is a shapely rectangle built here from
 the vehicle's length, width and rear overhang, and the route's body rectangles are rebuilt from
-:func:`planner.dynamics.evaluate_dynamics` samples (CG and body heading) every 2 cm of travel.
+:func:`planner.vehicle.dynamics.evaluate_dynamics` samples (CG and body heading) every 2 cm of
+travel.
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ from fleet.errors import InputFileError
 from fleet.layout import KEEP_OUT_PREFIX, load_layout, parse_layout
 from fleet.routes import plan_one, route_tasks
 from fleet.scenario import load_scenario
-from planner.collision import pose_obstacles
-from planner.dynamics import evaluate_dynamics
-from planner.feasibility import check_feasibility
-from planner.trajectory import Trajectory
-from planner.vehicle import Vehicle, rbk
+from planner.geometry.collision import pose_obstacles
+from planner.timing.feasibility import check_feasibility
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import evaluate_dynamics
+from planner.vehicle.parameters import Vehicle, rbk
 
 ROOT = Path(__file__).resolve().parents[2]
 VEH = rbk()
@@ -45,7 +46,7 @@ THREE: dict[str, Any] = {
 
 
 def _rectangle(vehicle: Vehicle, pose: tuple[float, float, float]) -> shapely.Polygon:
-    """The body at a CG pose, from the vehicle's dimensions (not planner.collision)."""
+    """The body at a CG pose, from the vehicle's dimensions (not planner.geometry.collision)."""
     x, y, psi = pose
     rear, front, half = (
         vehicle.cg_to_rear_end_m,
@@ -191,7 +192,7 @@ def _task(tmp: Path, layout: dict[str, Any]) -> tuple[str, dict[str, Any]]:
 
 def test_route_table_and_fleet_plan_keep_clear_of_a_third_station(tmp_path: Path) -> None:
     from fleet.cli import main
-    from planner.search import plan_route
+    from planner.search.route import plan_route
 
     key, task = _task(tmp_path, THREE)
     layout = load_layout(tmp_path / "layout.yaml")

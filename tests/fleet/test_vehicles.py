@@ -10,7 +10,7 @@ import pytest
 from fleet.errors import InputFileError
 from fleet.vehicles import load_vehicle, load_vehicles
 from planner.errors import VehicleError
-from planner.vehicle import Vehicle, rbk
+from planner.vehicle.parameters import Vehicle, rbk
 
 
 def test_rbk_defaults_are_the_papers_robot() -> None:

@@ -21,7 +21,7 @@ import yaml
 
 from fleet.routes import Route, RouteTable, required_routes
 from fleet.scenario import Scenario, load_scenario
-from planner.trajectory import Trajectory
+from planner.timing.trajectory import Trajectory
 
 CORRIDOR_Y = 10.0
 SOUTH, NORTH = -math.pi / 2, math.pi / 2

@@ -17,8 +17,8 @@ from traffic_cases import CORRIDOR_SCENARIO, corridor_route_table, write_scenari
 
 from fleet.routes import route_tasks
 from fleet.scenario import load_scenario
-from planner.dynamics import traction_energy_j
 from planner.route_cache import RouteCache
+from planner.vehicle.dynamics import traction_energy_j
 
 SATURATED = {
     "east": {

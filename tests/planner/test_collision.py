@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from shapely.geometry import Point, Polygon
 
-from planner.collision import (
+from planner.geometry.collision import (
     FLOOR,
     Footprint,
     check_trajectory,
@@ -16,9 +16,9 @@ from planner.collision import (
     pose_collisions,
     pose_obstacles,
 )
-from planner.trajectory import Trajectory
-from planner.vehicle import Vehicle
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import Vehicle
 
 V = Vehicle()
 FP = Footprint.of(V)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from planner.dynamics import dynamics_from_derivatives, evaluate_dynamics, traction_energy_j
 from planner.errors import PlannerError
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle, rbk
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import dynamics_from_derivatives, evaluate_dynamics, traction_energy_j
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 LATERAL = ("beta", "delta", "omega", "omega_dot", "slip_front", "slip_rear", "fy_front", "fy_rear")
 

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from planner.errors import PlannerError
-from planner.feasibility import SAMPLED_LIMITS, check_feasibility
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle, rbk
+from planner.timing.feasibility import SAMPLED_LIMITS, check_feasibility
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 G = GRAVITY_MPS2
 

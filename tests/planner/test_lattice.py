@@ -13,15 +13,15 @@ import pytest
 from shapely.geometry import Polygon
 
 from fleet.layout import load_layout
-from planner.collision import check_trajectory
-from planner.dubins import dubins_paths, shortest_dubins
 from planner.errors import UnreachableGoalError
-from planner.feasibility import check_feasibility
-from planner.lattice import LatticePlanner, LatticeSettings, insert_nearest, seed_points
-from planner.lattice_route import route_on_lattice
-from planner.lower_bound import lower_bound
-from planner.vehicle import Vehicle
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.collision import check_trajectory
+from planner.geometry.dubins import dubins_paths, shortest_dubins
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.search.lattice import LatticePlanner, LatticeSettings, insert_nearest, seed_points
+from planner.search.lattice_route import route_on_lattice
+from planner.search.lower_bound import lower_bound
+from planner.timing.feasibility import check_feasibility
+from planner.vehicle.parameters import Vehicle
 
 V = Vehicle()
 CELL = Path(__file__).resolve().parents[2] / "layouts" / "fmc-cell.yaml"
@@ -64,7 +64,7 @@ def test_dubins_paths_end_at_the_goal_and_respect_the_radius() -> None:
 
 
 def _footprint(x: float, y: float, psi: float) -> Polygon:
-    """The body rectangle, built here independently of planner.collision."""
+    """The body rectangle, built here independently of planner.geometry.collision."""
     front, rear, hw = V.length_m - V.cg_to_rear_end_m, V.cg_to_rear_end_m, V.width_m / 2
     c, s = math.cos(psi), math.sin(psi)
     local = [(-rear, -hw), (front, -hw), (front, hw), (-rear, hw)]

@@ -1,17 +1,20 @@
 """The heading-aware lattice heuristic and the straight station leads, against independent
 references.
 
-- :class:`planner.lattice_heuristic.HeadingField` in an empty world against the Euclidean distance
+- :class:`planner.search.lattice_heuristic.HeadingField` in an empty world against the Euclidean
+distance
   (straight behind the goal) and the closed-form Dubins length (just ahead of it: a full loop);
   a goal walled in is out of reach (inf), the same goal behind a door is not.
 - The lattice search into a dock-like slot 0.3 m wider than the body on each side: few expansions
   and every pose free by a shapely check of a footprint built here (the goal footprint turned by
   the sideslip angle of the tightest arc would hit the dock, the bug of a rounding-error final
   arc), and a full route to that dock passes the dense feasibility and collision checks.
-- :meth:`planner.dubins.DubinsPath.sample` gives curvature 0 on a straight whose words carry
+- :meth:`planner.geometry.dubins.DubinsPath.sample` gives curvature 0 on a straight whose words
+carry
   rounding-error arcs.
-- :func:`planner.lattice_route._plan_with_straight_leads` leaves and meets the headings along
-  straights of ``2 lead_m``, and :func:`planner.lattice.seed_points` puts the lead points there.
+- :func:`planner.search.lattice_route._plan_with_straight_leads` leaves and meets the headings along
+  straights of ``2 lead_m``, and :func:`planner.search.lattice.seed_points` puts the lead points
+  there.
 """
 
 from __future__ import annotations
@@ -25,15 +28,15 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import Polygon, box
 
-from planner.collision import check_trajectory
-from planner.dubins import DubinsPath, dubins_paths
-from planner.feasibility import check_feasibility
-from planner.lattice import LatticePath, LatticePlanner, LatticeSettings, seed_points
-from planner.lattice_heuristic import HeadingField
-from planner.lattice_route import _plan_with_straight_leads
-from planner.search import plan_route
-from planner.vehicle import Vehicle
-from planner.world import PolygonObstacle, World
+from planner.geometry.collision import check_trajectory
+from planner.geometry.dubins import DubinsPath, dubins_paths
+from planner.geometry.world import PolygonObstacle, World
+from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings, seed_points
+from planner.search.lattice_heuristic import HeadingField
+from planner.search.lattice_route import _plan_with_straight_leads
+from planner.search.route import plan_route
+from planner.timing.feasibility import check_feasibility
+from planner.vehicle.parameters import Vehicle
 
 V = Vehicle()
 R_MIN = V.wheelbase_m / math.tan(V.max_steering_angle_rad)  # L / tan(δ_max), m
@@ -186,7 +189,8 @@ def _dock_world() -> World:
 
 
 def _body(x: float, y: float, psi: float) -> Polygon:
-    """The body rectangle from the vehicle's dimensions (independent of planner.collision)."""
+    """The body rectangle from the vehicle's dimensions (independent of
+    planner.geometry.collision)."""
     c, s = math.cos(psi), math.sin(psi)
     local = [(-REAR, -HALF_W), (FRONT, -HALF_W), (FRONT, HALF_W), (-REAR, HALF_W)]
     return Polygon([(x + c * u - s * v, y + s * u + c * v) for u, v in local])

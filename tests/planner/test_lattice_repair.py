@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.lattice import LatticePath
-from planner.lattice_route import repair_points
+from planner.search.lattice import LatticePath
+from planner.search.lattice_route import repair_points
 
 
 def _straight_path(length_m: float = 8.0, step_m: float = 0.25) -> LatticePath:

@@ -1,12 +1,15 @@
 """The lattice search's fast paths against independent references.
 
-- :func:`planner.dubins.shortest_length` and :func:`planner.dubins.shortest_or_none` equal the
-  first path of :func:`planner.dubins.dubins_paths` (bit for bit) on random and degenerate pairs.
-- :meth:`planner.lattice_heuristic.HeadingField.distance` is the field at the pose's cell and
+- :func:`planner.geometry.dubins.shortest_length` and
+:func:`planner.geometry.dubins.shortest_or_none` equal the
+  first path of :func:`planner.geometry.dubins.dubins_paths` (bit for bit) on random and degenerate
+  pairs.
+- :meth:`planner.search.lattice_heuristic.HeadingField.distance` is the field at the pose's cell and
   nearest heading bin (indices computed here with numpy).
 - The distance grid's bounds hold: below and above the exact (shapely) distance to the obstacles.
-- :meth:`planner.lattice.LatticePlanner.collides` equals the exact
-  :func:`planner.collision.pose_collisions` on thousands of poses near polygons (convex, not
+- :meth:`planner.search.lattice.LatticePlanner.collides` equals the exact
+  :func:`planner.geometry.collision.pose_collisions` on thousands of poses near polygons (convex,
+  not
   convex, small enough to lie inside the footprint), circles and the floor edge, and its grid
   decisions (surely hit, surely free) are exercised.
 - ``_children`` equals the children built one primitive at a time with the exact check.
@@ -25,18 +28,18 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import Point, Polygon
 
-from planner.collision import pose_collisions
-from planner.dubins import (
+from planner.geometry.collision import pose_collisions
+from planner.geometry.dubins import (
     _linspace,
     dubins_paths,
     length_upper_bound,
     shortest_length,
     shortest_or_none,
 )
-from planner.lattice import LatticePlanner, _Node
-from planner.lattice_heuristic import HeadingField
-from planner.vehicle import Vehicle
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.search.lattice import LatticePlanner, _Node
+from planner.search.lattice_heuristic import HeadingField
+from planner.vehicle.parameters import Vehicle
 
 V = Vehicle()
 

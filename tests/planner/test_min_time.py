@@ -16,12 +16,12 @@ import pytest
 from numpy.typing import NDArray
 from scipy.optimize import brentq, minimize
 
-from planner.dynamics import dynamics_from_derivatives
 from planner.errors import PlannerError, TrajectoryInputError, VehicleError
-from planner.feasibility import arrival_direction, check_feasibility, start_direction
-from planner.min_time import MinTimeResult, PlannerSettings, solve_min_time
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle, rbk
+from planner.timing.feasibility import arrival_direction, check_feasibility, start_direction
+from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import dynamics_from_derivatives
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 G = GRAVITY_MPS2
 ACCURATE = PlannerSettings(feasibility_tolerance=0.002)
@@ -125,7 +125,8 @@ def slsqp_min_time(
 ) -> NDArray[np.float64]:
     """scipy SLSQP on the same problem, written from the dense check's definitions.
 
-    Every limit's use (planner.dynamics, numpy) at 60 uniform samples per interval plus the interval
+    Every limit's use (planner.vehicle.dynamics, numpy) at 60 uniform samples per interval plus the
+    interval
     ends must be ≤ 1; the first acceleration must point along the heading (the angle between them
     is 0). Variables: log interval times.
     """

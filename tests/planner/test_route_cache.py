@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planner.feasibility import check_feasibility
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.route_cache import (
     CACHE_SCHEMA_VERSION,
     RouteCache,
@@ -23,9 +23,9 @@ from planner.route_cache import (
     plan_many,
     route_key,
 )
-from planner.trajectory import Trajectory
-from planner.vehicle import rbk
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.timing.feasibility import check_feasibility
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import rbk
 
 
 @dataclass(frozen=True)

@@ -9,14 +9,14 @@ import time
 import numpy as np
 import pytest
 
-from planner.collision import check_trajectory
 from planner.errors import PoseError, SearchLimitError, UnreachableGoalError
-from planner.feasibility import check_feasibility
-from planner.lower_bound import lower_bound, profile_time
-from planner.roadmap import Roadmap
-from planner.search import RouteResult, RouteSettings, plan_route
-from planner.vehicle import GRAVITY_MPS2, Vehicle
-from planner.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.collision import check_trajectory
+from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.search.lower_bound import lower_bound, profile_time
+from planner.search.roadmap import Roadmap
+from planner.search.route import RouteResult, RouteSettings, plan_route
+from planner.timing.feasibility import check_feasibility
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 V = Vehicle()
 BOX = PolygonObstacle("box", ((18, 7), (22, 7), (22, 13), (18, 13)))

@@ -10,9 +10,9 @@ from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 
 from planner.errors import TrajectoryInputError
-from planner.feasibility import check_feasibility
-from planner.trajectory import Trajectory
-from planner.vehicle import rbk
+from planner.timing.feasibility import check_feasibility
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import rbk
 
 
 def random_case(rng: np.random.Generator, m: int) -> tuple[np.ndarray, np.ndarray]:

@@ -2,7 +2,8 @@
 
 The footprint is the rectangle ``length_m`` × ``width_m`` whose rear end lies ``cg_to_rear_end_m``
 behind the centre of gravity, turned by the body heading ψ (= θ − β, from
-:func:`planner.dynamics.evaluate_dynamics`). A pose is *free* when the gap between the footprint and
+:func:`planner.vehicle.dynamics.evaluate_dynamics`). A pose is *free* when the gap between the
+footprint and
 every obstacle, and between the footprint and the floor edge, is at least the clearance; a footprint
 that just touches an obstacle is free at zero clearance.
 
@@ -23,11 +24,11 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon
 
-from planner.vehicle import Vehicle
-from planner.world import World
+from planner.geometry.world import World
+from planner.vehicle.parameters import Vehicle
 
 if TYPE_CHECKING:
-    from planner.trajectory import Trajectory
+    from planner.timing.trajectory import Trajectory
 
 FLOOR = "floor edge"
 
@@ -172,7 +173,7 @@ def trajectory_poses(
     traj: Trajectory, vehicle: Vehicle, spacing_m: float = 0.01
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Dense sample times (n,) and poses (n, 3: x, y, ψ) along ``traj`` (feasibility's sampling)."""
-    from planner.dynamics import evaluate_dynamics
+    from planner.vehicle.dynamics import evaluate_dynamics
 
     times = traj.dense_times(spacing_m)
     dyn = evaluate_dynamics(traj, vehicle, times)

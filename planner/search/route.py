@@ -32,21 +32,21 @@ import numpy as np
 from numpy.typing import NDArray
 from shapely.geometry import Point
 
-from planner.collision import Footprint, check_trajectory, pose_obstacles
 from planner.errors import (
     PlannerError,
     PoseError,
     SearchLimitError,
     UnreachableGoalError,
 )
-from planner.feasibility import FeasibilityReport, check_feasibility
-from planner.lattice import LatticePlanner
-from planner.lattice_route import route_on_lattice
-from planner.min_time import MinTimeResult, PlannerSettings, solve_min_time
-from planner.roadmap import Roadmap, turn_aware_path
-from planner.trajectory import Trajectory
-from planner.vehicle import Vehicle
-from planner.world import World
+from planner.geometry.collision import Footprint, check_trajectory, pose_obstacles
+from planner.geometry.world import World
+from planner.search.lattice import LatticePlanner
+from planner.search.lattice_route import route_on_lattice
+from planner.search.roadmap import Roadmap, turn_aware_path
+from planner.timing.feasibility import FeasibilityReport, check_feasibility
+from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import Vehicle
 
 Pose = tuple[float, float, float | None]
 Method = Literal["graph", "seed"]
@@ -732,7 +732,8 @@ def _lattice_first(
     start: tuple[float, float, float],
     goal: Pose,
 ) -> tuple[NDArray[np.float64], MinTimeResult] | None:
-    """Passing positions along a heading-aware lattice path (planner.lattice), solved and repaired.
+    """Passing positions along a heading-aware lattice path (planner.search.lattice), solved and
+    repaired.
 
     The roadmap ignores the start and arrival headings of a car-like vehicle; the lattice path
     does not, so its points usually let the spline meet both. None (and the roadmap seed is used)

@@ -33,15 +33,17 @@ value at A_t = 0, or changing sign).
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
+
+if TYPE_CHECKING:
+    from planner.timing.trajectory import Trajectory
 
 #: Default speed (m/s) below which lateral quantities are not computed.
 DEFAULT_CREEP_SPEED_MPS = 0.2

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.vehicle import GRAVITY_MPS2, Vehicle
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 # Sample positions (share of the sampled stretch) packed next to a creep-speed crossing, where the
 # start-up steering demand peaks and falls off like 1/τ.

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from planner.roadmap import Roadmap
-from planner.vehicle import GRAVITY_MPS2, Vehicle
-from planner.world import World
+from planner.geometry.world import World
+from planner.search.roadmap import Roadmap
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 
 @dataclass(frozen=True)

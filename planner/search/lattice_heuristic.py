@@ -1,6 +1,7 @@
 """A heading-aware distance-to-goal field for the lattice search (a coarse backward Dijkstra).
 
-The 2-D Dijkstra field of :class:`planner.lattice.LatticePlanner` ignores the arrival heading: a
+The 2-D Dijkstra field of :class:`planner.search.lattice.LatticePlanner` ignores the arrival
+heading: a
 goal that must be entered from the south looks just as close from the north, and the search then
 floods every heading around the goal before it finds the way round (in a narrow-aisle warehouse,
 tens of thousands of expansions). This field is the length of the shortest forward path on a

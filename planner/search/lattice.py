@@ -12,7 +12,7 @@ shot to the goal is tried and accepted if collision-free, so paths end exactly a
 Collision checks use the footprint at the body heading ψ = θ − atan(L_b κ) (the low-speed
 sideslip on an arc of curvature κ): a cover of three discs is tested against a Euclidean distance
 grid of the obstacles (conservative), and only the poses it cannot clear go to the exact test of
-:func:`planner.collision.pose_collisions`. The per-world precomputation lives in a
+:func:`planner.geometry.collision.pose_collisions`. The per-world precomputation lives in a
 :class:`LatticePlanner`; build one per world and vehicle and reuse it for many queries.
 """
 
@@ -32,8 +32,9 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from planner.collision import Footprint, pose_collisions, pose_obstacles
-from planner.dubins import (
+from planner.errors import PoseError, RouteError, SearchLimitError, UnreachableGoalError
+from planner.geometry.collision import Footprint, pose_collisions, pose_obstacles
+from planner.geometry.dubins import (
     DubinsPath,
     Pose3,
     advance,
@@ -41,10 +42,9 @@ from planner.dubins import (
     shortest_length,
     shortest_or_none,
 )
-from planner.errors import PoseError, RouteError, SearchLimitError, UnreachableGoalError
-from planner.lattice_heuristic import HeadingField
-from planner.vehicle import Vehicle
-from planner.world import World
+from planner.geometry.world import World
+from planner.search.lattice_heuristic import HeadingField
+from planner.vehicle.parameters import Vehicle
 
 
 class NoLatticePathError(RouteError):
@@ -89,7 +89,7 @@ class LatticeSettings:
         Expansion limit.
     heading_field_weight : float
         With a given goal heading, the heuristic is at least this times the coarse heading-aware
-        distance of :mod:`planner.lattice_heuristic` (0 switches it off).
+        distance of :mod:`planner.search.lattice_heuristic` (0 switches it off).
     heading_field_cell_m, heading_field_bins : float, int
         Cell (m) and heading bins of that coarse lattice.
     time_limit_s : float
@@ -454,7 +454,8 @@ class LatticePlanner:
         """Which path poses (n, 3: x, y, θ) with curvatures (n,) put the footprint too close.
 
         ``clearance_m`` is one gap (m) or one per pose (n,). The answer is exact (that of
-        :func:`planner.collision.pose_collisions`): the distance grid decides the poses it can
+        :func:`planner.geometry.collision.pose_collisions`): the distance grid decides the poses it
+        can
         (the disc cover for the surely free ones, then the footprint perimeter's bounds both
         ways), the rest go to the exact test.
         """
@@ -866,7 +867,7 @@ def seed_points(
     lead_m: float = 2.0,
     leads: int = 1,
 ) -> NDArray[np.float64]:
-    """Passing positions (m+1, 2) along ``path`` for :func:`planner.min_time.solve_min_time`.
+    """Passing positions (m+1, 2) along ``path`` for :func:`planner.timing.min_time.solve_min_time`.
 
     Start and goal, the path positions ``lead_m``, 2 ``lead_m``, ... (``leads`` of them) after the
     start and before the goal (lead points: the rest-to-rest spline leaves and meets the headings

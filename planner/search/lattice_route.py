@@ -1,7 +1,8 @@
 """Minimum-time routes seeded by a lattice path, repaired by inserting the path's own points.
 
-The passing positions of :func:`planner.lattice.seed_points` go to
-:func:`planner.min_time.solve_min_time` with the start and arrival headings. Where the spline cuts
+The passing positions of :func:`planner.search.lattice.seed_points` go to
+:func:`planner.timing.min_time.solve_min_time` with the start and arrival headings. Where the
+spline cuts
 a corner into an obstacle, the lattice path's position nearest the first colliding configuration is
 inserted (the paper's insertion idea, with the collision-free lattice path as the only candidate)
 and the interval times are solved again, a few times at most.
@@ -16,19 +17,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.collision import check_trajectory
-from planner.dubins import Pose3
 from planner.errors import PlannerError, UnreachableGoalError
-from planner.lattice import (
+from planner.geometry.collision import check_trajectory
+from planner.geometry.dubins import Pose3
+from planner.search.lattice import (
     LatticePath,
     LatticePlanner,
     arc_positions,
     insert_nearest,
     seed_points,
 )
-from planner.lower_bound import profile_time
-from planner.min_time import MinTimeResult, PlannerSettings, solve_min_time
-from planner.vehicle import Vehicle
+from planner.search.lower_bound import profile_time
+from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time
+from planner.vehicle.parameters import Vehicle
 
 
 @dataclass(frozen=True)
@@ -124,7 +125,8 @@ def route_on_lattice(
     Lattice paths are searched with each arc radius of ``radius_factors`` in turn (a wide radius
     leaves the spline room within the steering limit; a tight one reaches more poses). Each seed
     (spacing, turn, lead) of ``seeds`` gives passing positions
-    (:func:`planner.lattice.seed_points`); they are solved and repaired in order until a route's
+    (:func:`planner.search.lattice.seed_points`); they are solved and repaired in order until a
+    route's
     time is within ``good_ratio`` of the fastest rest-to-rest time along the lattice path's length
     (a spline whose curvature the times cannot bring within the steering limit is otherwise driven
     at creep speed, far slower); the fastest collision-free feasible route is returned.
@@ -323,7 +325,7 @@ def repair_points(
 ) -> NDArray[np.float64] | None:
     """``points`` with lattice path positions added where the spline hit an obstacle near ``xy``.
 
-    The path position nearest ``xy`` (:func:`planner.lattice.insert_nearest`); when that is
+    The path position nearest ``xy`` (:func:`planner.search.lattice.insert_nearest`); when that is
     already a passing position, the path positions halfway along the two intervals next to it
     (the spline then follows the collision-free path more closely there). None when no interval
     there is longer than ``2 min_gap_m`` (m).

@@ -8,10 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
-from planner.dynamics import evaluate_dynamics
-from planner.errors import PlannerError
-from planner.feasibility import check_feasibility
-from planner.spacetime import (
+from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,
@@ -19,8 +16,11 @@ from planner.spacetime import (
     first_conflict,
     grown_footprint,
 )
-from planner.trajectory import Trajectory
-from planner.vehicle import Vehicle, rbk
+from planner.errors import PlannerError
+from planner.timing.feasibility import check_feasibility
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import evaluate_dynamics
+from planner.vehicle.parameters import Vehicle, rbk
 
 VEH = rbk()
 FRONT = VEH.length_m - VEH.cg_to_rear_end_m  # 1.605 m
@@ -206,7 +206,7 @@ def test_first_conflict_agrees_with_independent_check(seed: int) -> None:
 
 
 def test_footprints_intersect_matches_shapely() -> None:
-    from planner.spacetime import footprints_intersect
+    from fleet.traffic.spacetime import footprints_intersect
 
     rng = np.random.default_rng(7)
     fa, fb = grown_footprint(VEH, 0.0), grown_footprint(VEH, 0.4)
@@ -225,7 +225,7 @@ def test_footprints_intersect_matches_shapely() -> None:
 
 
 def test_may_conflict_is_conservative() -> None:
-    from planner.spacetime import may_conflict
+    from fleet.traffic.spacetime import may_conflict
 
     # Against the exact check on the crossing case: never False where a conflict exists.
     a = straight((-20.0, 0.0), 0.0, 0.0)

@@ -6,7 +6,8 @@ body headings ψ at samples close enough that no point of the footprint moves mo
 reservation; an AGV holding a pose over a time window (possibly open-ended) is a
 :class:`Standing` one.
 
-Footprints are the vehicle rectangle of :class:`planner.collision.Footprint` grown by half the
+Footprints are the vehicle rectangle of :class:`planner.geometry.collision.Footprint` grown by half
+the
 clearance on every side, so two footprints that do not intersect keep at least ``clearance_m``
 between the bodies (the corners are square: slightly conservative).
 
@@ -28,14 +29,14 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from planner.collision import Footprint, trajectory_poses
 from planner.errors import PlannerError
+from planner.geometry.collision import Footprint, trajectory_poses
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-    from planner.trajectory import Trajectory
-    from planner.vehicle import Vehicle
+    from planner.timing.trajectory import Trajectory
+    from planner.vehicle.parameters import Vehicle
 
 Pose = tuple[float, float, float]
 _EMPTY = np.zeros(0)
@@ -282,7 +283,7 @@ class Motion:
 def _poses_at(
     traj: Trajectory, vehicle: Vehicle, times: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    from planner.dynamics import evaluate_dynamics
+    from planner.vehicle.dynamics import evaluate_dynamics
 
     dyn = evaluate_dynamics(traj, vehicle, times)
     psi = np.where(np.isfinite(dyn.psi), dyn.psi, dyn.theta)

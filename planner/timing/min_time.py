@@ -2,7 +2,7 @@
 
 :func:`solve_min_time` minimises the total time Σ t_j over the interval times subject to the
 paper's constraints (i)–(v) in the forms of MODEL.md, sampled along every interval (see
-:mod:`planner.min_time_model` for the formulation), with exact derivatives. Steps:
+:mod:`planner.timing.min_time_model` for the formulation), with exact derivatives. Steps:
 
 1. A feasible start: Gauss-Newton steps (minimum norm, in log-times, backtracking) zero the heading
    errors from the default guess (a trapezoidal speed profile on the chords); then all times are
@@ -10,7 +10,8 @@ paper's constraints (i)–(v) in the forms of MODEL.md, sampled along every inte
    the headings, and slows everything down). If the headings cannot be met: status "infeasible".
 2. CasADi's ``sqpmethod`` (BFGS, DAQP as QP solver) from there, in log-times, each run bounded
    to a factor of about 12 per interval and repeated with tighter bounds if it fails.
-3. The dense check (:func:`planner.feasibility.check_feasibility`); where it fails, samples are
+3. The dense check (:func:`planner.timing.feasibility.check_feasibility`); where it fails, samples
+are
    added at the failing positions and the problem is solved again from the previous optimum, up
    to ``settings.max_refinements`` times. Status "ok" means converged and dense check passed.
 
@@ -35,9 +36,9 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError, TrajectoryInputError
-from planner.feasibility import FeasibilityReport, check_feasibility
-from planner.min_time_guess import base_samples, trapezoid_durations
-from planner.min_time_model import (
+from planner.timing.feasibility import FeasibilityReport, check_feasibility
+from planner.timing.guess import base_samples, trapezoid_durations
+from planner.timing.min_time_model import (
     LOG_TIME_UNIT,
     BuiltSolver,
     SolverSpec,
@@ -47,8 +48,8 @@ from planner.min_time_model import (
     stdout_silenced,
     vehicle_vector,
 )
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 STATUSES = ("ok", "infeasible", "failed")
 
@@ -717,7 +718,7 @@ def _violation_positions(
     """Normalised sample positions, per interval, of the runs where the dense check failed.
 
     For every run of consecutive failing dense samples: its middle and both ends, as positions
-    in the interval's sampled stretch (see :func:`planner.min_time_model.build_solver`).
+    in the interval's sampled stretch (see :func:`planner.timing.min_time_model.build_solver`).
     """
     m = t.size
     tau_c, sig_e = (float(v) for v in np.array(built.crossings(t, par)).ravel())

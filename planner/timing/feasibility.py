@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.dynamics import DEFAULT_CREEP_SPEED_MPS, evaluate_dynamics
 from planner.errors import PlannerError
-from planner.trajectory import Trajectory
-from planner.vehicle import GRAVITY_MPS2, Vehicle
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import DEFAULT_CREEP_SPEED_MPS, evaluate_dynamics
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 #: The limits measured on the samples, in report order.
 SAMPLED_LIMITS = (

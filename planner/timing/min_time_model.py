@@ -31,7 +31,8 @@ interval the sampled stretch starts at the (symbolic, Newton-refined) time τ_c 
 reaches the creep speed, and in the last it ends where V falls to it again; the crossing, where
 the start-up steering demand peaks (δ ~ L ω/V with ω finite at the start), is always a sample.
 Below creep (the start-up and the stop) only the longitudinal rows are sampled, with β = 0 and
-ψ = θ as in :mod:`planner.dynamics`; at V = 0 the direction of motion is that of the acceleration
+ψ = θ as in :mod:`planner.vehicle.dynamics`; at V = 0 the direction of motion is that of the
+acceleration
 (its opposite at the stop). Elsewhere the lateral parts of the rows are multiplied by a C² weight
 of V², 1 at V ≥ creep and 0 below 0.9 creep (which keeps the rows smooth where a slow route dips
 below creep; the rows are exact at V ≥ creep and conservative between).
@@ -58,7 +59,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.vehicle import GRAVITY_MPS2, Vehicle
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 #: Names of the per-sample constraint kinds, in row order within a lateral sample.
 LATERAL_KINDS = ("speed", "drive", "drive_power", "friction_rear", "friction_front", "steering")

@@ -24,7 +24,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from planner.errors import PoseError, UnreachableGoalError
-from planner.world import World
+from planner.geometry.world import World
 
 
 @dataclass(frozen=True)

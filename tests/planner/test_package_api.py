@@ -1,0 +1,58 @@
+"""The planner's packages: each exports a short, explicit public API, in the order the data flows.
+
+The names are fixed here so that moving code between modules cannot silently drop or add one.
+"""
+
+import importlib
+
+import pytest
+
+API = {
+    "planner.geometry": {
+        "CircleObstacle",
+        "CollisionReport",
+        "Footprint",
+        "PolygonObstacle",
+        "World",
+        "check_trajectory",
+        "pose_collisions",
+        "pose_obstacles",
+    },
+    "planner.vehicle": {
+        "GRAVITY_MPS2",
+        "DynamicsSamples",
+        "Vehicle",
+        "dynamics_from_derivatives",
+        "evaluate_dynamics",
+        "rbk",
+        "traction_energy_j",
+    },
+}
+
+
+@pytest.mark.parametrize("package", sorted(API))
+def test_public_names(package: str) -> None:
+    module = importlib.import_module(package)
+    assert set(module.__all__) == API[package]
+    for name in module.__all__:
+        assert hasattr(module, name), name
+
+
+def test_every_planner_module_is_importable_on_its_own() -> None:
+    """No import cycle between the subpackages, whichever module is imported first."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import planner
+
+    root = Path(planner.__file__).parent
+    modules = [
+        "planner." + ".".join(p.relative_to(root).with_suffix("").parts)
+        for p in sorted(root.rglob("*.py"))
+        if p.name != "__init__.py"
+    ]
+    code = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\n"
+    for module in modules:
+        done = subprocess.run([sys.executable, "-c", code, module], capture_output=True, text=True)
+        assert done.returncode == 0, f"{module}: {done.stderr[-400:]}"
