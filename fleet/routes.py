@@ -427,7 +427,7 @@ def route_settings(scenario: Scenario) -> RouteSettings:
     return RouteSettings(**scenario.spec.route_settings)  # type: ignore[arg-type]
 
 
-WALL_TIME_SETTINGS = ("time_limit_s", "lattice_time_limit_s")
+WALL_TIME_SETTINGS = ("time_limit_s",)
 """Route settings that bound the search's wall time: they decide whether a route is found on
 a given machine, not which route a finished search returns, so they stay out of the cache key
 (raising a limit to plan the one pair that failed keeps every route already planned)."""

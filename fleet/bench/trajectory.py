@@ -96,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from planner.timing.feasibility import check_feasibility
+    from planner.timing.knots import bucket_size
     from planner.timing.min_time import PlannerSettings, solve_min_time
     from planner.timing.min_time_model import build_solver
     from planner.vehicle.parameters import rbk
@@ -110,8 +111,8 @@ def run(args: argparse.Namespace) -> int:
         built = time.perf_counter()
         spec = settings.solver_spec()
         k = settings.samples_per_interval
-        build_solver(m, k, False, spec)  # the base and the refinement solver sizes
-        build_solver(m, k + settings.refine_samples, False, spec)
+        build_solver(bucket_size(m), k, False, spec)  # the base and the first refinement size
+        build_solver(bucket_size(bucket_size(m) + 1), k, False, spec)
         build_s = time.perf_counter() - built
         times, cpu, iters, conv, dense, refine = [], [], [], [], [], []
         for pts, heading in routes:

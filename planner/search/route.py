@@ -36,15 +36,23 @@ from planner.errors import (
     PlannerError,
     PoseError,
     SearchLimitError,
+    TrajectoryInputError,
     UnreachableGoalError,
 )
 from planner.geometry.collision import Footprint, check_trajectory, pose_obstacles
 from planner.geometry.world import World
-from planner.search.lattice import LatticePlanner
-from planner.search.lattice_route import route_on_lattice
+from planner.search.lattice import LatticePlanner, NoLatticePathError
+from planner.search.pipeline import PipelineSettings, route_through_lattice
 from planner.search.roadmap import Roadmap, turn_aware_path
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
-from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time
+from planner.timing.guess import trapezoid_durations
+from planner.timing.leads import meet_headings
+from planner.timing.min_time import (
+    MinTimeResult,
+    PlannerSettings,
+    solve_min_time,
+    speed_limit,
+)
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import Vehicle
 
@@ -64,9 +72,9 @@ class RouteSettings:
         Most trajectories taken out of the queue and checked (each a dense collision check).
     time_limit_s : float
         Wall-time limit of one search (s).
-    lattice_time_limit_s : float
-        Wall-time limit of the graph method's lattice search with its last (tightest) arc radius
-        (s); the wider radii are given the lattice planner's own limit.
+    lattice_expansions : int
+        Expansion budget of each lattice search of the graph method (it decides the outcome;
+        ``time_limit_s`` is only a safety net).
     spacing_m : float
         Sample spacing of the dense collision and feasibility checks (m of travel).
     roadmap_margin_m : float
@@ -93,7 +101,7 @@ class RouteSettings:
     step_m: float = 2.0
     max_expansions: int = 200
     time_limit_s: float = 20.0
-    lattice_time_limit_s: float = 8.0
+    lattice_expansions: int = 20000
     spacing_m: float = 0.01
     roadmap_margin_m: float = 0.3
     lead_m: float = 2.0
@@ -211,6 +219,7 @@ class _Search:
         self.began = time.perf_counter()
         self.expansions = 0
         self.solves = 0
+        self.lattice_message = ""
         self._solved: dict[tuple[tuple[float, float], ...], MinTimeResult] = {}
         fp = Footprint.of(vehicle)
         self.tight = roadmap_for(world, fp.half_width_m + world.clearance_m)
@@ -229,12 +238,14 @@ class _Search:
             self.solves += 1
             began = time.perf_counter()
             try:
+                points, guess = self._with_flat_ends(points)
                 res = solve_min_time(
                     points,
                     self.vehicle,
                     start_heading=self.start[2],
                     goal_heading=self.goal_heading,
                     settings=self.settings.planner,
+                    initial_durations=guess,
                 )
             except (
                 np.linalg.LinAlgError,
@@ -261,13 +272,14 @@ class _Search:
                 # Stopped by the iteration limit at a feasible point: restart from there.
                 self.solves += 1
                 try:
+                    assert res.trajectory is not None
                     again = solve_min_time(
-                        points,
+                        res.trajectory.points,
                         self.vehicle,
                         start_heading=self.start[2],
                         goal_heading=self.goal_heading,
                         settings=self.settings.planner,
-                        initial_durations=res.durations,
+                        initial_durations=res.trajectory.durations,
                     )
                     if usable(again) and again.total_time < res.total_time:
                         res = again
@@ -275,6 +287,18 @@ class _Search:
                     pass  # the restart diverged: the first, feasible result stands
             self._solved[key] = res
         return self._solved[key]
+
+    def _with_flat_ends(
+        self, points: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """The points with their leads fixed for the headings at the trapezoid guess's times
+        (zero curvature at both ends), or unchanged with no guess where they are too few."""
+        cfg = self.settings.planner
+        guess = trapezoid_durations(points, self.vehicle, speed_limit(self.vehicle, cfg), 1.0)
+        try:
+            return meet_headings(points, guess, self.start[2], self.goal_heading), guess
+        except TrajectoryInputError:
+            return points, None
 
     def first_collision(self, traj: Trajectory) -> tuple[int, NDArray[np.float64], float] | None:
         """(index, poses, time) of the first colliding dense sample, or None if free."""
@@ -611,12 +635,15 @@ def _relead(
 def _lead_points(
     search: _Search, start: tuple[float, float, float], goal: Pose
 ) -> NDArray[np.float64]:
-    """Start, lead-out point along the start heading, lead-in point (if a goal heading), goal."""
-    lead = min(search.settings.lead_m, 0.3 * math.dist(start[:2], goal[:2]))
+    """Start, two lead-out points along the start heading, two lead-in points (if a goal
+    heading), goal: the lead fix (:mod:`planner.timing.leads`) slides them sideways so that the
+    spline leaves and arrives along the headings with zero curvature."""
+    lead = min(search.settings.lead_m, 0.15 * math.dist(start[:2], goal[:2]))
     s0, g0 = np.array(start[:2], dtype=float), np.array(goal[:2], dtype=float)
-    pts = [s0, _lead(s0, start[2], g0, lead)]
+    pts = [s0, _lead(s0, start[2], g0, lead), _lead(s0, start[2], g0, 2.0 * lead)]
     if goal[2] is not None:
-        pts.append(_lead(g0, goal[2] + math.pi, s0, lead))
+        back = goal[2] + math.pi
+        pts += [_lead(g0, back, s0, 2.0 * lead), _lead(g0, back, s0, lead)]
     pts.append(g0)
     return _dedupe(np.array(pts, dtype=float))
 
@@ -700,7 +727,10 @@ def plan_route(
             points = _dedupe(_add_leads(points[[0, -1]], start_t, goal_t, s.lead_m, radius))
             first = search.solve(points)
     else:
-        lattice = _lattice_first(search, world, vehicle, start_t, goal_t)
+        try:
+            lattice = _lattice_first(search, world, vehicle, start_t, goal_t)
+        except SearchLimitError as exc:
+            return _result(search, "limit", None, f"search limit reached in the path stage: {exc}")
         if lattice is not None:
             # Already feasible and collision-free; the drop-a-point refinement is left to the
             # roadmap seed, whose points are not placed along a drivable path.
@@ -740,27 +770,22 @@ def _lattice_first(
     when no lattice route passes both dense checks within the lattice's own limits.
     """
     planner = lattice_planner_for(world, replace(vehicle, payload_kg=0.0))
+    pipeline = PipelineSettings(
+        max_expansions=search.settings.lattice_expansions,
+        time_limit_s=search.settings.time_limit_s,
+    )
     try:
-        # Wide arcs first (the spline stays within the steering limit), sparse then dense seed
-        # points; the exact-Hessian fallback is left out here because its solver builds cost more
-        # than the next seed does.
-        route = route_on_lattice(
-            planner,
-            start,
-            goal,
-            radius_factors=(1.6, 1.3),
-            seeds=((4.0, 0.5, 2.0), (2.0, 0.5, 1.0)),
-            good_ratio=2.0,
-            settings=replace(search.settings.planner, exact_fallback=False),
-            vehicle=vehicle,
-            last_time_limit_s=search.settings.lattice_time_limit_s,
+        route = route_through_lattice(
+            planner, world, vehicle, start, goal, search.settings.planner, pipeline
         )
-    except UnreachableGoalError:
-        raise
-    except PlannerError:
+    except (UnreachableGoalError, PoseError, NoLatticePathError, SearchLimitError):
+        raise  # the pair cannot be joined at all, or the search is out of budget
+    except PlannerError as exc:
+        search.lattice_message = str(exc)
         return None
-    search.solves += 1
+    search.solves += route.solves
     if not route.ok or route.min_time is None or route.min_time.trajectory is None:
+        search.lattice_message = route.message
         return None
     return np.asarray(route.points, dtype=float), route.min_time
 

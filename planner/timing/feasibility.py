@@ -10,6 +10,9 @@ is reported, 1.0 being exactly at the limit:
 - ``friction_front``, ``friction_rear``: √(F_x² + F_y²) / (μ_t F_z), F_y counted only where
   V ≥ creep speed
 - ``axle_load``: 1 − F_z / F_z,static on the less loaded axle (≥ 1 means a wheel lifts)
+- ``creep``: creep speed / V at the samples farther than ``creep_zone_m`` (0.3 m) of travel from
+  both ends (above 1: the vehicle crawls mid-route, where the lateral limits would not be
+  checked; slowing down must never be a way through a bend tighter than the turning radius)
 
 and, in radians, the heading errors in the direction form of MODEL.md:
 
@@ -44,7 +47,10 @@ SAMPLED_LIMITS = (
     "friction_front",
     "friction_rear",
     "axle_load",
+    "creep",
 )
+#: Travel (m) from each end within which the vehicle may be below the creep speed.
+DEFAULT_CREEP_ZONE_M = 0.3
 #: Default heading tolerance (rad).
 DEFAULT_HEADING_TOLERANCE_RAD = 1e-3
 
@@ -147,6 +153,7 @@ def check_feasibility(
     creep_speed_mps: float = DEFAULT_CREEP_SPEED_MPS,
     tolerance: float = 0.01,
     heading_tolerance_rad: float = DEFAULT_HEADING_TOLERANCE_RAD,
+    creep_zone_m: float = DEFAULT_CREEP_ZONE_M,
 ) -> FeasibilityReport:
     """Check ``traj`` against every limit of ``vehicle`` at least every ``spacing_m`` of travel.
 
@@ -166,6 +173,8 @@ def check_feasibility(
         A use up to 1 + tolerance passes.
     heading_tolerance_rad : float
         A heading error up to this passes (rad).
+    creep_zone_m : float
+        Below the creep speed only within this travel (m) from the start and from the goal.
 
     Raises
     ------
@@ -179,6 +188,9 @@ def check_feasibility(
     static_front = vehicle.cg_to_rear_axle_m / vehicle.wheelbase_m
     static_rear = vehicle.cg_to_front_axle_m / vehicle.wheelbase_m
     m_g = vehicle.total_mass_kg * GRAVITY_MPS2
+    pos = traj.evaluate(t)
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos, axis=0).T))])
+    middle = (travelled > creep_zone_m) & (travelled < travelled[-1] - creep_zone_m)
     uses = {
         "steering": np.where(
             s.lateral_valid, np.abs(s.delta) / vehicle.max_steering_angle_rad, 0.0
@@ -193,6 +205,7 @@ def check_feasibility(
             ),
             0.0,
         ),
+        "creep": np.where(middle, creep_speed_mps / np.maximum(s.speed, 1e-300), 0.0),
     }
     worst: dict[str, float] = {}
     worst_time: dict[str, float] = {}

@@ -38,14 +38,13 @@ from numpy.typing import NDArray
 from planner.errors import PlannerError, TrajectoryInputError
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
+from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
 from planner.timing.min_time_model import (
     LOG_TIME_UNIT,
     BuiltSolver,
     SolverSpec,
-    build_fallback_solver,
     build_solver,
     parameter_vector,
-    stdout_silenced,
     vehicle_vector,
 )
 from planner.timing.trajectory import Trajectory
@@ -61,7 +60,8 @@ class PlannerSettings:
     Attributes
     ----------
     samples_per_interval : int
-        Constraint samples per interval (≥ 10; more are added where the dense check fails).
+        Constraint samples per interval (≥ 10; where the dense check fails, knots are inserted
+        on the spline, so the failing stretch gets more intervals and samples).
     creep_speed_mps : float
         Steering and lateral forces are limited only at speeds ≥ this (m/s).
     feasibility_tolerance : float
@@ -71,10 +71,8 @@ class PlannerSettings:
     heading_tolerance_rad : float
         Accepted error of the start and goal headings in the dense check (rad).
     max_refinements : int
-        How often samples may be added and the problem solved again.
-    refine_samples : int
-        Samples per interval added for the refined solves (one more solver size per m; the
-        positions where the dense check failed most recently come first).
+        How often knots may be inserted where the dense check fails and the problem solved again
+        from the last optimum.
     max_iterations : int
         SQP iterations per solve.
     solver_tolerance : float
@@ -85,9 +83,6 @@ class PlannerSettings:
         table.
     hessian : str
         "exact" (convexified) or "limited-memory" (BFGS).
-    exact_fallback : bool
-        If the SQP does not converge, try again from its best feasible iterate with the exact
-        (convexified) Hessian and qpOASES (a second solver per size, built when first needed).
     min_interval_time_s, max_interval_time_s : float
         Bounds of every interval time (s).
     guess_scale : float
@@ -104,12 +99,10 @@ class PlannerSettings:
     spacing_m: float = 0.01
     heading_tolerance_rad: float = 1e-3
     max_refinements: int = 4
-    refine_samples: int = 6
     max_iterations: int = 60
     solver_tolerance: float = 1e-7
     dual_tolerance: float = 1e-4
     hessian: str = "limited-memory"
-    exact_fallback: bool = True
     min_interval_time_s: float = 0.05
     max_interval_time_s: float = 3600.0
     guess_scale: float = 1.3
@@ -121,7 +114,7 @@ class PlannerSettings:
             raise PlannerError(
                 f"samples_per_interval: must be an integer ≥ 10, got {self.samples_per_interval!r}"
             )
-        for name in ("max_refinements", "max_iterations", "refine_samples"):
+        for name in ("max_refinements", "max_iterations"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < (0 if name == "max_refinements" else 1):
                 raise PlannerError(f"{name}: must be a non-negative integer, got {value!r}")
@@ -374,6 +367,7 @@ class _Outcome:
     trajectory: Trajectory | None = None
     report: FeasibilityReport | None = None
     active: tuple[str, ...] = ()
+    points: NDArray[np.float64] | None = None
 
 
 def _solve_and_refine(
@@ -385,67 +379,63 @@ def _solve_and_refine(
     t0: NDArray[np.float64],
     v_lim: float,
 ) -> _Outcome:
-    """Solve, check densely, add samples where the check fails, solve again from the optimum."""
-    m = p.shape[0] - 1
-    base = base_samples(m, cfg.samples_per_interval)
-    samples = base
-    added: list[list[float]] = [[] for _ in range(m)]
+    """Solve, check densely, refine where the check fails, solve again from the optimum.
+
+    Every problem is padded to a size bucket (:func:`planner.timing.knots.bucket_size`) by knots
+    inserted on the spline, and a failed dense check inserts knots at the failing stretches
+    (:mod:`planner.timing.knots`): the trajectory stays the same, the next solve starts from the
+    last optimum and has more times and samples exactly where it failed. Only the first solve is
+    brought to sampled feasibility by a uniform time scaling (it keeps the path and the headings).
+    """
+    k = cfg.samples_per_interval
     veh = vehicle_vector(vehicle, v_lim)
     spec = cfg.solver_spec()
     out = _Outcome(status="failed", durations=t0, message="")
+    points, durations = p, t0
     for refinement in range(cfg.max_refinements + 1):
         out.refinements = refinement
-        built = build_solver(m, samples.shape[1], theta1 is not None, spec)
+        points, durations = padded_to(points, durations, bucket_size(points.shape[0] - 1))
+        m = points.shape[0] - 1
+        built = build_solver(m, k, theta1 is not None, spec)
         par = parameter_vector(
-            p, veh, theta0, theta1, cfg.creep_speed_mps, samples, float(np.sum(t0))
+            points, veh, theta0, theta1, cfg.creep_speed_mps, base_samples(m, k), float(np.sum(t0))
         )
         if refinement == 0:
-            start, why = _feasible_start(built, par, out.durations, cfg)
-        else:  # the previous optimum breaks the added samples: slow it down until it does not
-            start, why = _scaled_to_feasible(built, par, out.durations, cfg)
-        if why:
-            out.status, out.message = "infeasible", why
-            return out
-        out.durations = start
-        t, g, success, status, iters = _sqp(built, par, out.durations, cfg)
-        if not success and cfg.exact_fallback:
-            fallback = build_fallback_solver(m, samples.shape[1], theta1 is not None, spec)
-            with stdout_silenced():  # qpOASES prints its errors whatever its print level
-                t_f, g_f, ok_f, status_f, iters_f = _sqp(fallback, par, t, cfg)
-            iters += iters_f
-            if ok_f:
-                t, g, success, status = t_f, g_f, ok_f, f"{status_f} (exact-Hessian fallback)"
-            else:
-                build_fallback_solver.cache_clear()
-                if _violation(g_f, built) <= 1e-6 and np.sum(t_f) < np.sum(t):
-                    # It got further: one more BFGS run from there.
-                    t, g, success, status, iters_b = _sqp(built, par, t_f, cfg)
-                    iters += iters_b
+            start, why = _feasible_start(built, par, durations, cfg)
+            if why:
+                out.status, out.message = "infeasible", why
+                return out
+        else:  # from the last optimum: only the refined stretches break the sampled rows
+            start = durations
+        t, g, success, status, iters = _sqp(built, par, start, cfg)
+        if refinement > 0 and _violation(g, built) > 1e-5:
+            # The SQP could not restore the refined rows from there: start slowed down instead.
+            start, why = _scaled_to_feasible(built, par, durations, cfg)
+            if why:
+                out.status, out.message = "infeasible", why
+                return out
+            t, g, success, status, more = _sqp(built, par, start, cfg)
+            iters += more
         out.iterations += iters
         out.converged = success
-        stats = {"return_status": status}
         if not np.all(np.isfinite(t)):
-            out.message = f"the SQP diverged ({stats.get('return_status')})"
+            out.message = f"the SQP diverged ({status})"
             return out
-        out.durations = t
-        if _violation(g, built) > 1e-5:  # not expected: every SQP run starts feasible
+        out.durations = durations = t
+        out.points = points
+        if _violation(g, built) > 1e-5:
             out.message = (
-                f"the SQP ended outside the sampled constraints "
-                f"({stats.get('return_status')}); most violated: "
+                f"the SQP ended outside the sampled constraints ({status}); most violated: "
                 f"{', '.join(_worst_rows(g, built))}"
             )
             out.trajectory = out.report = None
             return out
-        traj = Trajectory.from_points(p, t)
+        traj = Trajectory.from_points(points, t)
         fast = _over_speed(traj, vehicle)
         if fast.size:  # the dense check would refuse (critical speed): refine at the peaks
             out.trajectory = traj
             out.message = "the optimum exceeds the critical speed between samples"
-            if refinement < cfg.max_refinements:
-                report = _speed_report(fast)
-                fresh = _violation_positions(report, traj, built, t, par)
-                added = [list(dict.fromkeys(f + a)) for f, a in zip(fresh, added, strict=True)]
-                samples = _with_extra(base, added, cfg.refine_samples)
+            points, durations = split_at_times(traj, fast, 2.0 * cfg.min_interval_time_s)
             continue
         try:
             report = check_feasibility(
@@ -468,21 +458,19 @@ def _solve_and_refine(
             if out.converged:
                 out.status = "ok"
                 out.message = "converged; the dense check passed"
-                if stats["return_status"] == _STALLED:
+                if status == _STALLED:
                     out.message = (
                         "converged to the acceptable level (a feasible SQP run changed the total "
                         f"time by under {100 * _STALL:g} %); the dense check passed"
                     )
             else:
                 out.message = (
-                    f"the SQP stopped before converging ({stats.get('return_status')}); "
+                    f"the SQP stopped before converging ({status}); "
                     "the last iterate passes the dense check"
                 )
             return out
-        if refinement < cfg.max_refinements:
-            fresh = _violation_positions(report, traj, built, t, par)
-            added = [list(dict.fromkeys(f + a)) for f, a in zip(fresh, added, strict=True)]
-            samples = _with_extra(base, added, cfg.refine_samples)
+        split = violation_split_times(traj, report.violation_times)
+        points, durations = split_at_times(traj, split, 2.0 * cfg.min_interval_time_s)
     failing = out.report.violated() if out.report is not None else ["critical_speed"]
     out.message = (
         f"the dense check still fails after {cfg.max_refinements} refinements: {', '.join(failing)}"
@@ -547,6 +535,10 @@ def _sqp(
             if feasible and np.sum(t) < np.sum(best[0]):
                 best = (t, result[1], False, result[3])
             if not success:
+                if feasible and result[3] == "Search_Direction_Becomes_Too_Small":
+                    # A feasible point the QP cannot improve: a vertex of the sampled rows
+                    # (the usual optimum of a few intervals with many active limits).
+                    return (t, result[1], True, _STALLED, iterations)
                 if feasible and result[3] == "Maximum_Iterations_Exceeded":
                     # A whole run that changed the total time by under _STALL at a feasible point
                     # has converged for practical purposes (typically cycling between active
@@ -706,52 +698,3 @@ def _speed_report(times: NDArray[np.float64]) -> FeasibilityReport:
         tolerance=0.0,
         heading_tolerance_rad=0.0,
     )
-
-
-def _violation_positions(
-    report: FeasibilityReport,
-    traj: Trajectory,
-    built: BuiltSolver,
-    t: NDArray[np.float64],
-    par: NDArray[np.float64],
-) -> list[list[float]]:
-    """Normalised sample positions, per interval, of the runs where the dense check failed.
-
-    For every run of consecutive failing dense samples: its middle and both ends, as positions
-    in the interval's sampled stretch (see :func:`planner.timing.min_time_model.build_solver`).
-    """
-    m = t.size
-    tau_c, sig_e = (float(v) for v in np.array(built.crossings(t, par)).ravel())
-    knots = traj.knot_times
-    vt = report.violation_times
-    j = np.clip(np.searchsorted(knots, vt, side="right") - 1, 0, m - 1)
-    out: list[list[float]] = [[] for _ in range(m)]
-    for jj in range(m):
-        tau = vt[j == jj] - knots[jj]
-        if tau.size == 0:
-            continue
-        lo = tau_c if jj == 0 else 0.0
-        hi = t[jj] - sig_e if jj == m - 1 else t[jj]
-        s = np.clip((tau - lo) / max(hi - lo, 1e-12), 0.0, 1.0)
-        runs = np.split(s, np.flatnonzero(np.diff(s) > 0.01) + 1)
-        picks = [float(r[r.size // 2]) for r in runs]
-        picks += [float(r[0]) for r in runs] + [float(r[-1]) for r in runs]
-        out[jj] = list(dict.fromkeys(round(p, 6) for p in picks))
-    return out
-
-
-def _with_extra(
-    base: NDArray[np.float64], added: list[list[float]], extra: int
-) -> NDArray[np.float64]:
-    """Base positions (m, k) plus the added ones, filled to (m, k + extra) at the widest gaps."""
-    m, k = base.shape
-    out = np.empty((m, k + extra))
-    for j in range(m):
-        have = set(np.round(base[j], 6).tolist())
-        new = [p for p in added[j] if p not in have][:extra]
-        pos = sorted(base[j].tolist() + new)
-        while len(pos) < k + extra:
-            i = int(np.argmax(np.diff(pos)))
-            pos.insert(i + 1, 0.5 * (pos[i] + pos[i + 1]))
-        out[j] = pos
-    return out

@@ -26,16 +26,15 @@ all g ≤ 0 or g = 0 and scaled by their limits (MODEL.md's model and signs):
 its part above creep speed in the first and last), interval ends included; the jerk-dependent rows
 (friction circles and steering: ω̇ jumps at a knot) also at the left end of every interior knot.
 
-**Creep speed.** Steering and lateral tire forces count only where V ≥ creep speed. In the first
-interval the sampled stretch starts at the (symbolic, Newton-refined) time τ_c where V first
-reaches the creep speed, and in the last it ends where V falls to it again; the crossing, where
-the start-up steering demand peaks (δ ~ L ω/V with ω finite at the start), is always a sample.
-Below creep (the start-up and the stop) only the longitudinal rows are sampled, with β = 0 and
-ψ = θ as in :mod:`planner.vehicle.dynamics`; at V = 0 the direction of motion is that of the
-acceleration
-(its opposite at the stop). Elsewhere the lateral parts of the rows are multiplied by a C² weight
-of V², 1 at V ≥ creep and 0 below 0.9 creep (which keeps the rows smooth where a slow route dips
-below creep; the rows are exact at V ≥ creep and conservative between).
+**Creep speed.** Steering and lateral tire forces are exempt only during the start-up and the
+stop, below the creep speed (MODEL.md). In the first interval the sampled stretch starts at the
+(symbolic, Newton-refined) time τ_c where V first reaches the creep speed, and in the last it ends
+where V falls to it again; the crossing, where the start-up steering demand peaks (δ ~ L ω/V with
+ω finite at the start), is always a sample. Below creep only the longitudinal rows are sampled,
+with β = 0 and ψ = θ as in :mod:`planner.vehicle.dynamics`; at V = 0 the direction of motion is
+that of the acceleration (its opposite at the stop). Between the crossings every sample carries
+all the lateral rows and a row V ≥ creep: a route never crawls mid-route, and no limit is relaxed
+at low speed there.
 
 **Branches.** The braking/accelerating split of F_x (MODEL.md) is discontinuous at A_x = 0 by the
 rolling resistance; it is blended smoothly over |A_x| ≤ 2 ε on the conservative side (the larger
@@ -62,7 +61,15 @@ from numpy.typing import NDArray
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 #: Names of the per-sample constraint kinds, in row order within a lateral sample.
-LATERAL_KINDS = ("speed", "drive", "drive_power", "friction_rear", "friction_front", "steering")
+LATERAL_KINDS = (
+    "speed",
+    "drive",
+    "drive_power",
+    "friction_rear",
+    "friction_front",
+    "steering",
+    "creep",
+)
 # Kinds that depend on the jerk (through ω̇), sampled on both sides of every interior knot.
 _JERK_KINDS = ("friction_rear", "friction_front", "steering")
 #: Constraint kinds at a sample below the creep speed (no lateral force, no steering limit).
@@ -103,8 +110,8 @@ _EPS_D = 1e-4  # m/s²: regularises the norms of the accelerations at rest
 _EPS_H = 1e-9
 _BLEND_AX = 0.02  # m/s²: ε of the accelerating/braking blend of the tire forces
 _NEWTON_STEPS = 6  # Newton steps for the creep-speed crossing times
+_CREEP_ROW = 0.9  # share of the creep speed the lateral samples must keep
 _CROSSING_CAP = 0.45  # the crossing stays within this share of the interval
-_CREEP_BAND = 0.9  # lateral limits fade out between this share of the creep speed and creep
 
 
 def vehicle_vector(vehicle: Vehicle, speed_limit_mps: float) -> NDArray[np.float64]:
@@ -300,11 +307,7 @@ def _sample_rows(
         beta = (c * r2 - la * c * r1) / det
         fy_f = c * (delta - beta - la * w_v)
         fy_r = c * (-beta + lb * w_v)
-        # Lateral quantities count only at V ≥ creep: weight 1 there, 0 below 0.9 creep.
-        creep2 = veh["creep"] ** 2
-        weight = _smoothstep((v2 - _CREEP_BAND**2 * creep2) / ((1.0 - _CREEP_BAND**2) * creep2))
-        beta_w = weight * beta
-        a_x = a_t * ca.cos(beta_w) - a_n * ca.sin(beta_w)
+        a_x = a_t * ca.cos(beta) - a_n * ca.sin(beta)
     else:
         a_x = a_t
     fz_f = m / wb * (lb * g - a_x * h)
@@ -320,8 +323,8 @@ def _sample_rows(
     fr = fx_r**2 - (mu * fz_r) ** 2
     ff = fx_f**2 - (mu * fz_f) ** 2
     if lateral:
-        fr = fr + weight * fy_r**2
-        ff = ff + weight * fy_f**2
+        fr = fr + fy_r**2
+        ff = ff + fy_f**2
     rows = [
         v2 / veh["speed_limit"] ** 2 - 1.0,
         drive / veh["force_max"] - 1.0,
@@ -330,7 +333,13 @@ def _sample_rows(
         ff / fric_scale,
     ]
     if lateral:
-        rows.append(weight * (delta**2 / veh["steer_max"] ** 2 - 1.0))
+        # Every lateral sample lies between the creep crossings after the start and before the
+        # stop, where the vehicle must not crawl (MODEL.md): V ≥ creep, and every lateral limit
+        # holds at whatever speed, so slowing down is never a way through a tight bend.
+        rows.append(delta**2 / veh["steer_max"] ** 2 - 1.0)
+        # (0.9 creep: the first and last sampled stretches start at the creep crossing, capped
+        # at a share of their interval, and the dense check tests the crawl rule itself)
+        rows.append(_CREEP_ROW**2 - v2 / veh["creep"] ** 2)
     return rows
 
 

@@ -11,18 +11,20 @@ import pytest
 from fleet.cli import main
 
 PAPER_SITE = Path(__file__).resolve().parents[2] / "layouts" / "paper-site.yaml"
+WAREHOUSE = PAPER_SITE.with_name("warehouse.yaml")
 
 
 def test_a_short_time_limit_stops_the_search_with_a_clear_error(tmp_path: Path, capsys) -> None:
-    # The paper's pure search needs more than 20 s for example 1 (README); 0.5 s stops it.
+    # The warehouse's lattice search from the dock into an aisle takes far more than 10 ms: the
+    # wall-time safety net stops it in the path stage, before any solve.
     out = tmp_path / "route.json"
-    args = ["plan", "--layout", str(PAPER_SITE), "--from", "ex1-start", "--to", "70.0,64.4"]
+    args = ["plan", "--layout", str(WAREHOUSE), "--from", "dock-in", "--to", "A5-13"]
     began = time.perf_counter()
-    code = main([*args, "--method", "seed", "--time-limit", "0.5", "--json", str(out)])
+    code = main([*args, "--time-limit", "0.01", "--json", str(out)])
     elapsed = time.perf_counter() - began
     err = capsys.readouterr().err
     assert code == 2
-    assert "no route from ex1-start to 70.0,64.4" in err
+    assert "no route from dock-in to A5-13" in err
     assert "search limit" in err or "time limit" in err
     assert "--time-limit" in err
     assert "Traceback" not in err

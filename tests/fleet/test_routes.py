@@ -106,13 +106,12 @@ def test_route_settings_change_the_cache_keys_but_wall_time_limits_do_not(tmp_pa
     assert len(keys_a) == len(keys_b) == 2 and not keys_a & keys_b
     # A longer search limit decides whether a route is found in time, not which route a
     # finished search returns: the routes already planned keep their keys.
-    limits = {"time_limit_s": 60, "lattice_time_limit_s": 30}
+    limits = {"time_limit_s": 60}
     slow = load_scenario(
         write_case(tmp_path / "c", PAIR_SCENARIO, PAIR_LAYOUT, route_settings=limits)
     )
     assert set(route_tasks(slow)) == keys_a
     assert {t["settings"].time_limit_s for t in route_tasks(slow).values()} == {60}
-    assert {t["settings"].lattice_time_limit_s for t in route_tasks(slow).values()} == {30}
     with pytest.raises(InputFileError) as info:
         load_scenario(
             write_case(tmp_path / "d", PAIR_SCENARIO, PAIR_LAYOUT, route_settings={"speed": 1})

@@ -148,22 +148,40 @@ def arc(radius: float, speed: float, sweep: float = math.pi, ramp: int = 8) -> T
     return Trajectory.from_points(points, chord / (speed * factor))
 
 
-def test_tight_circle_fails_on_steering_only_above_creep() -> None:
+def test_tight_circle_fails_on_steering_above_creep_and_on_creep_below() -> None:
     vehicle = rbk()
     radius = 2.0  # L/R = 0.825 rad > 0.52 rad
     fast = check_feasibility(arc(radius, 0.5), vehicle)
-    assert fast.violated() == ["steering"]
+    # (the ramp's first intervals run at 1/8 of the speed, below creep beyond the first 0.3 m)
+    assert fast.violated() == ["steering", "creep"]
     # about L/R (the spline bends a little more where its speed ramps)
     assert fast.worst["steering"] == pytest.approx(
         vehicle.wheelbase_m / radius / vehicle.max_steering_angle_rad, rel=0.1
     )
-    # below the creep speed the steering angle is not checked (MODEL.md: creep speed)
+    # Below the creep speed the steering angle is not evaluated, but crawling is allowed only in
+    # the first and last 0.3 m of travel (MODEL.md): crawling through the bend is no way past it.
     creeping = check_feasibility(arc(radius, 0.1), vehicle)
     assert creeping.worst["steering"] == 0.0
-    assert creeping.feasible
+    assert creeping.violated() == ["creep"]
+    # at most half the creep speed on the arc (0.1 m/s), slower still on the ramp
+    assert creeping.worst["creep"] >= 0.2 / 0.1
     # a lower creep speed brings the steering back into the check
     low = check_feasibility(arc(radius, 0.1), vehicle, creep_speed_mps=0.05)
-    assert low.violated() == ["steering"]
+    assert "steering" in low.violated()
+
+
+def test_creep_speed_allowed_only_near_the_ends() -> None:
+    """A straight rest-to-rest cubic passes 0.2 m/s within its first and last 0.3 m only if it
+    accelerates hard enough; a slow one is below creep farther out and fails on ``creep``."""
+    vehicle = rbk()
+    # x(τ) = L (3 u² − 2 u³), u = τ/T: speed 6 L u (1 − u)/T. Distance covered when the speed
+    # first reaches v: solve 6 L u (1 − u)/T = v for u, then L (3u² − 2u³).
+    for length, duration in ((10.0, 8.0), (2.0, 30.0), (4.0, 40.0), (6.0, 40.0)):
+        disc = 1.0 - 4.0 * 0.2 * duration / (6.0 * length)
+        u = (1.0 - math.sqrt(disc)) / 2.0 if disc >= 0.0 else math.inf
+        reach = length * (3.0 * u**2 - 2.0 * u**3) if disc >= 0.0 else math.inf
+        report = check_feasibility(straight(length, duration), vehicle)
+        assert ("creep" in report.violated()) == (reach > 0.3 + 0.01), (length, reach)
 
 
 def test_wide_circle_is_feasible() -> None:

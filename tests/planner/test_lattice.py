@@ -18,9 +18,10 @@ from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import dubins_paths, shortest_dubins
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.search.lattice import LatticePlanner, LatticeSettings, insert_nearest, seed_points
-from planner.search.lattice_route import route_on_lattice
 from planner.search.lower_bound import lower_bound
+from planner.search.pipeline import route_through_lattice
 from planner.timing.feasibility import check_feasibility
+from planner.timing.min_time import PlannerSettings
 from planner.vehicle.parameters import Vehicle
 
 V = Vehicle()
@@ -123,10 +124,7 @@ def test_cell_route_load_to_m1_in_passes_dense_checks() -> None:
     layout = load_layout(CELL)
     world = layout.world()
     start, goal = layout.stations["load"].pose, layout.stations["M1-in"].pose
-    # One radius and one seed keep the test short; the defaults try more for a faster route.
-    r = route_on_lattice(
-        LatticePlanner(world, V), start, goal, radius_factors=(1.3,), seeds=((4.0, 0.5, 1.0),)
-    )
+    r = route_through_lattice(LatticePlanner(world, V), world, V, start, goal, PlannerSettings())
     assert r.ok, r.message
     assert r.min_time is not None and r.min_time.trajectory is not None
     traj = r.min_time.trajectory

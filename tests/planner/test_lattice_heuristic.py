@@ -12,7 +12,7 @@ distance
 - :meth:`planner.geometry.dubins.DubinsPath.sample` gives curvature 0 on a straight whose words
 carry
   rounding-error arcs.
-- :func:`planner.search.lattice_route._plan_with_straight_leads` leaves and meets the headings along
+- :func:`planner.search.lattice_route.plan_with_straight_leads` leaves and meets the headings along
   straights of ``2 lead_m``, and :func:`planner.search.lattice.seed_points` puts the lead points
   there.
 """
@@ -33,14 +33,14 @@ from planner.geometry.dubins import DubinsPath, dubins_paths
 from planner.geometry.world import PolygonObstacle, World
 from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings, seed_points
 from planner.search.lattice_heuristic import HeadingField
-from planner.search.lattice_route import _plan_with_straight_leads
+from planner.search.lattice_route import plan_with_straight_leads
 from planner.search.route import plan_route
 from planner.timing.feasibility import check_feasibility
 from planner.vehicle.parameters import Vehicle
 
 V = Vehicle()
 R_MIN = V.wheelbase_m / math.tan(V.max_steering_angle_rad)  # L / tan(δ_max), m
-# The arc radii the lattice searches with: LatticeSettings' default and route_on_lattice's.
+# The arc radii the lattice searches with: LatticeSettings' default and the route pipeline's.
 FACTORS = (1.3, 1.6, 2.0)
 CELL = 0.5  # LatticeSettings.heading_field_cell_m
 BINS = 24  # LatticeSettings.heading_field_bins
@@ -321,7 +321,7 @@ def test_straight_leads_leave_and_meet_the_headings_along_straights(
     start: tuple[float, float, float], goal: tuple[float, float, float]
 ) -> None:
     world = World(FLOOR, (), CLEAR)
-    path, used = _plan_with_straight_leads(LatticePlanner(world, V), start, goal, LEAD)
+    path, used = plan_with_straight_leads(LatticePlanner(world, V), start, goal, LEAD)
     assert used
     arc, total = path.arc_m, path.length_m
     assert np.allclose(path.poses[0], start) and np.allclose(path.poses[-1, :2], goal[:2])
@@ -354,7 +354,7 @@ def test_seed_points_put_lead_points_one_and_two_lead_m_from_each_end() -> None:
     bad = []
     cases = [*LEAD_CASES, *(((10.0, 10.0, th), (30.0, 20.0, -th)) for th in (0.3, 1.2, 2.6))]
     for start, goal in cases:
-        path, used = _plan_with_straight_leads(lp, start, goal, LEAD)
+        path, used = plan_with_straight_leads(lp, start, goal, LEAD)
         assert used
         pts = seed_points(path, 4.0, 0.5, LEAD, leads=2)
         us = np.array([math.cos(start[2]), math.sin(start[2])])

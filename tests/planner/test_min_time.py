@@ -25,6 +25,9 @@ from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 G = GRAVITY_MPS2
 ACCURATE = PlannerSettings(feasibility_tolerance=0.002)
+# One cubic, densely sampled and never refined: a refinement inserts knots, and two cubics are
+# faster than the closed form of one.
+ONE_CUBIC = PlannerSettings(feasibility_tolerance=0.002, samples_per_interval=60, max_refinements=0)
 
 
 def dense_ok(result: MinTimeResult, vehicle: Vehicle, start: float, goal: float | None = None):
@@ -108,8 +111,9 @@ def test_one_straight_interval_matches_the_closed_form(binding, vehicle, length)
     heading = 0.7
     end = length * np.array([math.cos(heading), math.sin(heading)])
     result = solve_min_time(
-        [[0.0, 0.0], end], vehicle, start_heading=heading, goal_heading=heading, settings=ACCURATE
+        [[0.0, 0.0], end], vehicle, start_heading=heading, goal_heading=heading, settings=ONE_CUBIC
     )
+    assert result.trajectory is not None and result.trajectory.n_intervals == 1
     assert result.ok, result.message
     dense_ok(result, vehicle, heading, heading)
     assert result.total_time == pytest.approx(max(times.values()), rel=3e-3)

@@ -1,0 +1,362 @@
+"""The route pipeline: lattice path → passing positions → speed profile → lead fix → NLP → checks.
+
+Each stage does one thing, in the order of the data:
+
+1. **Path.** The heading-aware lattice search (:mod:`planner.search.lattice`) from the start
+   pose to the goal pose, with wide arcs first (the spline then stays inside the steering limit)
+   and a tighter radius only if the wide one finds no way; bounded by expansions.
+2. **Passing positions** along the path (:func:`planner.search.lattice.seed_points`): denser in
+   turns, with a lead position after the start and before the goal.
+3. **Time guess**: the forward-backward speed profile along the path under the vehicle's limits
+   (:mod:`planner.timing.profile`), read at the arc positions of the passing positions.
+4. **Headings**: the lead positions slide sideways until the spline of those times leaves along
+   the start heading and arrives along the goal heading (:mod:`planner.timing.leads`); the times
+   are not distorted.
+5. **Minimum time**: :func:`planner.timing.min_time.solve_min_time` from those times (padded to a
+   size bucket, refined locally where the dense check fails, see :mod:`planner.timing.knots`).
+6. **Dense checks**: feasibility (inside the solve) and collision; where the spline cuts into an
+   obstacle, the lattice path's position nearest the hit is inserted and the route timed again
+   from stage 3.
+
+Everything is deterministic: no stage's outcome depends on wall time or on what the process
+solved before, so the same inputs give the same route in any process and any order.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import PlannerError, SearchLimitError
+from planner.geometry.collision import check_trajectory
+from planner.geometry.dubins import Pose3
+from planner.geometry.world import World
+from planner.search.lattice import (
+    LatticePath,
+    LatticePlanner,
+    NoLatticePathError,
+    arc_positions,
+    seed_points,
+)
+from planner.search.lattice_route import plan_with_straight_leads, repair_points
+from planner.timing.leads import end_directions, meet_headings
+from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
+from planner.timing.profile import speed_profile
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import Vehicle
+
+Goal = tuple[float, float, float | None]
+
+
+@dataclass(frozen=True)
+class PipelineSettings:
+    """Settings of :func:`route_through_lattice`.
+
+    Attributes
+    ----------
+    radius_factors : tuple of float
+        Arc radii of the lattice searches tried in turn (units of the minimum turning radius).
+    spacing_m, max_turn_rad, lead_m : float
+        Passing positions every ``spacing_m`` on straights, sooner after a turn of
+        ``max_turn_rad``; lead positions ``lead_m`` after the start and before the goal.
+    dense_spacing_m : float
+        Passing positions of the second try, where the sparse ones give no feasible route.
+    max_repairs : int
+        Lattice positions inserted after collisions, per try.
+    max_expansions : int
+        Expansion budget of each lattice search (it decides the outcome).
+    time_limit_s : float
+        Wall-time safety net of each lattice search (s); far above what the budget takes.
+    """
+
+    radius_factors: tuple[float, ...] = (1.6, 1.3)
+    spacing_m: float = 4.0
+    max_turn_rad: float = 0.5
+    lead_m: float = 0.6
+    dense_spacing_m: float = 2.0
+    max_repairs: int = 4
+    max_expansions: int = 20000
+    time_limit_s: float = 60.0
+
+
+@dataclass(frozen=True)
+class PipelineRoute:
+    """Outcome of :func:`route_through_lattice`.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` (feasible and collision-free), ``"collides"``, ``"failed"`` (no feasible timing).
+    path : LatticePath or None
+    points : ndarray, shape (m+1, 2)
+        Passing positions of the returned trajectory.
+    min_time : MinTimeResult or None
+    solves, repairs : int
+    message : str
+    """
+
+    status: str
+    path: LatticePath | None
+    points: NDArray[np.float64]
+    min_time: MinTimeResult | None
+    solves: int
+    repairs: int
+    message: str
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok" and self.min_time is not None
+
+
+def profile_durations(
+    path: LatticePath, points: NDArray[np.float64], vehicle: Vehicle, speed_limit_mps: float
+) -> NDArray[np.float64]:
+    """Interval times (s) of ``points`` on ``path`` from the forward-backward speed profile."""
+    profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit_mps)
+    arcs = arc_positions(path, points)
+    arcs[0], arcs[-1] = 0.0, path.length_m
+    arcs = np.maximum.accumulate(arcs)
+    times = profile.time_at(arcs)
+    return np.maximum(np.diff(times), 1e-3)
+
+
+def timed_points(
+    path: LatticePath,
+    points: NDArray[np.float64],
+    vehicle: Vehicle,
+    start_heading: float,
+    goal_heading: float | None,
+    settings: PlannerSettings,
+    max_inserts: int = 6,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Passing positions with the lead positions fixed for the headings, and the times guess.
+
+    Where the spline of the guess bends tighter than 0.95 of the turning curvature (it cuts or
+    overshoots the path's arcs between sparse positions), the path position nearest the bend is
+    added, a few times at most: the steering limit holds at every speed there, so no time
+    scaling could otherwise make the start point feasible.
+    """
+    v_lim = speed_limit(vehicle, settings)
+    kappa_max = 0.95 * math.tan(vehicle.max_steering_angle_rad) / vehicle.wheelbase_m
+    pts = np.asarray(points, dtype=float)
+    for _ in range(max_inserts + 1):
+        durations = profile_durations(path, pts, vehicle, v_lim)
+        fixed = meet_headings(pts, durations, start_heading, goal_heading)
+        bends = _tight_bends(fixed, durations, kappa_max)
+        more = pts
+        for xy in bends:  # the nearest path position, or the halves next to a passing one
+            grown = repair_points(path, more, (float(xy[0]), float(xy[1])))
+            more = grown if grown is not None else more
+        if more.shape[0] == pts.shape[0]:
+            return fixed, durations
+        pts = more
+    return fixed, durations
+
+
+def _tight_bends(
+    points: NDArray[np.float64], durations: NDArray[np.float64], kappa_max: float
+) -> list[NDArray[np.float64]]:
+    """Positions (m) of the sharpest sample of every stretch where the spline's |κ| > kappa_max."""
+    traj = Trajectory.from_points(points, durations)
+    t = traj.dense_times(0.05)
+    vel, acc = traj.evaluate(t, 1), traj.evaluate(t, 2)
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    kappa = np.abs(vel[:, 0] * acc[:, 1] - vel[:, 1] * acc[:, 0]) / np.maximum(speed, 1e-9) ** 3
+    pos = traj.evaluate(t)
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos, axis=0).T))])
+    inner = (travelled > 0.3) & (travelled < travelled[-1] - 0.3)
+    over = np.flatnonzero(inner & (kappa > kappa_max))
+    if over.size == 0:
+        return []
+    runs = np.split(over, np.flatnonzero(np.diff(over) > 1) + 1)
+    return [pos[r[int(np.argmax(kappa[r]))]] for r in runs]
+
+
+def _heads_forward(
+    points: NDArray[np.float64], durations: NDArray[np.float64], start: float, goal: float | None
+) -> bool:
+    """Whether the spline leaves forward along the start heading (and arrives along the goal's)."""
+    d0, d1 = end_directions(points, durations)
+    ok = d0[0] * math.cos(start) + d0[1] * math.sin(start) > 0.0
+    if goal is not None:
+        ok = ok and d1[0] * math.cos(goal) + d1[1] * math.sin(goal) > 0.0
+    return ok
+
+
+def _solve(
+    points: NDArray[np.float64],
+    durations: NDArray[np.float64],
+    vehicle: Vehicle,
+    start_heading: float,
+    goal_heading: float | None,
+    settings: PlannerSettings,
+) -> MinTimeResult | str:
+    try:
+        return solve_min_time(
+            points,
+            vehicle,
+            start_heading=start_heading,
+            goal_heading=goal_heading,
+            settings=settings,
+            initial_durations=durations,
+        )
+    except (np.linalg.LinAlgError, FloatingPointError, OverflowError, PlannerError) as exc:
+        return f"the solver diverged ({type(exc).__name__}: {exc})"
+
+
+def feasible(r: MinTimeResult) -> bool:
+    """A solve whose trajectory passed the dense feasibility check (converged or not)."""
+    if r.trajectory is None or not math.isfinite(r.total_time):
+        return False
+    return r.ok or (r.feasibility is not None and r.feasibility.feasible)
+
+
+def straight_lead_path(
+    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+) -> LatticePath:
+    """The lattice path leaving and arriving along a straight of 2 ``lead_m``, where it is free.
+
+    A rest-to-rest cubic leaves and arrives with zero curvature at best (the lead fix makes it
+    so), so the path should not turn within its first and last metres. Where those straights
+    are not free, or the middle search between them finds no way within its smaller budget, the
+    direct pose-to-pose path.
+    """
+    lead = settings.lead_m
+    middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
+    try:
+        narrowed = copy.copy(planner)
+        narrowed.settings = middle
+        path, _ = plan_with_straight_leads(narrowed, start, goal, lead, fallback=False)
+        if path is not None:
+            return path
+    except (NoLatticePathError, SearchLimitError):
+        pass
+    return planner.plan(start, goal)
+
+
+def _ways_out(planner: LatticePlanner, pose: Pose3, sign: float, length_m: float = 1.0) -> bool:
+    """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
+    ``pose`` on a straight or on an arc of the tightest radius, either way, without a hit."""
+    s = np.linspace(0.0, length_m, 9)[1:]
+    radius = planner.min_radius_m
+    for turn in (0.0, 1.0, -1.0):
+        th = pose[2] + sign * turn * s / radius
+        if turn == 0.0:
+            x = pose[0] + sign * s * math.cos(pose[2])
+            y = pose[1] + sign * s * math.sin(pose[2])
+        else:
+            x = pose[0] + turn * radius * (np.sin(th) - math.sin(pose[2]))
+            y = pose[1] - turn * radius * (np.cos(th) - math.cos(pose[2]))
+        poses = np.column_stack([x, y, th])
+        kappa = np.full(s.size, turn / radius)
+        if not planner.collides(poses, kappa, planner.world.clearance_m).any():
+            return True
+    return False
+
+
+def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
+    """Raise :class:`NoLatticePathError` if the start cannot be left, or the goal pose entered,
+    driving forward: every straight and tightest arc of 1 m from there hits something.
+
+    A forward-only vehicle leaves a pose ahead of it and reaches one from behind it; this is the
+    quick proof that a dock faces the wrong way, before any search.
+    """
+    if not _ways_out(planner, start, 1.0):
+        raise NoLatticePathError(
+            "the start pose cannot be left driving forward: every way out of its first metre "
+            "ahead hits an obstacle"
+        )
+    if goal[2] is not None and not _ways_out(planner, (goal[0], goal[1], float(goal[2])), -1.0):
+        raise NoLatticePathError(
+            "the goal pose cannot be entered driving forward: every way into it over its last "
+            "metre hits an obstacle"
+        )
+
+
+def lattice_path(
+    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+) -> LatticePath:
+    """The lattice path of the widest radius that finds one (raises the last search's error)."""
+    check_docking(planner, start, goal)
+    error: PlannerError | None = None
+    for factor in settings.radius_factors:
+        search = planner.with_radius_factor(factor)
+        search.settings = replace(
+            search.settings,
+            max_expansions=settings.max_expansions,
+            time_limit_s=settings.time_limit_s,
+        )
+        try:
+            return straight_lead_path(search, start, goal, settings)
+        except (NoLatticePathError, SearchLimitError) as exc:
+            error = exc
+    assert error is not None, "radius_factors must not be empty"
+    raise error
+
+
+def _seed(path: LatticePath, spacing_m: float, cfg: PipelineSettings) -> NDArray[np.float64]:
+    """Passing positions with two lead positions at each end (the lead fix moves them)."""
+    spacing = min(spacing_m, path.length_m / 6.0)
+    lead = min(cfg.lead_m, path.length_m / 7.0)
+    return seed_points(path, spacing, cfg.max_turn_rad, lead, leads=2)
+
+
+def route_through_lattice(
+    planner: LatticePlanner,
+    world: World,
+    vehicle: Vehicle,
+    start: Pose3,
+    goal: Goal,
+    planner_settings: PlannerSettings,
+    settings: PipelineSettings | None = None,
+) -> PipelineRoute:
+    """A feasible, collision-free minimum-time route along the lattice path (module docstring).
+
+    Raises
+    ------
+    PlannerError
+        From the lattice search: a pose that is not free, an unreachable goal, no forward path or
+        the expansion budget (all found before any solve).
+    """
+    cfg = settings if settings is not None else PipelineSettings()
+    path = lattice_path(planner, start, goal, cfg)
+    th0 = float(start[2])
+    th1 = None if goal[2] is None else float(goal[2])
+    solves = repairs = 0
+    last = "no try"
+    best: PipelineRoute | None = None
+    for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
+        points = _seed(path, spacing, cfg)
+        for _ in range(cfg.max_repairs + 1):
+            fixed, durations = timed_points(path, points, vehicle, th0, th1, planner_settings)
+            if not _heads_forward(fixed, durations, th0, th1):
+                last = "the lead positions cannot make the spline leave and arrive forward"
+                break
+            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings)
+            solves += 1
+            if isinstance(res, str) or not feasible(res):
+                last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"
+                break
+            assert res.trajectory is not None
+            hit = check_trajectory(world, vehicle, res.trajectory)
+            if not hit.collides or hit.first_index is None:
+                route = PipelineRoute(
+                    "ok", path, res.trajectory.points, res, solves, repairs, res.message
+                )
+                if best is None or res.total_time < best.min_time.total_time:  # type: ignore[union-attr]
+                    best = route
+                break
+            x, y = hit.poses[hit.first_index, :2]
+            more = repair_points(path, points, (float(x), float(y)))
+            last = f"the trajectory hits '{hit.first_obstacle}' at t = {hit.first_time:.2f} s"
+            if more is None:
+                break
+            points = more
+            repairs += 1
+        if best is not None:
+            return replace(best, solves=solves, repairs=repairs)
+    return PipelineRoute("failed", path, np.zeros((0, 2)), None, solves, repairs, last)

@@ -1,0 +1,102 @@
+"""The route pipeline on the default cell: routes that used to crawl, reproducibility, bad docks.
+
+Every route is checked with the dense feasibility check (creep rule of MODEL.md: below 0.2 m/s
+only within the first and last 0.3 m) and the dense collision check, and its time is compared
+with the lower bound of MODEL.md.
+"""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fleet.layout import load_layout
+from planner import plan_route, rbk
+from planner.errors import PlannerError
+from planner.geometry import PolygonObstacle, World, check_trajectory
+from planner.search.lower_bound import lower_bound
+from planner.timing import check_feasibility
+
+ROOT = Path(__file__).resolve().parents[2]
+CELL = ROOT / "layouts" / "fmc-cell.yaml"
+
+# Routes of the default cell that used to pass their bends below the creep speed, 4-8x too slow
+# (route times then: 98.0, 108.8, 62.1 and 63.2 s).
+CRAWLED = [
+    ("load", "M1-in", 120.0, 98.0),
+    ("M6-in", "M6-out", 500.0, 108.8),
+    ("park-1", "M1-out", 0.0, 62.1),
+    ("park-5", "M5-out", 0.0, 63.2),
+]
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "kg", "crawled_s"), CRAWLED, ids=[f"{a}-{b}" for a, b, _, _ in CRAWLED]
+)
+def test_routes_that_crawled_now_pass_the_creep_rule(
+    a: str, b: str, kg: float, crawled_s: float
+) -> None:
+    layout = load_layout(CELL)
+    vehicle = rbk().with_payload(kg)
+    world = layout.route_world(a, b, rbk())
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    r = plan_route(world, vehicle, start, goal)
+    assert r.ok, r.message
+    traj = r.require()
+    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
+    assert feas.feasible, feas.violated()
+    assert feas.worst["creep"] <= 1.0
+    assert not check_trajectory(world, vehicle, traj).collides
+    assert lower_bound(world, vehicle, start[:2], goal[:2]).time_s <= traj.total_time
+    assert traj.total_time < crawled_s / 3.0
+
+
+_PLAN = """
+import json, sys
+from fleet.layout import load_layout
+from planner import plan_route, rbk
+layout = load_layout(sys.argv[1])
+out = []
+for item in sys.argv[2:]:
+    a, b, kg = item.split(":")
+    world = layout.route_world(a, b, rbk())
+    r = plan_route(world, rbk().with_payload(float(kg)), layout.stations[a].pose,
+                   layout.stations[b].pose)
+    t = r.require()
+    out.append({"pair": item, "points": t.points.tolist(), "durations": t.durations.tolist()})
+print(json.dumps(sorted(out, key=lambda d: d["pair"])))
+"""
+
+
+def test_same_route_in_two_processes_and_two_orders() -> None:
+    pairs = ["park-5:M5-out:0", "load:M1-in:120", "M5-out:unload:120"]
+    runs = []
+    for order in (pairs, pairs[::-1]):
+        done = subprocess.run(
+            [sys.executable, "-c", _PLAN, str(CELL), *order],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=ROOT,
+        )
+        runs.append(json.loads(done.stdout))
+    assert runs[0] == runs[1]  # bit for bit: floats compare exactly through JSON
+
+
+def test_a_dock_that_cannot_be_entered_forward_is_an_error_before_any_solve() -> None:
+    # A pocket open to the west whose docked heading points west: a forward-only vehicle would
+    # have to drive in backwards.
+    walls = (
+        PolygonObstacle("north", ((20, 12.2), (26, 12.2), (26, 13), (20, 13))),
+        PolygonObstacle("south", ((20, 7), (26, 7), (26, 7.8), (20, 7.8))),
+        PolygonObstacle("back", ((24.5, 7.8), (26, 7.8), (26, 12.2), (24.5, 12.2))),
+    )
+    world = World((0.0, 0.0, 40.0, 20.0), walls, clearance_m=0.1)
+    goal = (23.0, 10.0, math.pi)
+    with pytest.raises(PlannerError, match="cannot be entered driving forward"):
+        plan_route(world, rbk(), (5.0, 10.0, 0.0), goal)
+    # the same pocket with the heading into it is a route
+    assert plan_route(world, rbk(), (5.0, 10.0, 0.0), (22.5, 10.0, 0.0)).ok
