@@ -410,6 +410,7 @@ def _route_task(scenario: Scenario, spec: RouteSpec) -> dict[str, Any]:
     vehicle: Vehicle = scenario.vehicles[spec.vehicle_type].with_payload(spec.payload_kg)
     return {
         "world": _route_world(scenario, spec),
+        "base_world": layout.world(),
         "vehicle": vehicle,
         "start": tuple(float(v) for v in layout.stations[spec.from_station].pose),
         "goal": tuple(float(v) for v in layout.stations[spec.to_station].pose),
@@ -497,6 +498,7 @@ def plan_one(task: Mapping[str, Any]) -> dict[str, Any]:
             task["goal"],
             method=task["method"],
             settings=task["settings"],
+            base_world=task.get("base_world"),
         )
     except PlannerError as exc:
         raise RouteTableError(_unreachable_message(task["scenario_path"], spec, str(exc))) from None

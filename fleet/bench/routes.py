@@ -158,6 +158,7 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
             stations[y].pose,
             method="seed" if method == "seed" else "graph",
             settings=settings,
+            base_world=layout.world(),
         )
 
     key = (path, payload, method)

@@ -135,6 +135,7 @@ def plan_layout_route(
         goal,
         method=method,  # type: ignore[arg-type]
         settings=settings,
+        base_world=layout.world(),  # as the route table plans it: the same route
     )
     return layout, vehicle, result, start, goal
 

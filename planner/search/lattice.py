@@ -42,7 +42,7 @@ from planner.geometry.dubins import (
     shortest_length,
     shortest_or_none,
 )
-from planner.geometry.world import World
+from planner.geometry.world import PolygonObstacle, World
 from planner.search.lattice_heuristic import HeadingField
 from planner.vehicle.parameters import Vehicle
 
@@ -257,6 +257,49 @@ class LatticePlanner:
         other.radius_m = radius_factor * self.min_radius_m
         other._primitives = other._build_primitives()
         other._pset = _PrimitiveSet.of(other._primitives, other._lb, other.settings.turn_penalty)
+        return other
+
+    def with_obstacles(self, world: World, cap_m: float = 1.5) -> LatticePlanner:
+        """This planner in ``world``: the same floor and clearance with more polygon obstacles.
+
+        The heuristics (the 2-D grid distances and the heading-aware fields, with their caches)
+        are shared with this planner: more obstacles only lengthen paths, so they stay lower
+        bounds. The distance grid takes the exact distance to each added polygon within
+        ``cap_m`` of it (every value is capped at ``cap_m``, far above any clearance the
+        search tests, so each stays a lower bound); the exact collision tests use ``world``.
+        Deriving the planner of every station pair of a layout from the layout's own costs a few
+        milliseconds instead of a new distance transform and new heuristics.
+        """
+        if world.bounds != self.world.bounds or world.clearance_m != self.world.clearance_m:
+            raise ValueError("with_obstacles: the floor and the clearance must be the same")
+        base = set(self.world.obstacles)
+        extra = [o for o in world.obstacles if o not in base]
+        if len(extra) + len(base) != len(world.obstacles) or any(
+            not isinstance(o, PolygonObstacle) for o in extra
+        ):
+            raise ValueError("with_obstacles: the world must add polygons to this planner's")
+        other = copy.copy(self)
+        other.world = world
+        dist = np.minimum(self._dist, cap_m)
+        e = self.settings.distance_cell_m
+        x0, y0 = world.bounds[0], world.bounds[1]
+        ny, nx = dist.shape
+        for o in extra:
+            assert isinstance(o, PolygonObstacle)
+            v = np.asarray(o.vertices, dtype=float)
+            lo, hi = v.min(axis=0) - cap_m, v.max(axis=0) + cap_m
+            j0, i0 = max(0, math.floor((lo[0] - x0) / e)), max(0, math.floor((lo[1] - y0) / e))
+            j1 = min(nx, math.ceil((hi[0] - x0) / e) + 1)
+            i1 = min(ny, math.ceil((hi[1] - y0) / e) + 1)
+            if j1 <= j0 or i1 <= i0:
+                continue
+            gx, gy = np.meshgrid(x0 + e * np.arange(j0, j1), y0 + e * np.arange(i0, i1))
+            d = _polygon_distance(v, gx, gy)
+            np.minimum(dist[i0:i1, j0:j1], d, out=dist[i0:i1, j0:j1])
+        other._dist = dist
+        other._dist_low = (dist - self._dist_err).ravel()
+        other._dist_flat = dist.ravel()
+        other._build_footprint_bounds()
         return other
 
     # --- precomputation ---------------------------------------------------------------------
@@ -860,6 +903,26 @@ class LatticePlanner:
         )
 
 
+def _polygon_distance(
+    vertices: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Euclidean distance (m) from points (x, y, any shape) to a simple polygon (0 inside)."""
+    best = np.full(x.shape, np.inf)
+    inside = np.zeros(x.shape, dtype=bool)
+    for (ax, ay), (bx, by) in zip(vertices, np.roll(vertices, -1, axis=0), strict=True):
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        t = np.clip(((x - ax) * dx + (y - ay) * dy) / length2, 0.0, 1.0)
+        np.minimum(best, np.hypot(x - (ax + t * dx), y - (ay + t * dy)), out=best)
+        # even-odd rule: edges crossing the horizontal ray to the right of the point
+        crosses = (ay > y) != (by > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            at = ax + (y - ay) * dx / dy
+        inside ^= crosses & (x < at)
+    best[inside] = 0.0
+    return best
+
+
 def seed_points(
     path: LatticePath,
     spacing_m: float = 4.0,
@@ -898,6 +961,25 @@ def seed_points(
         keep.append(b)
     keep = sorted(set(keep))
     return np.asarray(p[keep, :2], dtype=float)
+
+
+def seed_arcs(
+    path: LatticePath,
+    spacing_m: float = 4.0,
+    max_turn_rad: float = 0.5,
+    lead_m: float = 2.0,
+    leads: int = 1,
+) -> NDArray[np.float64]:
+    """Arc lengths (m) of the :func:`seed_points` positions along ``path`` (increasing)."""
+    pts = seed_points(path, spacing_m, max_turn_rad, lead_m, leads)
+    pos = path.poses[:, :2]
+    # The seed points are path samples: each one's own sample, found in arc order (a path that
+    # passes near itself has other samples as close).
+    arcs, k = [], 0
+    for x, y in pts:
+        k += int(np.flatnonzero((pos[k:, 0] == x) & (pos[k:, 1] == y))[0])
+        arcs.append(float(path.arc_m[k]))
+    return np.array(arcs)
 
 
 def arc_positions(path: LatticePath, points: NDArray[np.float64]) -> NDArray[np.float64]:

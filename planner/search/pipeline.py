@@ -39,10 +39,9 @@ from planner.search.lattice import (
     LatticePath,
     LatticePlanner,
     NoLatticePathError,
-    arc_positions,
-    seed_points,
+    seed_arcs,
 )
-from planner.search.lattice_route import plan_with_straight_leads, repair_points
+from planner.search.lattice_route import plan_with_straight_leads
 from planner.timing.leads import end_directions, meet_headings
 from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
 from planner.timing.profile import speed_profile
@@ -62,7 +61,11 @@ class PipelineSettings:
         Arc radii of the lattice searches tried in turn (units of the minimum turning radius).
     spacing_m, max_turn_rad, lead_m : float
         Passing positions every ``spacing_m`` on straights, sooner after a turn of
-        ``max_turn_rad``; lead positions ``lead_m`` after the start and before the goal.
+        ``max_turn_rad``; lead positions ``lead_m`` and 2 ``lead_m`` after the start and
+        before the goal.
+    straight_m : float
+        The path leaves and arrives along straights of this length where they are free (the
+        spline's ends have zero curvature; its two leads lie on them, with room to spare).
     dense_spacing_m : float
         Passing positions of the second try, where the sparse ones give no feasible route.
     max_repairs : int
@@ -77,6 +80,7 @@ class PipelineSettings:
     spacing_m: float = 4.0
     max_turn_rad: float = 0.5
     lead_m: float = 0.6
+    straight_m: float = 2.0
     dense_spacing_m: float = 2.0
     max_repairs: int = 4
     max_expansions: int = 20000
@@ -112,55 +116,91 @@ class PipelineRoute:
         return self.status == "ok" and self.min_time is not None
 
 
-def profile_durations(
-    path: LatticePath, points: NDArray[np.float64], vehicle: Vehicle, speed_limit_mps: float
-) -> NDArray[np.float64]:
-    """Interval times (s) of ``points`` on ``path`` from the forward-backward speed profile."""
-    profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit_mps)
-    arcs = arc_positions(path, points)
-    arcs[0], arcs[-1] = 0.0, path.length_m
-    arcs = np.maximum.accumulate(arcs)
-    times = profile.time_at(arcs)
-    return np.maximum(np.diff(times), 1e-3)
+def path_positions(path: LatticePath, arcs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Positions (n, 2) of the path at arc lengths ``arcs`` (m)."""
+    x = np.interp(arcs, path.arc_m, path.poses[:, 0])
+    y = np.interp(arcs, path.arc_m, path.poses[:, 1])
+    return np.column_stack([x, y])
 
 
 def timed_points(
     path: LatticePath,
-    points: NDArray[np.float64],
+    arcs: NDArray[np.float64],
     vehicle: Vehicle,
     start_heading: float,
     goal_heading: float | None,
     settings: PlannerSettings,
     max_inserts: int = 6,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Passing positions with the lead positions fixed for the headings, and the times guess.
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Passing positions with the lead positions fixed for the headings, the times guess, and
+    the arc lengths of the positions on the path.
 
     Where the spline of the guess bends tighter than 0.95 of the turning curvature (it cuts or
     overshoots the path's arcs between sparse positions), the path position nearest the bend is
     added, a few times at most: the steering limit holds at every speed there, so no time
     scaling could otherwise make the start point feasible.
     """
-    v_lim = speed_limit(vehicle, settings)
-    kappa_max = 0.95 * math.tan(vehicle.max_steering_angle_rad) / vehicle.wheelbase_m
-    pts = np.asarray(points, dtype=float)
+    profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings))
+    # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
+    kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
+    arcs = np.asarray(arcs, dtype=float)
     for _ in range(max_inserts + 1):
-        durations = profile_durations(path, pts, vehicle, v_lim)
-        fixed = meet_headings(pts, durations, start_heading, goal_heading)
-        bends = _tight_bends(fixed, durations, kappa_max)
-        more = pts
-        for xy in bends:  # the nearest path position, or the halves next to a passing one
-            grown = repair_points(path, more, (float(xy[0]), float(xy[1])))
+        durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
+        fixed = meet_headings(path_positions(path, arcs), durations, start_heading, goal_heading)
+        more = arcs
+        for j, xy in _tight_bends(fixed, durations, kappa_max):
+            # the bend's interval, on the arcs of this round (earlier inserts shift indices)
+            k = int(np.searchsorted(more, arcs[j], side="right")) - 1
+            grown = insert_arc(path, more, k, xy)
             more = grown if grown is not None else more
-        if more.shape[0] == pts.shape[0]:
-            return fixed, durations
-        pts = more
-    return fixed, durations
+        if more.size == arcs.size:
+            break
+        arcs = more
+    else:  # out of inserts: the positions and times of the last arcs
+        durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
+        fixed = meet_headings(path_positions(path, arcs), durations, start_heading, goal_heading)
+    return fixed, durations, arcs
+
+
+def insert_arc(
+    path: LatticePath,
+    arcs: NDArray[np.float64],
+    interval: int,
+    xy: NDArray[np.float64] | tuple[float, float],
+    min_gap_m: float = 0.3,
+) -> NDArray[np.float64] | None:
+    """``arcs`` with the path position nearest ``xy`` within ``interval`` added (m of arc).
+
+    Within the interval's stretch of the path only (a path that passes near itself has other
+    samples as close); when that position is within ``min_gap_m`` of a passing position, the
+    middles of the intervals next to that position instead. None when nothing can be added.
+    """
+    lo, hi = float(arcs[interval]), float(arcs[interval + 1])
+    inside = np.flatnonzero((path.arc_m > lo) & (path.arc_m < hi))
+    added: list[float] = []
+    if inside.size:
+        pos = path.poses[inside, :2]
+        k = inside[int(np.argmin(np.hypot(pos[:, 0] - xy[0], pos[:, 1] - xy[1])))]
+        s = float(path.arc_m[k])
+        if min(s - lo, hi - s) >= min_gap_m:
+            added = [s]
+        else:
+            near = interval if s - lo < hi - s else interval + 1
+            added = [
+                0.5 * (arcs[i] + arcs[i + 1])
+                for i in (near - 1, near)
+                if 0 <= i < arcs.size - 1 and arcs[i + 1] - arcs[i] > 2.0 * min_gap_m
+            ]
+    if not added:
+        return None
+    return np.sort(np.concatenate([arcs, added]))
 
 
 def _tight_bends(
     points: NDArray[np.float64], durations: NDArray[np.float64], kappa_max: float
-) -> list[NDArray[np.float64]]:
-    """Positions (m) of the sharpest sample of every stretch where the spline's |κ| > kappa_max."""
+) -> list[tuple[int, NDArray[np.float64]]]:
+    """(interval, position) of the sharpest sample of every stretch where the spline's
+    |κ| > kappa_max."""
     traj = Trajectory.from_points(points, durations)
     t = traj.dense_times(0.05)
     vel, acc = traj.evaluate(t, 1), traj.evaluate(t, 2)
@@ -173,7 +213,13 @@ def _tight_bends(
     if over.size == 0:
         return []
     runs = np.split(over, np.flatnonzero(np.diff(over) > 1) + 1)
-    return [pos[r[int(np.argmax(kappa[r]))]] for r in runs]
+    out = []
+    last = len(durations) - 1
+    for r in runs:
+        k = r[int(np.argmax(kappa[r]))]
+        j = int(np.clip(np.searchsorted(traj.knot_times, t[k], side="right") - 1, 0, last))
+        out.append((j, pos[k]))
+    return out
 
 
 def _heads_forward(
@@ -218,14 +264,14 @@ def feasible(r: MinTimeResult) -> bool:
 def straight_lead_path(
     planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
 ) -> LatticePath:
-    """The lattice path leaving and arriving along a straight of 2 ``lead_m``, where it is free.
+    """The lattice path leaving and arriving along a straight of ``straight_m``, where it is free.
 
     A rest-to-rest cubic leaves and arrives with zero curvature at best (the lead fix makes it
     so), so the path should not turn within its first and last metres. Where those straights
     are not free, or the middle search between them finds no way within its smaller budget, the
     direct pose-to-pose path.
     """
-    lead = settings.lead_m
+    lead = 0.5 * settings.straight_m
     middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
     try:
         narrowed = copy.copy(planner)
@@ -299,10 +345,23 @@ def lattice_path(
 
 
 def _seed(path: LatticePath, spacing_m: float, cfg: PipelineSettings) -> NDArray[np.float64]:
-    """Passing positions with two lead positions at each end (the lead fix moves them)."""
+    """Arc lengths of passing positions with two lead positions at each end (the lead fix
+    moves them)."""
     spacing = min(spacing_m, path.length_m / 6.0)
     lead = min(cfg.lead_m, path.length_m / 7.0)
-    return seed_points(path, spacing, cfg.max_turn_rad, lead, leads=2)
+    return seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
+
+
+def _input_interval(traj: Trajectory, inputs: NDArray[np.float64], t: float) -> int:
+    """Interval of the solve's input positions (m+1, 2) that holds time ``t`` of ``traj``."""
+    knots = traj.knot_times
+    # every input position is a knot of the solved trajectory, in order
+    at = [0]
+    for p in inputs[1:]:
+        d = np.hypot(traj.points[at[-1] :, 0] - p[0], traj.points[at[-1] :, 1] - p[1])
+        at.append(at[-1] + int(np.argmin(d)))
+    times = knots[np.array(at)]
+    return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(inputs) - 2))
 
 
 def route_through_lattice(
@@ -330,9 +389,9 @@ def route_through_lattice(
     last = "no try"
     best: PipelineRoute | None = None
     for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
-        points = _seed(path, spacing, cfg)
+        arcs = _seed(path, spacing, cfg)
         for _ in range(cfg.max_repairs + 1):
-            fixed, durations = timed_points(path, points, vehicle, th0, th1, planner_settings)
+            fixed, durations, arcs = timed_points(path, arcs, vehicle, th0, th1, planner_settings)
             if not _heads_forward(fixed, durations, th0, th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"
                 break
@@ -351,11 +410,14 @@ def route_through_lattice(
                     best = route
                 break
             x, y = hit.poses[hit.first_index, :2]
-            more = repair_points(path, points, (float(x), float(y)))
             last = f"the trajectory hits '{hit.first_obstacle}' at t = {hit.first_time:.2f} s"
+            # The interval of the hit, counted on the solve's input positions (the solve may
+            # have inserted knots of its own, which lie on the spline between them).
+            j = _input_interval(res.trajectory, fixed, float(hit.first_time or 0.0))
+            more = insert_arc(path, arcs, j, (float(x), float(y)))
             if more is None:
                 break
-            points = more
+            arcs = more
             repairs += 1
         if best is not None:
             return replace(best, solves=solves, repairs=repairs)

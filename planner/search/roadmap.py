@@ -14,6 +14,7 @@ import heapq
 import itertools
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from itertools import pairwise
 
 import networkx as nx
@@ -69,9 +70,7 @@ class Roadmap:
     outer: bool = True
     grid_m: float = 0.0
     max_edge_m: float = 0.0
-    free: BaseGeometry = field(init=False, repr=False)
-    graph: nx.Graph = field(init=False, repr=False)
-    nodes: NDArray[np.float64] = field(init=False, repr=False)
+    free: BaseGeometry = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         x0, y0, x1, y1 = self.world.bounds
@@ -86,6 +85,12 @@ class Roadmap:
         free = shapely.orient_polygons(free) if not free.is_empty else free
         shapely.prepare(free)
         object.__setattr__(self, "free", free)
+
+    @cached_property
+    def nodes(self) -> NDArray[np.float64]:
+        """Graph nodes (n, 2): reflex corners of the free region, and the free grid points."""
+        x0, y0, x1, y1 = self.world.bounds
+        free = self.free
         nodes = _reflex_vertices(free)
         if self.grid_m > 0.0 and not free.is_empty:
             gx = np.arange(x0 + self.grid_m / 2, x1, self.grid_m)
@@ -93,7 +98,12 @@ class Roadmap:
             grid = np.array(np.meshgrid(gx, gy)).reshape(2, -1).T
             inside = shapely.contains_xy(free, grid[:, 0], grid[:, 1])
             nodes = np.concatenate((nodes, grid[inside]))
-        object.__setattr__(self, "nodes", nodes)
+        return nodes
+
+    @cached_property
+    def graph(self) -> nx.Graph:
+        """Visibility graph of the nodes (built on first use: n² segment tests)."""
+        nodes, free = self.nodes, self.free
         graph = nx.Graph()
         for i, p in enumerate(nodes):
             graph.add_node(i, pos=(float(p[0]), float(p[1])))
@@ -107,7 +117,7 @@ class Roadmap:
                 ok &= lengths <= self.max_edge_m
             for a, b, d in zip(ii[ok], jj[ok], lengths[ok], strict=True):
                 graph.add_edge(int(a), int(b), weight=float(d))
-        object.__setattr__(self, "graph", graph)
+        return graph
 
     # --- queries ----------------------------------------------------------------------------
     def is_free(self, point: tuple[float, float]) -> bool:

@@ -166,12 +166,25 @@ class RouteResult:
 
 
 @lru_cache(maxsize=16)
-def lattice_planner_for(world: World, geometry: Vehicle) -> LatticePlanner:
-    """Lattice planner of ``world`` for a vehicle's geometry (cached: its grids cost ~0.5 s).
+def _own_lattice_planner(world: World, geometry: Vehicle) -> LatticePlanner:
+    return LatticePlanner(world, geometry)
+
+
+@lru_cache(maxsize=8)
+def lattice_planner_for(
+    world: World, geometry: Vehicle, base: World | None = None
+) -> LatticePlanner:
+    """Lattice planner of ``world`` for a vehicle's geometry (cached: its grids cost ~0.1 s).
 
     ``geometry`` should be the empty vehicle (payload 0), so every payload shares one planner.
+    With ``base`` (a world with the same floor and a subset of the obstacles, e.g. a layout
+    without its station keep-outs), the planner is derived from the base's
+    (:meth:`LatticePlanner.with_obstacles`): its heuristics are computed once for all the worlds
+    of one base.
     """
-    return LatticePlanner(world, geometry)
+    if base is None or base == world:
+        return _own_lattice_planner(world, geometry)
+    return _own_lattice_planner(base, geometry).with_obstacles(world)
 
 
 @lru_cache(maxsize=32)
@@ -220,6 +233,7 @@ class _Search:
         self.expansions = 0
         self.solves = 0
         self.lattice_message = ""
+        self.base_world: World | None = None
         self._solved: dict[tuple[tuple[float, float], ...], MinTimeResult] = {}
         fp = Footprint.of(vehicle)
         self.tight = roadmap_for(world, fp.half_width_m + world.clearance_m)
@@ -676,6 +690,7 @@ def plan_route(
     *,
     method: Method = "graph",
     settings: RouteSettings | None = None,
+    base_world: World | None = None,
 ) -> RouteResult:
     """A collision-free minimum-time route from ``start`` to ``goal``.
 
@@ -692,6 +707,10 @@ def plan_route(
     method : {"graph", "seed"}
         Roadmap-seeded search with refinement, or the paper's pure insertion search.
     settings : RouteSettings, optional
+    base_world : World, optional
+        The same floor with a subset of ``world``'s obstacles (a layout without its station
+        keep-outs): the path search's heuristics are shared by every route of one base. The
+        route depends on it, so pass the same base for every route of a layout.
 
     Returns
     -------
@@ -712,6 +731,7 @@ def plan_route(
     start_t = (float(start[0]), float(start[1]), float(start[2]))
     goal_t: Pose = (float(goal[0]), float(goal[1]), None if goal[2] is None else float(goal[2]))
     search = _Search(world, vehicle, start_t, goal_t[2], s, method)
+    search.base_world = base_world
     _check_poses(world, vehicle, search, start_t, goal_t)
 
     if method == "seed":
@@ -769,7 +789,7 @@ def _lattice_first(
     does not, so its points usually let the spline meet both. None (and the roadmap seed is used)
     when no lattice route passes both dense checks within the lattice's own limits.
     """
-    planner = lattice_planner_for(world, replace(vehicle, payload_kg=0.0))
+    planner = lattice_planner_for(world, replace(vehicle, payload_kg=0.0), search.base_world)
     pipeline = PipelineSettings(
         max_expansions=search.settings.lattice_expansions,
         time_limit_s=search.settings.time_limit_s,

@@ -603,10 +603,13 @@ def _scaled_to_feasible(
 ) -> tuple[NDArray[np.float64], str]:
     """``t`` times the smallest factor (to 1.6 %) that meets the sampled inequality constraints.
 
-    Scaling all times keeps the path and the headings and slows everything down.
+    Scaling all times keeps the path and the headings and slows everything down: every limit
+    but the creep rows (a minimum speed, which slowing breaks) is met from some factor on, so the
+    factor is searched on those, and the creep rows are checked at the factor found.
     """
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
-    inequality = ~np.isfinite(built.lbg)
+    creep = np.array([kind == "creep" for kind in built.row_kinds])
+    inequality = ~np.isfinite(built.lbg) & ~creep
 
     def worst(k: float) -> float:
         g = np.array(built.constraints(k * t, par)).ravel()
@@ -627,6 +630,12 @@ def _scaled_to_feasible(
             k_hi = mid
         else:
             k_lo = mid
+    g = np.array(built.constraints(k_hi * t, par)).ravel()
+    if creep.any() and float(np.max(g[creep])) > _FEASIBLE:
+        return k_hi * t, (
+            "slowed down until every limit holds, the route crawls below the creep speed "
+            "between its start-up and its stop"
+        )
     return np.clip(k_hi * t, lo, hi), ""
 
 

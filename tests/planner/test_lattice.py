@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from fleet.layout import load_layout
 from planner.errors import UnreachableGoalError
@@ -133,3 +133,33 @@ def test_cell_route_load_to_m1_in_passes_dense_checks() -> None:
     assert not check_trajectory(world, V, traj).collides
     assert np.allclose(traj.points[0], start[:2]) and np.allclose(traj.points[-1], goal[:2])
     assert traj.total_time >= lower_bound(world, V, start[:2], goal[:2]).time_s
+
+
+def test_planner_derived_for_added_obstacles_decides_collisions_as_its_own() -> None:
+    """with_obstacles shares the base's heuristics and patches its distance grid: every
+    collision answer must equal that of a planner built on the whole world."""
+    layout = load_layout(CELL)
+    base = layout.world()
+    world = layout.route_world("load", "M1-in", V)
+    derived = LatticePlanner(base, V).with_obstacles(world)
+    own = LatticePlanner(world, V)
+    rng = np.random.default_rng(7)
+    x0, y0, x1, y1 = world.bounds
+    poses = np.column_stack(
+        [rng.uniform(x0, x1, 4000), rng.uniform(y0, y1, 4000), rng.uniform(-np.pi, np.pi, 4000)]
+    )
+    kappa = rng.uniform(-0.3, 0.3, 4000)
+    for clearance in (0.0, 0.1, 0.3):
+        assert np.array_equal(
+            derived.collides(poses, kappa, clearance), own.collides(poses, kappa, clearance)
+        )
+    # the patched grid never claims more room than there is (a lower bound of the distance)
+    pts = poses[:, :2]
+    exact = np.array([world.union().distance(Point(p)) for p in pts[:500]])
+    edge = np.minimum(
+        np.minimum(pts[:500, 0] - x0, x1 - pts[:500, 0]),
+        np.minimum(pts[:500, 1] - y0, y1 - pts[:500, 1]),
+    )
+    assert np.all(
+        derived.obstacle_distance(pts[:500, 0], pts[:500, 1]) <= np.minimum(exact, edge) + 1e-9
+    )
