@@ -246,6 +246,10 @@ class LatticePlanner:
         self._pset = _PrimitiveSet.of(self._primitives, self._lb, s.turn_penalty)
         self._goal_cache: dict[tuple[int, int, float], NDArray[np.float64]] = {}
         self._heading_cache: dict[tuple[float, ...], HeadingField] = {}
+        # The heuristics are built from this planner's obstacle distances, also in the planners
+        # derived from it (with_obstacles), which share the caches: a field must not depend on
+        # which derived planner asked for it first.
+        self._heuristic_distance = self.obstacle_distance
 
     def with_radius_factor(
         self, radius_factor: float, time_limit_s: float | None = None
@@ -467,7 +471,7 @@ class LatticePlanner:
                 self._heading_cache.clear()
             self._heading_cache[key] = HeadingField(
                 self.world.bounds,
-                self.obstacle_distance,
+                self._heuristic_distance,
                 self.footprint.half_width_m + self.world.clearance_m,
                 self.radius_m,
                 (gx, gy, gth),

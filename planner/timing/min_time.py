@@ -408,7 +408,7 @@ def _solve_and_refine(
         else:  # from the last optimum: only the refined stretches break the sampled rows
             start = durations
         t, g, success, status, iters = _sqp(built, par, start, cfg)
-        if refinement > 0 and _violation(g, built) > 1e-5:
+        if refinement > 0 and _violation(g, built) > _MET:
             # The SQP could not restore the refined rows from there: start slowed down instead.
             start, why = _scaled_to_feasible(built, par, durations, cfg)
             if why:
@@ -423,7 +423,7 @@ def _solve_and_refine(
             return out
         out.durations = durations = t
         out.points = points
-        if _violation(g, built) > 1e-5:
+        if _violation(g, built) > _MET:
             out.message = (
                 f"the SQP ended outside the sampled constraints ({status}); most violated: "
                 f"{', '.join(_worst_rows(g, built))}"
@@ -481,7 +481,11 @@ def _solve_and_refine(
 # Each SQP run keeps every log-time within ±bound of its start (a crude trust region); a run that
 # fails is repeated from the same start with the next, smaller bound.
 _STEP_BOUNDS = (2.5, 0.7, 0.25)
-_FEASIBLE = 1e-9  # a scaled constraint value up to this counts as met
+_FEASIBLE = 1e-9  # a scaled constraint value up to this counts as met by a start point
+# An SQP iterate whose scaled rows are over by at most this meets them: 1e-4 of a limit, far
+# inside the dense check's tolerance (which decides), where the SQP's own tolerance 1e-7 often
+# stalls at a few 1e-5 with tiny steps.
+_MET = 1e-4
 _RESTARTS = 6
 # Relative change of the total time over a whole SQP run below which a feasible run that ran out
 # of iterations counts as converged ("acceptable level", as IPOPT calls it).
@@ -531,7 +535,7 @@ def _sqp(
             success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
             t = np.exp(np.clip(np.nan_to_num(x), lbx, ubx)) * scale
             result = (t, np.array(sol["g"]).reshape(-1), success, str(stats.get("return_status")))
-            feasible = _violation(result[1], built) <= 1e-6
+            feasible = _violation(result[1], built) <= _MET
             if feasible and np.sum(t) < np.sum(best[0]):
                 best = (t, result[1], False, result[3])
             if not success:

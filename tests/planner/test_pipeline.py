@@ -64,7 +64,7 @@ for item in sys.argv[2:]:
     a, b, kg = item.split(":")
     world = layout.route_world(a, b, rbk())
     r = plan_route(world, rbk().with_payload(float(kg)), layout.stations[a].pose,
-                   layout.stations[b].pose)
+                   layout.stations[b].pose, base_world=layout.world())
     t = r.require()
     out.append({"pair": item, "points": t.points.tolist(), "durations": t.durations.tolist()})
 print(json.dumps(sorted(out, key=lambda d: d["pair"])))
@@ -72,7 +72,9 @@ print(json.dumps(sorted(out, key=lambda d: d["pair"])))
 
 
 def test_same_route_in_two_processes_and_two_orders() -> None:
-    pairs = ["park-5:M5-out:0", "load:M1-in:120", "M5-out:unload:120"]
+    # Pairs sharing a goal share its cached heuristics in a process: whichever asks first, the
+    # same route (they were once built from the asking pair's own keep-outs).
+    pairs = ["M2-in:charge-2:0", "M4-in:charge-2:0", "load:M2-in:250", "M1-in:M2-in:0"]
     runs = []
     for order in (pairs, pairs[::-1]):
         done = subprocess.run(
