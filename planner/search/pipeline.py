@@ -74,6 +74,9 @@ class PipelineSettings:
         Expansion budget of each lattice search (it decides the outcome).
     time_limit_s : float
         Wall-time safety net of each lattice search (s); far above what the budget takes.
+    heuristic_weight : float
+        Weight of the lattice search's heuristic (weighted A*: the path is at most this many
+        times the shortest, in practice a few per cent longer; the timing makes up for it).
     """
 
     radius_factors: tuple[float, ...] = (1.6, 1.3)
@@ -85,6 +88,7 @@ class PipelineSettings:
     max_repairs: int = 4
     max_expansions: int = 20000
     time_limit_s: float = 60.0
+    heuristic_weight: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -208,7 +212,7 @@ def _tight_bends(
     kappa = np.abs(vel[:, 0] * acc[:, 1] - vel[:, 1] * acc[:, 0]) / np.maximum(speed, 1e-9) ** 3
     pos = traj.evaluate(t)
     travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos, axis=0).T))])
-    inner = (travelled > 0.3) & (travelled < travelled[-1] - 0.3)
+    inner = (travelled > 0.05) & (travelled < travelled[-1] - 0.05)
     over = np.flatnonzero(inner & (kappa > kappa_max))
     if over.size == 0:
         return []
@@ -335,6 +339,7 @@ def lattice_path(
             search.settings,
             max_expansions=settings.max_expansions,
             time_limit_s=settings.time_limit_s,
+            heuristic_weight=settings.heuristic_weight,
         )
         try:
             return straight_lead_path(search, start, goal, settings)

@@ -74,7 +74,10 @@ class PlannerSettings:
         How often knots may be inserted where the dense check fails and the problem solved again
         from the last optimum.
     max_iterations : int
-        SQP iterations per solve.
+        SQP iterations per SQP run.
+    iteration_budget : int
+        SQP iterations of one solve over its restarts: once used, the best feasible iterate so
+        far is the solve's result (the dense check still decides).
     solver_tolerance : float
         Primal tolerance of the SQP (constraints scaled by their limits).
     dual_tolerance : float
@@ -100,6 +103,7 @@ class PlannerSettings:
     heading_tolerance_rad: float = 1e-3
     max_refinements: int = 4
     max_iterations: int = 60
+    iteration_budget: int = 120
     solver_tolerance: float = 1e-7
     dual_tolerance: float = 1e-4
     hessian: str = "limited-memory"
@@ -114,7 +118,7 @@ class PlannerSettings:
             raise PlannerError(
                 f"samples_per_interval: must be an integer ≥ 10, got {self.samples_per_interval!r}"
             )
-        for name in ("max_refinements", "max_iterations"):
+        for name in ("max_refinements", "max_iterations", "iteration_budget"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < (0 if name == "max_refinements" else 1):
                 raise PlannerError(f"{name}: must be a non-negative integer, got {value!r}")
@@ -512,6 +516,8 @@ def _sqp(
     for bound in _STEP_BOUNDS:
         t = start
         for _ in range(_RESTARTS):
+            if iterations >= cfg.iteration_budget:
+                return (*best, iterations)  # the best feasible iterate so far
             scale = t
             lo = np.log(cfg.min_interval_time_s / scale)
             hi = np.log(cfg.max_interval_time_s / scale)

@@ -110,6 +110,11 @@ _EPS_D = 1e-4  # m/s²: regularises the norms of the accelerations at rest
 _EPS_H = 1e-9
 _BLEND_AX = 0.02  # m/s²: ε of the accelerating/braking blend of the tire forces
 _NEWTON_STEPS = 6  # Newton steps for the creep-speed crossing times
+# The drive rows hold this share of the motor curve: A_x depends on the sideslip β, which jumps
+# with the jerk at a knot, and the drive rows are sampled at the right limit of each knot only
+# (rows at both limits are near-duplicates there and make the QP degenerate); the margin covers
+# the jump, which the dense check would otherwise find just before the knot.
+_DRIVE_SHARE = 0.996
 _CREEP_ROW = 0.9  # share of the creep speed the lateral samples must keep
 _CROSSING_CAP = 0.45  # the crossing stays within this share of the interval
 
@@ -327,8 +332,8 @@ def _sample_rows(
         ff = ff + fy_f**2
     rows = [
         v2 / veh["speed_limit"] ** 2 - 1.0,
-        drive / veh["force_max"] - 1.0,
-        drive * speed / veh["power"] - 1.0,
+        drive / (_DRIVE_SHARE * veh["force_max"]) - 1.0,
+        drive * speed / (_DRIVE_SHARE * veh["power"]) - 1.0,
         fr / fric_scale,
         ff / fric_scale,
     ]
