@@ -38,7 +38,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--layout", type=Path, action="append", default=None, help="layout file (repeatable)"
     )
-    parser.add_argument("--methods", default="graph,seed", help="methods to run [graph,seed]")
+    parser.add_argument(
+        "--methods",
+        default="graph",
+        help="methods to run: graph, seed (the paper's search) [graph]",
+    )
     parser.add_argument(
         "--payloads", default="0,max", help="payloads in kg, 'max' for the vehicle's [0,max]"
     )
@@ -83,7 +87,15 @@ def run(args: argparse.Namespace) -> int:
     ]
     header = (
         f"{'layout':<12} {'method':<6} {'payload':>8} {'pairs':>6} {'found':>7} "
-        f"{'median ms':>10} {'p95 ms':>9} {'mean time s':>12} {'median ratio':>13}"
+        f"{'median ms':>10} {'p95 ms':>9} {'mean time s':>12} {'median ratio':>13} "
+        f"{'crawls':>7} {'vs baseline':>13} {'p95 baseline':>13}"
+    )
+    print(
+        "ratio: route time / lower bound (MODEL.md: the disc's shortest path in the layout, "
+        "driven with the 1-D profile); crawls: found routes below the creep speed mid-route or "
+        "failing the dense check; baseline: route time / the forward-backward speed profile "
+        "along the route's own lattice path (same limits, quasi-steady), median and 95th "
+        "percentile"
     )
     print(header)
     print("-" * len(header))
@@ -140,8 +152,10 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
     uncounted: it builds the CasADi solvers of the common sizes.
     """
     from planner.errors import RouteError
-    from planner.search.lower_bound import lower_bound, lower_bound_roadmap
+    from planner.search.lower_bound import profile_time
     from planner.search.route import RouteSettings, plan_route
+    from planner.timing.feasibility import check_feasibility
+    from planner.timing.profile import speed_profile
     from planner.vehicle.parameters import rbk
 
     path, a, b, payload, method, time_limit, warm = task
@@ -177,16 +191,48 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
         ok, message, r = False, str(exc), None
     compute = time.perf_counter() - began
     row: dict[str, Any] = {"from": a, "to": b, "ok": ok, "compute_s": compute, "message": message}
-    if ok and r is not None:
-        bound = lower_bound(
-            world,
-            vehicle,
-            stations[a].pose[:2],
-            stations[b].pose[:2],
-            lower_bound_roadmap(world, vehicle),
-        ).time_s
-        row.update(route_s=r.total_time, ratio=r.total_time / bound)
+    if ok and r is not None and r.trajectory is not None:
+        distance = _bound_distance(path, *sorted((a, b)))
+        bound = profile_time(distance, vehicle)[0]
+        traj = r.trajectory
+        # The dense check again, here, with MODEL.md's creep rule: a route that crawls between
+        # its first and last 0.3 m of travel counts, whatever the planner's own check said.
+        feas = check_feasibility(
+            traj, vehicle, start_heading=stations[a].pose[2], goal_heading=stations[b].pose[2]
+        )
+        baseline = math.nan
+        if r.seed_path is not None:
+            p = r.seed_path
+            baseline = speed_profile(p.arc_m, p.curvature, vehicle).total_time_s
+        row.update(
+            route_s=r.total_time,
+            ratio=r.total_time / bound,
+            crawls=feas.worst["creep"] > 1.0,
+            feasible=feas.feasible,
+            baseline_ratio=r.total_time / baseline,
+        )
     return row
+
+
+@functools.lru_cache(maxsize=1024)
+def _bound_distance(path: str, a: str, b: str) -> float:
+    """Length (m) of the disc's shortest path between two stations of a layout.
+
+    On the layout without the station keep-outs (fewer obstacles: never longer than in the
+    route's own world, so still a lower bound), the same for both directions and every payload.
+    """
+    layout = _layout(path)
+    rm = _bound_roadmap(path)
+    st = layout.stations
+    return float(rm.shortest_path(st[a].pose[:2], st[b].pose[:2]).length_m)
+
+
+@functools.lru_cache(maxsize=8)
+def _bound_roadmap(path: str) -> Any:
+    from planner.search.lower_bound import lower_bound_roadmap
+    from planner.vehicle.parameters import rbk
+
+    return lower_bound_roadmap(_layout(path).world(), rbk())
 
 
 def _print_row(layout: str, method: str, payload: float, rows: list[dict[str, Any]]) -> None:
@@ -194,12 +240,15 @@ def _print_row(layout: str, method: str, payload: float, rows: list[dict[str, An
     found = [r for r in rows if r["ok"]]
     route_times = [r["route_s"] for r in found]
     ratios = [r["ratio"] for r in found]
+    baseline = [r["baseline_ratio"] for r in found if math.isfinite(r["baseline_ratio"])]
+    crawls = sum(1 for r in found if r["crawls"] or not r["feasible"])
     mean_time = sum(route_times) / len(route_times) if route_times else math.nan
     print(
         f"{layout:<12} {method:<6} {payload:>8.0f} {len(rows):>6} "
         f"{100.0 * len(found) / len(rows):>6.1f}% "
         f"{1000 * _percentile(times, 50):>10.0f} {1000 * _percentile(times, 95):>9.0f} "
-        f"{mean_time:>12.2f} {_percentile(ratios, 50):>13.3f}",
+        f"{mean_time:>12.2f} {_percentile(ratios, 50):>13.3f} {crawls:>7d} "
+        f"{_percentile(baseline, 50):>13.3f} {_percentile(baseline, 95):>13.3f}",
         flush=True,
     )
 

@@ -120,10 +120,27 @@ class PipelineRoute:
         return self.status == "ok" and self.min_time is not None
 
 
-def path_positions(path: LatticePath, arcs: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Positions (n, 2) of the path at arc lengths ``arcs`` (m)."""
-    x = np.interp(arcs, path.arc_m, path.poses[:, 0])
-    y = np.interp(arcs, path.arc_m, path.poses[:, 1])
+def path_positions(
+    path: LatticePath, arcs: NDArray[np.float64], tangent_m: float = 0.0
+) -> NDArray[np.float64]:
+    """Positions (n, 2) of the path at arc lengths ``arcs`` (m).
+
+    Within ``tangent_m`` of either end, on the tangent line there instead (the start heading
+    ahead of the start, the arrival heading behind the goal): the spline leaves and arrives with
+    zero curvature, and a path that turns at once (no room for a straight lead) is left a few
+    centimetres for it.
+    """
+    a = np.asarray(arcs, dtype=float)
+    x = np.interp(a, path.arc_m, path.poses[:, 0])
+    y = np.interp(a, path.arc_m, path.poses[:, 1])
+    if tangent_m > 0.0:
+        total = path.length_m
+        for end, dist in ((0, a), (-1, total - a)):
+            near = (dist > 0.0) & (dist <= tangent_m + 1e-9)
+            x0, y0, th = path.poses[end]
+            sign = 1.0 if end == 0 else -1.0
+            x[near] = x0 + sign * dist[near] * math.cos(th)
+            y[near] = y0 + sign * dist[near] * math.sin(th)
     return np.column_stack([x, y])
 
 
@@ -135,6 +152,7 @@ def timed_points(
     goal_heading: float | None,
     settings: PlannerSettings,
     max_inserts: int = 6,
+    tangent_m: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
@@ -150,7 +168,9 @@ def timed_points(
     arcs = np.asarray(arcs, dtype=float)
     for _ in range(max_inserts + 1):
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
-        fixed = meet_headings(path_positions(path, arcs), durations, start_heading, goal_heading)
+        fixed = meet_headings(
+            path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
+        )
         more = arcs
         for j, xy in _tight_bends(fixed, durations, kappa_max):
             # the bend's interval, on the arcs of this round (earlier inserts shift indices)
@@ -162,7 +182,9 @@ def timed_points(
         arcs = more
     else:  # out of inserts: the positions and times of the last arcs
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
-        fixed = meet_headings(path_positions(path, arcs), durations, start_heading, goal_heading)
+        fixed = meet_headings(
+            path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
+        )
     return fixed, durations, arcs
 
 
@@ -349,11 +371,26 @@ def lattice_path(
     raise error
 
 
-def _seed(path: LatticePath, spacing_m: float, cfg: PipelineSettings) -> NDArray[np.float64]:
+def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:
+    """The lead spacing (m): ``lead_m`` where the path leaves and arrives along straights of
+    twice that; half of it where it turns at once (a dock that can only be reached on an arc):
+    the first and last intervals of the spline are straight, on the tangent there."""
+    lead = min(cfg.lead_m, path.length_m / 7.0)
+    for ends in (
+        path.curvature[path.arc_m <= 2.0 * lead],
+        path.curvature[path.arc_m >= path.length_m - 2.0 * lead],
+    ):
+        if np.any(np.abs(ends[1:-1]) > 1e-9):
+            return 0.5 * lead
+    return lead
+
+
+def _seed(
+    path: LatticePath, spacing_m: float, lead: float, cfg: PipelineSettings
+) -> NDArray[np.float64]:
     """Arc lengths of passing positions with two lead positions at each end (the lead fix
     moves them)."""
     spacing = min(spacing_m, path.length_m / 6.0)
-    lead = min(cfg.lead_m, path.length_m / 7.0)
     return seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
 
 
@@ -388,15 +425,18 @@ def route_through_lattice(
     """
     cfg = settings if settings is not None else PipelineSettings()
     path = lattice_path(planner, start, goal, cfg)
+    lead = lead_length(path, cfg)
     th0 = float(start[2])
     th1 = None if goal[2] is None else float(goal[2])
     solves = repairs = 0
     last = "no try"
     best: PipelineRoute | None = None
     for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
-        arcs = _seed(path, spacing, cfg)
+        arcs = _seed(path, spacing, lead, cfg)
         for _ in range(cfg.max_repairs + 1):
-            fixed, durations, arcs = timed_points(path, arcs, vehicle, th0, th1, planner_settings)
+            fixed, durations, arcs = timed_points(
+                path, arcs, vehicle, th0, th1, planner_settings, tangent_m=2.0 * lead
+            )
             if not _heads_forward(fixed, durations, th0, th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"
                 break

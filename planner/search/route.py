@@ -41,7 +41,7 @@ from planner.errors import (
 )
 from planner.geometry.collision import Footprint, check_trajectory, pose_obstacles
 from planner.geometry.world import World
-from planner.search.lattice import LatticePlanner, NoLatticePathError
+from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
 from planner.search.pipeline import PipelineSettings, route_through_lattice
 from planner.search.roadmap import Roadmap, turn_aware_path
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
@@ -137,6 +137,9 @@ class RouteResult:
     message : str
     feasibility : FeasibilityReport | None
         Dense feasibility check of the returned route.
+    seed_path : LatticePath | None
+        The lattice path the route was timed along (graph method), for comparisons such as
+        the path-velocity baseline; None for routes of the roadmap or of the paper's search.
     """
 
     status: str
@@ -148,6 +151,7 @@ class RouteResult:
     method: str
     message: str = ""
     feasibility: FeasibilityReport | None = None
+    seed_path: LatticePath | None = None
 
     @property
     def ok(self) -> bool:
@@ -234,6 +238,7 @@ class _Search:
         self.solves = 0
         self.lattice_message = ""
         self.base_world: World | None = None
+        self.seed_path: LatticePath | None = None
         self._solved: dict[tuple[tuple[float, float], ...], MinTimeResult] = {}
         fp = Footprint.of(vehicle)
         self.tight = roadmap_for(world, fp.half_width_m + world.clearance_m)
@@ -754,7 +759,7 @@ def plan_route(
         if lattice is not None:
             # Already feasible and collision-free; the drop-a-point refinement is left to the
             # roadmap seed, whose points are not placed along a drivable path.
-            return _result(search, "ok", lattice[1], "")
+            return replace(_result(search, "ok", lattice[1], ""), seed_path=search.seed_path)
         cands = _graph_points(search, start_t, goal_t)
         n_leads = len(cands) - 2 if len(cands) > 1 else 1
         tried: list[tuple[NDArray[np.float64], MinTimeResult]] = []
@@ -807,6 +812,7 @@ def _lattice_first(
     if not route.ok or route.min_time is None or route.min_time.trajectory is None:
         search.lattice_message = route.message
         return None
+    search.seed_path = route.path
     return np.asarray(route.points, dtype=float), route.min_time
 
 
