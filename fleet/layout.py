@@ -48,6 +48,7 @@ StationKind = Literal[
     "parking",  # where idle AGVs wait
     "charging",  # a charger
     "waypoint",  # a named pose with no process (site examples, tests)
+    "holding",  # a holding point on the way: AGVs stop here for traffic (never kept out)
 ]
 STATION_KINDS: tuple[str, ...] = get_args(StationKind)
 ObstacleKind = Literal["machine", "pillar", "wall", "rack", "building", "fixture", "obstacle"]
@@ -108,13 +109,15 @@ class Layout:
     ) -> tuple[PolygonObstacle, ...]:
         """Docked footprints (grown by the margin) of every station not in ``exclude``.
 
-        Each is named ``station:<name>``; empty when the layout switches the keep-out off.
+        Each is named ``station:<name>``; empty when the layout switches the keep-out off. Holding
+        points (kind ``holding``) are never kept out: they lie on the ways routes take, and an
+        AGV stands at one only while its traffic manager holds that place for it.
         """
         if not self.keep_out:
             return ()
         out = []
-        for name in self.stations:
-            if name in exclude:
+        for name, station in self.stations.items():
+            if name in exclude or station.kind == "holding":
                 continue
             poly = self.docked_footprint(name, vehicle, self.keep_out_margin_m)
             verts = tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])

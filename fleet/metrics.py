@@ -67,6 +67,7 @@ KPI_UNITS: dict[str, str] = {
     "traffic_delay_mean_s": "s",
     "traffic_blocked_s": "s",
     "traffic_blocked_share": "share",
+    "traffic_holds": "stops",
     "traffic_cycles": "trips",
     "traffic_forced": "trips",
 }

@@ -130,6 +130,9 @@ class RouteTable:
     _index: dict[tuple[str, str, str, float], Route] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
+    holds: Mapping[tuple[str, str, str, float], tuple[str, ...]] = field(default_factory=dict)
+    """(vehicle type, from, to, payload) -> the holding points the trip's route passes over, in
+    order (:mod:`fleet.traffic.holding`); the legs between them are routes of the table."""
     memo: Memo = field(default_factory=lambda: Memo(), init=False, repr=False, compare=False)
     """Derived data that runs using this table in one process share (the footprint motions of
     traffic management); empty again when the table is pickled."""
@@ -326,7 +329,10 @@ def build_route_table(
             Route(s, naive[s], distances[s], math.nan, naive[s], "ok", 0.0) for s in specs
         )
         return RouteTable(routes, "constant_speed")
-    return _plan_dynamic(scenario, specs, naive, cache_path, workers, progress)
+    from fleet.traffic.holding import with_legs
+
+    table = _plan_dynamic(scenario, specs, naive, cache_path, workers, progress)
+    return with_legs(scenario, table, cache_path, workers, progress)
 
 
 def _cache_file(cache_path: Path | str | None) -> Path:
@@ -441,8 +447,13 @@ def key_settings(settings: RouteSettings) -> dict[str, Any]:
     return out
 
 
-def route_tasks(scenario: Scenario) -> dict[str, dict[str, Any]]:
+def route_tasks(
+    scenario: Scenario, specs: list[RouteSpec] | None = None
+) -> dict[str, dict[str, Any]]:
     """Cache key -> planning task (for :func:`plan_one`) of every route of the scenario.
+
+    ``specs`` (default :func:`required_routes`) are the routes; the legs between holding points
+    are known only once the routes are planned (:func:`build_route_table` adds them).
 
     The key (:func:`planner.route_cache.route_key`) covers the route's world (the layout
     geometry and the other stations' docked footprints), the vehicle with its payload, the start
@@ -454,7 +465,7 @@ def route_tasks(scenario: Scenario) -> dict[str, dict[str, Any]]:
     version = _planner_version()
     hashes: dict[World, str] = {}
     out: dict[str, dict[str, Any]] = {}
-    for s in required_routes(scenario):
+    for s in required_routes(scenario) if specs is None else specs:
         task = _route_task(scenario, s)
         world = task["world"]
         if world not in hashes:
@@ -537,7 +548,7 @@ def _plan_dynamic(
     from planner.route_cache import RouteCache, plan_many
 
     cache = RouteCache(_cache_file(cache_path))
-    tasks = route_tasks(scenario)
+    tasks = route_tasks(scenario, specs)
     keys = {task["route"]: key for key, task in tasks.items()}
     found = cache.get_many(tasks.keys())
     n_workers = workers if workers is not None else (os.cpu_count() or 1)

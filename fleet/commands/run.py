@@ -132,6 +132,8 @@ def write_results(
                 "clearance_m": result.traffic.clearance_m,
                 "trips": result.traffic.n_trips,
                 "forced": result.traffic.n_forced,
+                "holds": result.traffic.n_holds,
+                "deadlocks": result.traffic.n_deadlocks,
                 "messages": list(result.traffic.messages),
             },
             "analytic_fleet_estimate": estimate.to_dict(),

@@ -3,12 +3,13 @@
 States (``fleet.sim.records.AGV_STATES``): ``idle`` (waiting for a job), ``travel_empty`` (to a
 pickup station), ``loading``, ``travel_loaded``, ``unloading``, ``parking`` (driving to a parking
 station after ``idle_delay_s`` of idleness) and ``blocked`` (at a drop-off whose input buffer is
-full; only when drop-off slots are not reserved; or, with traffic management, waiting at the start
-of a trip for a conflict-free departure). An AGV driving to a parking station can be given a job;
-it takes it up when it arrives. An idle AGV that finds every parking station taken (or promised)
-stays where it is until it gets a job. With batteries (``fleet.battery``), an AGV that ends a job
-below the charge threshold drives to the nearest free charging station (state ``parking``) and is
-``charging`` there, not available, until it holds the target charge.
+full; only when drop-off slots are not reserved; or, with traffic management, waiting for the
+next leg of a trip to be free, at its start or at a holding point on the way). An AGV driving to
+a parking station can be given a job; it takes it up when it arrives. An idle AGV that finds
+every parking station taken (or promised) stays where it is until it gets a job. With batteries
+(``fleet.battery``), an AGV that ends a job below the charge threshold drives to the nearest free
+charging station (state ``parking``) and is ``charging`` there, not available, until it holds the
+target charge.
 """
 
 from __future__ import annotations
@@ -156,8 +157,9 @@ class Agv:
     ) -> Generator[simpy.Event, Any, None]:
         """Record the travel ``state`` and drive the trip.
 
-        With traffic management (``model.traffic``) the trip is first reserved in space and time
-        and the AGV waits, ``blocked``, until its conflict-free departure (fleet.traffic).
+        With traffic management (``model.traffic``) the trip is reserved in space and time leg by
+        leg, and the AGV waits, ``blocked``, where a leg is taken: at its start or at a holding
+        point on the way (fleet.traffic).
         """
         env = self.model.env
         traffic = self.model.traffic

@@ -2,12 +2,16 @@
 
 KPIs of one run (after warm-up; names with a ``.AGV`` suffix exist once per AGV):
 
-- ``traffic_trips``: trips started after warm-up.
-- ``traffic_delayed_share``: share of those trips that waited for a conflict-free departure.
-- ``traffic_delay_mean_s``: mean wait of the delayed trips (s; nan when none waited).
+- ``traffic_trips``: trips started after warm-up (a trip driven as legs between holding points
+  counts once).
+- ``traffic_delayed_share``: share of those trips that waited for a conflict-free departure, at
+  their start or on the way.
+- ``traffic_delay_mean_s``: mean wait of the delayed trips (s, all their waits; nan when none
+  waited).
+- ``traffic_holds``: stops on the way: waits at a holding point that ended after warm-up.
 - ``traffic_blocked_s.AGV``: time the AGV waited for traffic after warm-up (s).
 - ``traffic_blocked_share``: mean over AGVs of that time over the measured window.
-- ``traffic_cycles``: waits ended by going first out of a cycle of waits (A on B, B on A).
+- ``traffic_cycles``: waits ended by leaving in the order that broke a cycle of waits.
 - ``traffic_forced``: departures without a conflict-free slot (should be 0).
 """
 
@@ -32,6 +36,7 @@ TRAFFIC_KPI_UNITS: dict[str, str] = {  # also in fleet.metrics.KPI_UNITS
     "traffic_delay_mean_s": "s",
     "traffic_blocked_s": "s",
     "traffic_blocked_share": "share",
+    "traffic_holds": "stops",
     "traffic_cycles": "trips",
     "traffic_forced": "trips",
 }
@@ -59,16 +64,21 @@ def traffic_kpis(
     """
     window = max(horizon_s - warmup_s, 0.0)
     trips = intervals[intervals["state"].isin(TRAVEL_STATES) & (intervals["start_s"] >= warmup_s)]
+    if record.holding_points and "from_station" in trips.columns:
+        # A leg that leaves a holding point goes on with the trip that reached it.
+        trips = trips[~trips["from_station"].isin(record.holding_points)]
     waits = record.waits
-    # A trip's wait ends at its departure: count waits whose departure is in the window.
+    # A wait ends at its departure: count waits whose departure is in the window.
     late = waits[(waits["departure_s"] >= warmup_s) & (waits["delay_s"] > 0.0)]
     # Detours are one wait followed by two trips; the trip proper is counted once.
     delayed = late[late["resolution"] != "detour"]
+    per_trip = late.groupby("trip")["delay_s"].sum() if len(late) else late["delay_s"]
     n_trips = len(trips)
     out: dict[str, float] = {
         "traffic_trips": float(n_trips),
-        "traffic_delayed_share": len(delayed) / n_trips if n_trips else math.nan,
-        "traffic_delay_mean_s": float(late["delay_s"].mean()) if len(late) else math.nan,
+        "traffic_delayed_share": delayed["trip"].nunique() / n_trips if n_trips else math.nan,
+        "traffic_delay_mean_s": float(per_trip.mean()) if len(per_trip) else math.nan,
+        "traffic_holds": float((late["place"] != late["from_station"]).sum()),
     }
     blocked = []
     for agv in agvs:

@@ -35,6 +35,19 @@ class TrafficSpec(BaseModel):
         that the search for a departure starts from (every departure it finds is checked at
         ``spacing_m``; a coarser superset only costs a later departure where a free gap lies
         deep inside it).
+    holding : bool
+        Trips may stop on the way at the layout's holding points (stations of kind ``holding``)
+        that their route passes over (:mod:`fleet.traffic.holding`); ``false``: an AGV waits only
+        at the start of its trip.
+    hold_radius_m : float
+        A route passes over a holding point when its CG path comes this close to it (m) ...
+    hold_heading_rad : float
+        ... driving within this angle of the holding point's heading (rad).
+    max_holds : int
+        Most holding points per trip (each adds up to two legs to the route table).
+    request_ahead_s : float
+        A moving AGV requests the leg after its holding point this long before it arrives there
+        (s); it stops there only if that leg is taken.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -47,3 +60,8 @@ class TrafficSpec(BaseModel):
     max_wait_s: float = Field(default=600.0, gt=0.0)
     spacing_m: float = Field(default=0.05, gt=0.0, le=0.2)
     coarse_m: float = Field(default=1.0, gt=0.0, le=5.0)
+    holding: bool = True
+    hold_radius_m: float = Field(default=1.0, gt=0.0, le=5.0)
+    hold_heading_rad: float = Field(default=0.35, gt=0.0, le=1.6)
+    max_holds: int = Field(default=2, ge=0, le=6)
+    request_ahead_s: float = Field(default=3.0, ge=0.0)

@@ -157,8 +157,8 @@ def test_head_on_in_warehouse_aisle_is_resolved_by_waiting() -> None:
     assert _min_gap(north, 0.0, south, 0.0, 60.0) == 0.0
 
     stations = {
-        "S1": SimpleNamespace(pose=(8.0, 3.5, math.pi)),
-        "N2": SimpleNamespace(pose=(14.0, 21.5, math.pi)),
+        "S1": SimpleNamespace(pose=(8.0, 3.5, math.pi), kind="load"),
+        "N2": SimpleNamespace(pose=(14.0, 21.5, math.pi), kind="unload"),
     }
     scenario = SimpleNamespace(layout=SimpleNamespace(stations=stations), vehicles={"rbk": VEH})
     model = _Model()
@@ -207,7 +207,9 @@ def _manager(
     """A traffic manager over hand-built routes, with AGVs that know every route's time."""
     model = _Model()
     model.parking, model.parking_set = parking, frozenset(parking)
-    layout = SimpleNamespace(stations={n: SimpleNamespace(pose=p) for n, p in stations.items()})
+    layout = SimpleNamespace(
+        stations={n: SimpleNamespace(pose=p, kind="parking") for n, p in stations.items()}
+    )
     scenario = SimpleNamespace(layout=layout, vehicles={"rbk": VEH})
     table = _table(routes, (0.0, 100.0))
     manager = TrafficManager(model, scenario, table, TrafficSpec())  # type: ignore[arg-type]
@@ -276,7 +278,10 @@ def test_cycle_of_waits_on_each_other_station_ends_by_a_detour(first: str) -> No
     model.rec.close(300.0)
     record = manager.record()
     waits = record.waits.set_index("agv")
-    assert record.n_forced == 0 and not record.messages
+    assert record.n_forced == 0 and record.n_deadlocks == 1
+    assert record.messages == (
+        "t=0.0 s: a cycle of waits (B -> A -> B): B (empty, at D) drives to K first",
+    )
     assert waits.loc["B", "resolution"] == "detour" and waits.loc["B", "departure_s"] == 0.0
     assert waits.loc["A", "waits_on"] == "B" and waits.loc["A", "resolution"] == "departed"
     # A leaves P once B has cleared D; B reaches P after A has left it.
@@ -293,7 +298,9 @@ def test_cycle_of_waits_on_each_other_station_ends_by_a_detour(first: str) -> No
     scenario = SimpleNamespace(
         agvs=lambda: agv_specs,
         vehicles={"rbk": VEH},
-        layout=SimpleNamespace(stations={n: SimpleNamespace(pose=p) for n, p in stations.items()}),
+        layout=SimpleNamespace(
+            stations={n: SimpleNamespace(pose=p, kind="parking") for n, p in stations.items()}
+        ),
     )
     report = check_no_overlap(intervals, _table(routes, (0.0, 100.0)), scenario)  # type: ignore[arg-type]
     assert report.ok and report.n_trips == 3, report.summary()
@@ -449,9 +456,9 @@ def test_swap_of_two_agvs_without_parking_is_resolved(tmp_path: Path) -> None:
 def test_traffic_kpis_hand_case() -> None:
     waits = pd.DataFrame(
         [
-            ("A", "x", "y", 0.0, 100.0, 110.0, 10.0, "B", "departed"),
-            ("B", "y", "x", 0.0, 200.0, 230.0, 30.0, "A", "departed"),
-            ("A", "x", "y", 0.0, 10.0, 20.0, 10.0, "B", "departed"),  # before warm-up (50 s)
+            ("A", "x", "y", 0.0, 100.0, 110.0, 10.0, "B", "departed", "x", 2),
+            ("B", "y", "x", 0.0, 200.0, 230.0, 30.0, "A", "departed", "y", 3),
+            ("A", "x", "y", 0.0, 10.0, 20.0, 10.0, "B", "departed", "x", 1),  # before warm-up
         ],
         columns=list(WAIT_COLUMNS),
     )

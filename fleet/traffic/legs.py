@@ -1,0 +1,172 @@
+"""Which leg of a trip is free: the space-time tests of the traffic manager, cheap to exact.
+
+The checks go from cheap to exact: the held poses a leg meets at all (cached per route and pose);
+an AGV held at the leg's goal, or arriving there to stay, blocks without a search; committed
+motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
+(:func:`fleet.traffic.spacetime.first_conflict`) of leaving at the time asked; the search for the
+earliest conflict-free departure (:func:`fleet.traffic.spacetime.earliest_conflict_free_departure`)
+only when that fails. Motions and their cached pair tests are shared by every run of a route
+table (pure functions of the routes).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from fleet.errors import FleetError
+from fleet.traffic.prefilter import SweptBoxes, may_meet
+from fleet.traffic.spacetime import (
+    Motion,
+    Placed,
+    Standing,
+    earliest_conflict_free_departure,
+    first_conflict,
+    footprints_intersect,
+)
+
+if TYPE_CHECKING:
+    from fleet.routes import RouteTable
+    from fleet.traffic.spec import TrafficSpec
+    from planner.vehicle.parameters import Vehicle
+
+#: A leg: its goal (station or holding point), its footprint motion, its departure (s).
+Leg = tuple[str, Motion, float]
+
+
+class LegTests:
+    """The footprint motions of a route table's legs, and the tests of whether one is free.
+
+    Parameters
+    ----------
+    route_table : RouteTable
+        The planned trajectories (its ``memo`` keeps the motions for every run in the process).
+    vehicles : mapping
+        Vehicle type -> vehicle.
+    spec : TrafficSpec
+        Clearance, sample spacings, search step and lookahead.
+    """
+
+    def __init__(
+        self, route_table: RouteTable, vehicles: dict[str, Vehicle], spec: TrafficSpec
+    ) -> None:
+        self.routes = route_table
+        self.vehicles = vehicles
+        self.spec = spec
+        memo = route_table.memo.setdefault(
+            ("traffic", spec.clearance_m, spec.spacing_m), ({}, {}, {})
+        )
+        self._motions: dict[tuple[str, str, str, float], Motion] = memo[0]
+        self._swept: dict[int, SweptBoxes] = memo[1]  # by id of a motion of self._motions
+        self._meets_cache: dict[tuple[Any, ...], bool] = memo[2]
+
+    def motion(self, vehicle_type: str, origin: str, destination: str, payload_kg: float) -> Motion:
+        """The sampled footprint motion of a trip (built once per route table and process)."""
+        key = (vehicle_type, origin, destination, float(payload_kg))
+        m = self._motions.get(key)
+        if m is None:
+            traj = self.routes.trajectory(origin, destination, payload_kg, vehicle_type)
+            if traj is None:
+                raise FleetError(f"no planned trajectory for {origin} -> {destination}")
+            vehicle = self.vehicles[vehicle_type].with_payload(payload_kg)
+            m = Motion.from_trajectory(
+                traj, vehicle, self.spec.clearance_m, spacing_m=self.spec.spacing_m
+            )
+            self._motions[key] = m
+            self._swept[id(m)] = SweptBoxes.of(m)
+        return m
+
+    def near(self, motion: Motion, moving: list[Placed], now: float) -> list[Placed]:
+        """The committed motions a trip departing at ``now`` or later may meet (prefilter)."""
+        mine = self._swept[id(motion)]
+        out = []
+        for p in moving:
+            other = self._swept.get(id(p.motion))
+            if other is None or may_meet(mine, other, p, now):
+                out.append(p)
+        return out
+
+    def try_legs(
+        self,
+        name: str,
+        offered: list[tuple[str, Motion]],
+        moving: list[Placed],
+        standing: list[Standing],
+        t0: float,
+        search: bool,
+    ) -> tuple[Leg | None, tuple[str, ...]]:
+        """The first offered leg free at ``t0`` (s), else (with ``search``) the one that can leave
+        earliest; and the AGVs in the way (of the last leg offered when none is found)."""
+        spec = self.spec
+        prepared = []
+        for goal, motion in offered:
+            # Prefilters: the held poses the leg meets at all (exact, cached), and the committed
+            # motions it may meet by time window and swept box.
+            mine = [s for s in standing if self._meets(motion, s)]
+            # Held for good: met already (the leg cannot get past it), or at the leg's goal when
+            # the leg would arrive (it stays there longer than the goal is free).
+            held = tuple(
+                s.owner
+                for s in mine
+                if math.isinf(s.end_s) and (s.start_s <= t0 or self._at_goal(motion, s))
+            )
+            near = self.near(motion, moving, t0)
+            prepared.append((goal, motion, mine, near, held))
+            if held:
+                continue
+            if not (near or mine) or (
+                first_conflict(Placed(motion, t0, name), near, mine, spacing_m=spec.spacing_m)
+                is None
+            ):
+                return (goal, motion, t0), ()  # most legs: at most one exact test
+        if not search:
+            return None, ()
+        best: tuple[Leg, tuple[str, ...]] | None = None
+        blockers: tuple[str, ...] = ()
+        for goal, motion, mine, near, held in prepared:
+            if held:
+                blockers = held
+                continue
+            dep = earliest_conflict_free_departure(
+                motion,
+                near,
+                mine,
+                t0,
+                t0 + spec.lookahead_s,
+                spec.step_s,
+                spacing_m=spec.spacing_m,
+                coarse_m=spec.coarse_m,
+            )
+            owners = dep.blockers
+            if dep.departure_s is not None:
+                if best is None or dep.departure_s < best[0][2]:
+                    best = ((goal, motion, float(dep.departure_s)), owners)
+            else:
+                blockers = owners
+        if best is not None:
+            return best
+        return None, blockers
+
+    def _at_goal(self, motion: Motion, s: Standing) -> bool:
+        """Whether the footprint ``motion`` holds at its goal meets the pose ``s`` holds."""
+        key = ("goal", id(motion), s.pose, s.footprint)
+        hit = self._meets_cache.get(key)
+        if hit is None:
+            goal = motion.goal
+            found = footprints_intersect(
+                goal.footprint, np.array([goal.pose]), s.footprint, np.array([s.pose])
+            )
+            hit = self._meets_cache[key] = bool(found[0])
+        return hit
+
+    def _meets(self, motion: Motion, s: Standing) -> bool:
+        """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""
+        key = (id(motion), s.pose, s.footprint)
+        hit = self._meets_cache.get(key)
+        if hit is None:
+            probe = Standing(s.footprint, s.pose, 0.0, math.inf, s.owner)
+            found = first_conflict(Placed(motion, 0.0), (), [probe], spacing_m=self.spec.spacing_m)
+            hit = self._meets_cache[key] = found is not None
+        return hit

@@ -1,0 +1,163 @@
+"""Holding points on the way, on an open floor with routes planned by the route planner.
+
+The reference answers are computed here from the planned trajectories alone: footprints placed by
+hand (CG position, heading of the velocity, the vehicle rectangle grown by half the clearance on
+every side) and intersected with shapely, every 5 ms — not by the traffic manager's own sampled
+space-time tests.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from holding_cases import (
+    CROSSING_LAYOUT,
+    TRIANGLE_LAYOUT,
+    crossing_scenario,
+    cycle_scenario,
+    load_case,
+)
+from shapely.geometry import Polygon
+
+from fleet.routes import RouteTable
+from fleet.scenario import Scenario
+from fleet.sim import run_scenario
+from fleet.traffic import check_no_overlap
+from planner.timing.trajectory import Trajectory
+
+CLEARANCE_M = 0.1
+STEP_S = 0.1
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One route cache for the module: each route is planned once."""
+    return tmp_path_factory.mktemp("cache") / "routes.sqlite"
+
+
+def _bodies(
+    scenario: Scenario, traj: Trajectory, start_s: float, times: np.ndarray
+) -> list[Polygon]:
+    """The grown body rectangle along ``traj`` departing at ``start_s``, at absolute ``times``."""
+    v = scenario.vehicles["rbk"]
+    g = CLEARANCE_M / 2.0
+    front, rear = v.length_m - v.cg_to_rear_end_m + g, v.cg_to_rear_end_m + g
+    half = v.width_m / 2.0 + g
+    tau = np.clip(times - start_s, 0.0, traj.total_time)
+    pos = np.asarray(traj.evaluate(tau))
+    vel = np.asarray(traj.evaluate(tau, 1))
+    moving = np.hypot(vel[:, 0], vel[:, 1]) > 1e-3
+    heading = np.arctan2(vel[:, 1], vel[:, 0])
+    # At rest (both ends) the body keeps the heading of the nearest moving sample.
+    idx = np.flatnonzero(moving)
+    heading = heading[idx[np.clip(np.searchsorted(idx, np.arange(len(tau))), 0, len(idx) - 1)]]
+    out = []
+    for (x, y), h in zip(pos, heading, strict=True):
+        c, s = math.cos(h), math.sin(h)
+        local = [(-rear, -half), (front, -half), (front, half), (-rear, half)]
+        out.append(Polygon([(x + c * a - s * b, y + s * a + c * b) for a, b in local]))
+    return out
+
+
+def _meet(scenario: Scenario, a: Trajectory, a_start: float, b: Trajectory, b_start: float) -> bool:
+    """Whether the two trips, departing at the given times (s), ever bring the bodies closer
+    than the clearance while both drive."""
+    t0 = max(a_start, b_start)
+    t1 = min(a_start + a.total_time, b_start + b.total_time)
+    if t1 <= t0:
+        return False
+    times = np.arange(t0, t1 + 0.005, 0.005)
+    pa, pb = _bodies(scenario, a, a_start, times), _bodies(scenario, b, b_start, times)
+    return bool(shapely.intersects(np.array(pa), np.array(pb)).any())
+
+
+def _trips(result: object, agv: str) -> list[tuple[str, float, float, str, str]]:
+    iv = result.agv_intervals  # type: ignore[attr-defined]
+    mine = iv[(iv["agv"] == agv) & iv["state"].isin(["travel_loaded", "blocked"])]
+    return list(
+        mine[["state", "start_s", "end_s", "from_station", "to_station"]].itertuples(index=False)
+    )
+
+
+def _crossing(tmp: Path, cache: Path) -> tuple[Scenario, RouteTable]:
+    data = crossing_scenario(0.25)
+    data["traffic"] = {"enabled": True, "clearance_m": CLEARANCE_M, "step_s": STEP_S}
+    return load_case(tmp, CROSSING_LAYOUT, data, cache)
+
+
+def test_crossing_waits_at_the_holding_point_exactly_until_the_crossing_is_clear(
+    tmp_path: Path, cache: Path
+) -> None:
+    scenario, table = _crossing(tmp_path, cache)
+    # The south-north route passes over H; its two legs are routes of the table.
+    assert table.holds == {("rbk", "S", "N", 100.0): ("H",)}
+    to_h, from_h = table.trajectory("S", "H", 100.0), table.trajectory("H", "N", 100.0)
+    direct, east = table.trajectory("S", "N", 100.0), table.trajectory("W", "E", 100.0)
+    assert to_h is not None and from_h is not None and direct is not None and east is not None
+    result = run_scenario(scenario, table)
+    ((_, e_dep, _, _, _),) = _trips(result, "AGV1")
+    legs = _trips(result, "AGV2")
+    assert [(s, a, b) for s, _, _, a, b in legs] == [
+        ("travel_loaded", "S", "H"),
+        ("blocked", "H", "N"),
+        ("travel_loaded", "H", "N"),
+    ]
+    s_dep, arrival, h_dep = legs[0][1], legs[1][1], legs[2][1]
+    assert e_dep == pytest.approx(15.0) and s_dep == pytest.approx(15.25)
+    assert arrival == pytest.approx(s_dep + to_h.total_time)
+    # Why it stopped: driven through, the route would have met AGV1 at the crossing; the leg to H
+    # does not.
+    assert _meet(scenario, direct, s_dep, east, e_dep)
+    assert not _meet(scenario, to_h, s_dep, east, e_dep)
+    # The reference: the first departure from H (on the search grid from the arrival) at which
+    # the bodies keep the clearance.
+    k = 0
+    while _meet(scenario, from_h, arrival + k * STEP_S, east, e_dep):
+        k += 1
+    reference = arrival + k * STEP_S
+    assert k > 0  # it did have to wait
+    assert h_dep == pytest.approx(reference, abs=1e-6)
+    record = result.traffic
+    assert record is not None and record.n_forced == 0 and record.n_holds == 1
+    waits = record.waits
+    assert list(waits["place"]) == ["H"] and list(waits["waits_on"]) == ["AGV1"]
+    assert waits["delay_s"].iloc[0] == pytest.approx(reference - arrival, abs=1e-6)
+    report = check_no_overlap(result.agv_intervals, table, scenario, clearance_m=CLEARANCE_M)
+    assert report.ok, report.summary()
+
+
+def test_three_loaded_agvs_waiting_round_a_cycle_all_deliver(tmp_path: Path, cache: Path) -> None:
+    scenario, table = load_case(tmp_path, TRIANGLE_LAYOUT, cycle_scenario(), cache)
+    result = run_scenario(scenario, table)
+    record = result.traffic
+    assert record is not None and record.n_forced == 0
+    # Each AGV, loaded, waits on the next one's station: the cycle is found when it closes and
+    # its three legs are reserved at once.
+    assert record.n_deadlocks == 1
+    assert sorted(record.waits["resolution"]) == ["cycle"] * 3
+    assert len(record.messages) == 1 and "a cycle of waits" in record.messages[0]
+    events = result.events
+    exits = events[(events["kind"] == "part") & (events["event"] == "exit")]
+    assert len(exits) == 3  # every part reached its sink
+    report = check_no_overlap(result.agv_intervals, table, scenario, clearance_m=CLEARANCE_M)
+    assert report.ok, report.summary()
+
+
+def test_a_single_agv_never_waits(tmp_path: Path, cache: Path) -> None:
+    data = crossing_scenario(0.25)
+    data["fleet"] = {**data["fleet"], "agvs": {"rbk": 1}, "home_stations": ["W"]}
+    scenario, table = load_case(tmp_path, CROSSING_LAYOUT, data, cache)
+    assert table.holds  # it could stop on the way ...
+    result = run_scenario(scenario, table)
+    record = result.traffic
+    assert record is not None and record.n_trips == 3  # W -> E, E -> S, S -> N (over H)
+    # ... but nothing is ever in its way: one leg per trip, no wait, no blocked time.
+    assert record.waits.empty and record.n_holds == 0 and not record.messages
+    iv = result.agv_intervals
+    assert "blocked" not in set(iv["state"])
+    assert "H" not in set(iv["from_station"]) | set(iv["to_station"])
+    assert result.kpis["traffic_blocked_share"] == 0.0
