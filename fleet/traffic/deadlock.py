@@ -15,12 +15,14 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from fleet.traffic.conflicts import (
+    earliest_conflict_free_departure,
+    first_conflict,
+)
 from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,
-    earliest_conflict_free_departure,
-    first_conflict,
 )
 
 if TYPE_CHECKING:

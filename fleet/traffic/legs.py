@@ -3,8 +3,8 @@
 The checks go from cheap to exact: the held poses a leg meets at all (cached per route and pose);
 an AGV held at the leg's goal, or arriving there to stay, blocks without a search; committed
 motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
-(:func:`fleet.traffic.spacetime.first_conflict`) of leaving at the time asked; the search for the
-earliest conflict-free departure (:func:`fleet.traffic.spacetime.earliest_conflict_free_departure`)
+(:func:`fleet.traffic.conflicts.first_conflict`) of leaving at the time asked; the search for the
+earliest conflict-free departure (:func:`fleet.traffic.conflicts.earliest_conflict_free_departure`)
 only when that fails. Motions and their cached pair tests are shared by every run of a route
 table (pure functions of the routes).
 """
@@ -17,13 +17,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fleet.errors import FleetError
+from fleet.traffic.conflicts import (
+    earliest_conflict_free_departure,
+    first_conflict,
+)
 from fleet.traffic.prefilter import SweptBoxes, may_meet
 from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,
-    earliest_conflict_free_departure,
-    first_conflict,
     footprints_intersect,
 )
 

@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 import shapely
 
+from fleet.traffic.conflicts import (
+    earliest_conflict_free_departure,
+    first_conflict,
+)
 from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,
-    earliest_conflict_free_departure,
-    first_conflict,
     grown_footprint,
 )
 from planner.errors import PlannerError
@@ -225,7 +227,7 @@ def test_footprints_intersect_matches_shapely() -> None:
 
 
 def test_may_conflict_is_conservative() -> None:
-    from fleet.traffic.spacetime import may_conflict
+    from fleet.traffic.conflicts import may_conflict
 
     # Against the exact check on the crossing case: never False where a conflict exists.
     a = straight((-20.0, 0.0), 0.0, 0.0)
