@@ -161,3 +161,66 @@ def test_a_single_agv_never_waits(tmp_path: Path, cache: Path) -> None:
     assert "blocked" not in set(iv["state"])
     assert "H" not in set(iv["from_station"]) | set(iv["to_station"])
     assert result.kpis["traffic_blocked_share"] == 0.0
+
+
+def test_playback_shows_the_agv_standing_at_the_holding_point(tmp_path: Path, cache: Path) -> None:
+    from fleet.dashboard import run_data as rd
+
+    scenario, table = _crossing(tmp_path, cache)
+    result = run_scenario(scenario, table)
+    legs = _trips(result, "AGV2")
+    wait_start, wait_end = legs[1][1], legs[1][2]
+    routes = {}
+    for r in table.routes:
+        s = r.spec
+        traj = table.trajectory(s.from_station, s.to_station, s.payload_kg, s.vehicle_type)
+        assert traj is not None
+        key = rd.route_key(s.from_station, s.to_station, s.payload_kg)
+        routes[key] = rd.PlannedRoute(key, traj, scenario.vehicles["rbk"].with_payload(100.0))
+    poses = {n: st.pose for n, st in scenario.layout.stations.items()}
+    times = np.array([0.5 * (wait_start + wait_end), legs[0][1] + 1.0])
+    pb = rd.playback(
+        result.agv_intervals, result.events, routes, poses, scenario.vehicles["rbk"], times
+    )
+    j = pb.agvs.index("AGV2")
+    # Waiting: blocked, standing at H's pose; a second earlier on the leg to H: between S and H.
+    assert pb.states[0, j] == "blocked"
+    assert (pb.x[0, j], pb.y[0, j]) == pytest.approx(poses["H"][:2])
+    assert pb.states[1, j] == "travel_loaded" and poses["S"][1] < pb.y[1, j] < poses["H"][1]
+
+
+def test_holding_points_along_a_route_need_its_path_and_heading(tmp_path: Path) -> None:
+    from fleet.layout import parse_layout
+    from fleet.traffic.holding import holds_along, leg_pairs
+    from planner.vehicle.parameters import rbk
+
+    data = {
+        "name": "line",
+        "bounds": [0, 0, 40, 20],
+        "stations": [
+            {"name": "A", "pose": [5.0, 10.0, 0.0], "kind": "load"},
+            {"name": "B", "pose": [35.0, 10.0, 0.0], "kind": "unload"},
+            {"name": "on", "pose": [20.0, 10.5, 0.0], "kind": "holding"},
+            {"name": "far", "pose": [27.0, 12.0, 0.0], "kind": "holding"},  # 2 m off the path
+            {"name": "against", "pose": [12.0, 10.0, math.pi], "kind": "holding"},
+            {"name": "near-end", "pose": [32.0, 10.0, 0.0], "kind": "holding"},
+            {"name": "wp", "pose": [15.0, 10.0, 0.0], "kind": "waypoint"},
+        ],
+    }
+    layout = parse_layout(data, tmp_path / "line.yaml")
+    traj = Trajectory.from_points([(5.0 + k, 10.0) for k in range(31)], np.full(30, 0.5))
+    found = holds_along(
+        traj, layout, radius_m=1.0, heading_rad=0.35, end_gap_m=4.0, max_holds=2, exclude=()
+    )
+    assert found == ("on",)
+    assert leg_pairs("A", "B", ("on",)) == [("A", "on"), ("on", "B")]
+    assert leg_pairs("A", "B", ("h1", "h2")) == [
+        ("A", "h1"),
+        ("h1", "h2"),
+        ("h1", "B"),
+        ("h2", "B"),
+    ]
+    # Holding points lie on the ways: never kept out of a route's world; other stations are.
+    names = {o.name for o in layout.route_world("A", "B", rbk()).obstacles}
+    assert "station:wp" in names
+    assert not names & {"station:on", "station:far", "station:against", "station:near-end"}
