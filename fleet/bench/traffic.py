@@ -1,23 +1,32 @@
 """``fleet bench traffic``: what traffic management costs in wall time, and what it measures.
 
-The run of ``fleet bench sim`` (24 simulated hours of the shipped cell, 10 AGVs, warm route
-cache) with traffic management off and on, same seed: the wall and CPU time of each (median over
-repeats; CPU time is the fairer figure on a shared machine), their ratio (target ≤ 2×), the
-throughputs and the measured traffic factor, the share of delayed trips and their mean delay,
-forced departures, the load average while it ran, and (``--check``) the whole-run overlap check.
+The run of ``fleet bench sim`` (24 simulated hours of the shipped cell, warm route cache) with
+traffic management off and on, same seed, for each fleet size asked (default 6 and 10 AGVs): the
+wall and CPU time of each (median over repeats; CPU time is the fairer figure on a shared
+machine), their ratio (target ≤ 2×), the throughputs and the measured traffic factor, the share
+of delayed trips and their mean delay, the blocked share of AGV time, stops at holding points on
+the way, cycles of waits resolved, forced departures, the load average while it ran, and
+(``--check``) the whole-run overlap check at the scenario's clearance.
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fleet.bench.sim import DEFAULT_SCENARIO
+
+if TYPE_CHECKING:
+    from fleet.routes import RouteTable
+    from fleet.scenario import Scenario
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario YAML")
-    parser.add_argument("--agvs", type=int, default=10, help="AGVs (default 10)")
+    parser.add_argument(
+        "--agvs", type=str, default="6,10", help="fleet sizes, comma-separated (default 6,10)"
+    )
     parser.add_argument("--hours", type=float, default=24.0, help="simulated hours (default 24)")
     parser.add_argument("--repeats", type=int, default=3, help="repeats (median reported)")
     parser.add_argument(
@@ -29,19 +38,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _sizes(text: str) -> list[int]:
+    from fleet.errors import FleetError
+
+    try:
+        sizes = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        sizes = []
+    if not sizes or min(sizes) < 1:
+        raise FleetError(f"--agvs: fleet sizes must be positive integers, got {text!r}")
+    return sizes
+
+
 def run(args: argparse.Namespace) -> int:
+    from fleet.bench.sim import _scenario
+    from fleet.routes import build_route_table
+
+    print("fleet bench traffic")
+    for n in _sizes(args.agvs):
+        base = _scenario(args.scenario, n, args.hours, "dynamic")
+        table = build_route_table(base, cache_path=args.cache, workers=args.workers)
+        rows = _bench(base, table, n, args)
+        width = max(len(key) for key, _ in rows)
+        for key, value in rows:
+            print(f"  {key:<{width}}  {value}")
+    return 0
+
+
+def _bench(
+    base: Scenario, table: RouteTable, n_agvs: int, args: argparse.Namespace
+) -> list[tuple[str, str]]:
+    """The rows of one fleet size."""
     import os
     import statistics
     import time
     from dataclasses import replace
 
-    from fleet.bench.sim import _scenario
-    from fleet.routes import build_route_table
     from fleet.sim import run_scenario
     from fleet.traffic import check_no_overlap
 
-    base = _scenario(args.scenario, args.agvs, args.hours, "dynamic")
-    table = build_route_table(base, cache_path=args.cache, workers=args.workers)
     results = {}
     walls: dict[bool, float] = {}
     cpus: dict[bool, float] = {}
@@ -60,8 +95,9 @@ def run(args: argparse.Namespace) -> int:
     off, on_ = results[False], results[True]
     k = on_.kpis
     thr_off, thr_on = off.kpis["throughput_per_h"], k["throughput_per_h"]
+    record = on_.traffic
     rows = [
-        ("scenario", f"{base.name}, {args.agvs} AGVs, {args.hours:g} h, dynamic travel model"),
+        ("scenario", f"{base.name}, {n_agvs} AGVs, {args.hours:g} h, dynamic travel model"),
         ("transport requests", f"{off.n_requests} without traffic, {on_.n_requests} with"),
         ("wall time, traffic off", f"{walls[False]:.2f} s (median of {args.repeats})"),
         ("wall time, traffic on", f"{walls[True]:.2f} s"),
@@ -74,17 +110,18 @@ def run(args: argparse.Namespace) -> int:
         ("trips delayed", f"{k['traffic_delayed_share']:.1%} of {k['traffic_trips']:.0f}"),
         ("mean delay", f"{k['traffic_delay_mean_s']:.1f} s"),
         ("blocked share", f"{k['traffic_blocked_share']:.2%} of AGV time"),
+        ("holds on the way", f"{k['traffic_holds']:.0f} stops at holding points"),
+        (
+            "deadlocks resolved",
+            f"{record.n_deadlocks if record is not None else 0} cycles of waits (whole run)",
+        ),
         ("forced departures", f"{k['traffic_forced']:.0f}"),
     ]
     if args.check:
-        scenario = replace(base, spec=base.spec.model_copy())
+        clearance = base.spec.traffic.clearance_m
         started = time.perf_counter()
-        report = check_no_overlap(on_.agv_intervals, table, scenario)
+        report = check_no_overlap(on_.agv_intervals, table, base, clearance_m=clearance)
         rows.append(
             ("overlap check", f"{time.perf_counter() - started:.2f} s: {report.summary(2)}")
         )
-    width = max(len(key) for key, _ in rows)
-    print("fleet bench traffic")
-    for key, value in rows:
-        print(f"  {key:<{width}}  {value}")
-    return 0
+    return rows
