@@ -307,6 +307,7 @@ class TrafficManager:
                             f"{name} (empty, at {origin}) drives to {park} first"
                         )
                     self.model.claim_parking(agv, park)
+                    self.n_trips -= 1  # driven as the two trips of the detour
                     yield from self.drive(agv, origin, park, 0.0, "parking", {}, detour=False)
                     if self.model.parking_claims.get(park) is agv:
                         del self.model.parking_claims[park]

@@ -224,3 +224,14 @@ def test_holding_points_along_a_route_need_its_path_and_heading(tmp_path: Path) 
     names = {o.name for o in layout.route_world("A", "B", rbk()).obstacles}
     assert "station:wp" in names
     assert not names & {"station:on", "station:far", "station:against", "station:near-end"}
+
+
+def test_cycles_of_waits_of_any_length_are_found_through_the_agv_asking() -> None:
+    from fleet.traffic.deadlock import find_cycle
+
+    waiting = {"A": ("B",), "B": ("X", "C"), "C": ("D",), "D": ("A",), "X": ("Y",)}
+    assert find_cycle(waiting, "A") == ("A", "B", "C", "D")
+    assert find_cycle(waiting, "C") == ("C", "D", "A", "B")
+    assert find_cycle(waiting, "X") == ()  # waits on the cycle, is not on it
+    assert find_cycle({"A": ("B",), "B": ("A",)}, "B") == ("B", "A")
+    assert find_cycle({}, "A") == ()

@@ -187,7 +187,7 @@ def test_shipped_traffic_study_sweeps_traffic_with_the_fleet_size(tmp_path: Path
     experiment = load_experiment(path)
     assert traffic_sweep_keys(experiment.sweep_keys) == [FLEET]
     scenarios = load_scenarios(experiment, tmp_path)  # every configuration validates
-    assert len(scenarios) == 8 and experiment.replications >= 2
+    assert len(scenarios) == 10 and experiment.replications >= 2
     seen = {(s.spec.traffic.enabled, sum(s.spec.fleet.agvs.values())) for s in scenarios}
-    assert seen == set(itertools.product((True, False), (2, 4, 6, 8)))
+    assert seen == set(itertools.product((True, False), (2, 4, 6, 8, 10)))
     assert {s.spec.travel_model for s in scenarios} == {"dynamic"}
