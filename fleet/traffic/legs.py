@@ -74,7 +74,7 @@ class LegTests:
                 raise FleetError(f"no planned trajectory for {origin} -> {destination}")
             vehicle = self.vehicles[vehicle_type].with_payload(payload_kg)
             m = Motion.from_trajectory(
-                traj, vehicle, self.spec.clearance_m, spacing_m=self.spec.spacing_m
+                traj, vehicle, self.spec.kept_gap_m, spacing_m=self.spec.spacing_m
             )
             self._motions[key] = m
             self._swept[id(m)] = SweptBoxes.of(m)

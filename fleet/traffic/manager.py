@@ -102,7 +102,7 @@ class TrafficManager:
         self.holding_points = tuple(n for n, s in self.stations.items() if s.kind == HOLDING_KIND)
         self.table = ReservationTable()
         self.footprints: dict[str, Footprint] = {
-            vt: grown_footprint(v, spec.clearance_m) for vt, v in scenario.vehicles.items()
+            vt: grown_footprint(v, spec.kept_gap_m) for vt, v in scenario.vehicles.items()
         }
         self.legs = LegTests(route_table, scenario.vehicles, spec)
         self._pending: dict[str, tuple[Motion, str]] = {}  # the leg each blocked AGV waits for

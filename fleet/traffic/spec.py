@@ -29,7 +29,10 @@ class TrafficSpec(BaseModel):
         The longest wait before a resolution (a detour through a free parking station, else a
         forced departure that the run reports) (s).
     spacing_m : float
-        Largest motion of any footprint point between two conflict-check samples (m).
+        Largest motion of any footprint point between two conflict-check samples (m). The
+        reservations keep ``clearance_m + spacing_m`` between the bodies at the samples
+        (:attr:`kept_gap_m`), so between two samples, where each body moves at most
+        ``spacing_m / 2`` from the nearer one, they keep at least ``clearance_m``.
     coarse_m : float
         Sample spacing (m of footprint motion) of the cheap superset of conflicting departures
         that the search for a departure starts from (every departure it finds is checked at
@@ -65,3 +68,9 @@ class TrafficSpec(BaseModel):
     hold_heading_rad: float = Field(default=0.35, gt=0.0, le=1.6)
     max_holds: int = Field(default=2, ge=0, le=6)
     request_ahead_s: float = Field(default=3.0, ge=0.0)
+
+    @property
+    def kept_gap_m(self) -> float:
+        """The gap the reservations keep between bodies at their samples (m): the clearance plus
+        the sampling margin ``spacing_m``."""
+        return self.clearance_m + self.spacing_m

@@ -30,6 +30,10 @@ from fleet.traffic import check_no_overlap
 from planner.timing.trajectory import Trajectory
 
 CLEARANCE_M = 0.1
+SPACING_M = 0.01
+#: What the reservations keep between bodies at their samples: the clearance plus the sampling
+#: margin (TrafficSpec.kept_gap_m).
+KEPT_GAP_M = CLEARANCE_M + SPACING_M
 STEP_S = 0.1
 
 
@@ -40,11 +44,12 @@ def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _bodies(
-    scenario: Scenario, traj: Trajectory, start_s: float, times: np.ndarray
+    scenario: Scenario, traj: Trajectory, start_s: float, times: np.ndarray, gap_m: float
 ) -> list[Polygon]:
-    """The grown body rectangle along ``traj`` departing at ``start_s``, at absolute ``times``."""
+    """The body rectangle along ``traj`` departing at ``start_s``, at absolute ``times``, grown
+    by ``gap_m / 2`` on every side."""
     v = scenario.vehicles["rbk"]
-    g = CLEARANCE_M / 2.0
+    g = gap_m / 2.0
     front, rear = v.length_m - v.cg_to_rear_end_m + g, v.cg_to_rear_end_m + g
     half = v.width_m / 2.0 + g
     tau = np.clip(times - start_s, 0.0, traj.total_time)
@@ -63,15 +68,23 @@ def _bodies(
     return out
 
 
-def _meet(scenario: Scenario, a: Trajectory, a_start: float, b: Trajectory, b_start: float) -> bool:
+def _meet(
+    scenario: Scenario,
+    a: Trajectory,
+    a_start: float,
+    b: Trajectory,
+    b_start: float,
+    gap_m: float = CLEARANCE_M,
+) -> bool:
     """Whether the two trips, departing at the given times (s), ever bring the bodies closer
-    than the clearance while both drive."""
+    than ``gap_m`` while both drive."""
     t0 = max(a_start, b_start)
     t1 = min(a_start + a.total_time, b_start + b.total_time)
     if t1 <= t0:
         return False
     times = np.arange(t0, t1 + 0.005, 0.005)
-    pa, pb = _bodies(scenario, a, a_start, times), _bodies(scenario, b, b_start, times)
+    pa = _bodies(scenario, a, a_start, times, gap_m)
+    pb = _bodies(scenario, b, b_start, times, gap_m)
     return bool(shapely.intersects(np.array(pa), np.array(pb)).any())
 
 
@@ -85,7 +98,12 @@ def _trips(result: object, agv: str) -> list[tuple[str, float, float, str, str]]
 
 def _crossing(tmp: Path, cache: Path) -> tuple[Scenario, RouteTable]:
     data = crossing_scenario(0.25)
-    data["traffic"] = {"enabled": True, "clearance_m": CLEARANCE_M, "step_s": STEP_S}
+    data["traffic"] = {
+        "enabled": True,
+        "clearance_m": CLEARANCE_M,
+        "spacing_m": SPACING_M,
+        "step_s": STEP_S,
+    }
     return load_case(tmp, CROSSING_LAYOUT, data, cache)
 
 
@@ -114,9 +132,9 @@ def test_crossing_waits_at_the_holding_point_exactly_until_the_crossing_is_clear
     assert _meet(scenario, direct, s_dep, east, e_dep)
     assert not _meet(scenario, to_h, s_dep, east, e_dep)
     # The reference: the first departure from H (on the search grid from the arrival) at which
-    # the bodies keep the clearance.
+    # the bodies keep the gap the reservations keep.
     k = 0
-    while _meet(scenario, from_h, arrival + k * STEP_S, east, e_dep):
+    while _meet(scenario, from_h, arrival + k * STEP_S, east, e_dep, KEPT_GAP_M):
         k += 1
     reference = arrival + k * STEP_S
     assert k > 0  # it did have to wait
