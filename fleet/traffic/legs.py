@@ -93,17 +93,24 @@ class LegTests:
     def try_legs(
         self,
         name: str,
-        offered: list[tuple[str, Motion]],
+        offered: list[tuple[str, Motion, Motion | None]],
         moving: list[Placed],
         standing: list[Standing],
         t0: float,
         search: bool,
     ) -> tuple[Leg | None, tuple[str, ...]]:
         """The first offered leg free at ``t0`` (s), else (with ``search``) the one that can leave
-        earliest; and the AGVs in the way (of the last leg offered when none is found)."""
+        earliest; and the AGVs in the way (of the last leg offered when none is found).
+
+        ``offered`` holds (goal, motion, then): ``then`` is the rest of the way from a holding
+        point. A leg to a holding point is not granted while the rest of the way meets an AGV
+        standing for good (at the goal, or at another holding point): an AGV stops on the way to
+        let moving traffic pass, not to stand in the aisle in front of a standing one (which
+        would leave a knot of waits no order of departures can undo).
+        """
         spec = self.spec
         prepared = []
-        for goal, motion in offered:
+        for goal, motion, then in offered:
             # Prefilters: the held poses the leg meets at all (exact, cached), and the committed
             # motions it may meet by time window and swept box.
             mine = [s for s in standing if self._meets(motion, s)]
@@ -114,6 +121,10 @@ class LegTests:
                 for s in mine
                 if math.isinf(s.end_s) and (s.start_s <= t0 or self._at_goal(motion, s))
             )
+            if then is not None and not held:
+                held = tuple(
+                    s.owner for s in standing if math.isinf(s.end_s) and self._meets(then, s)
+                )
             near = self.near(motion, moving, t0)
             prepared.append((goal, motion, mine, near, held))
             if held:

@@ -211,13 +211,17 @@ class TrafficManager:
 
     def _options(
         self, agv: Agv, here: str, destination: str, holds: tuple[str, ...], payload_kg: float
-    ) -> list[tuple[str, Motion]]:
-        """The legs offered from ``here``: the rest of the way in one, then to the next hold."""
+    ) -> list[tuple[str, Motion, Motion | None]]:
+        """The legs offered from ``here``: the rest of the way in one, then to the next hold
+        (with the rest of the way from there)."""
         vt = agv.vehicle_type
-        out = [(destination, self.legs.motion(vt, here, destination, payload_kg))]
+        out: list[tuple[str, Motion, Motion | None]] = [
+            (destination, self.legs.motion(vt, here, destination, payload_kg), None)
+        ]
         nxt, _ = next_legs(here, destination, holds)
         if nxt is not None:
-            out.append((nxt, self.legs.motion(vt, here, nxt, payload_kg)))
+            rest = self.legs.motion(vt, nxt, destination, payload_kg)
+            out.append((nxt, self.legs.motion(vt, here, nxt, payload_kg), rest))
         return out
 
     def _next_leg(
@@ -278,7 +282,7 @@ class TrafficManager:
             waits_on.update(dict.fromkeys(blockers))
             if name not in queue:
                 queue.append(name)
-            p_goal, p_motion = offered[-1] if offered else options[0]
+            p_goal, p_motion, _ = offered[-1] if offered else options[0]
             self._pending[name] = (p_motion, p_goal)
             if self.waiting.get(name) != blockers:
                 self.waiting[name] = blockers
@@ -320,7 +324,7 @@ class TrafficManager:
                     resolution, granted = "cycle", True
                     break
             if waited >= spec.max_wait_s:
-                goal, motion = offered[-1] if offered else options[0]
+                goal, motion, _ = offered[-1] if offered else options[0]
                 leg, resolution = (goal, motion, now), "forced"
                 self.messages.append(
                     f"t={now:.1f} s: {name} ({origin} -> {destination}, at {here}) found no "
