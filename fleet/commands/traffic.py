@@ -2,7 +2,8 @@
 
 Reads ``agv_intervals.parquet`` of a results folder written by ``fleet run`` (default
 ``results/<scenario name>/``), rebuilds every AGV's motion from the scenario's route table (through
-the route cache) and checks densely in time that no two footprints overlap. Exit code 0 when none
+the route cache) and checks densely in time that no two footprints come closer than the
+clearance (by default the scenario's ``traffic.clearance_m``). Exit code 0 when none
 do, 1 when some do (each listed), 2 on a user error.
 """
 
@@ -25,7 +26,10 @@ def register(subparsers: Any) -> None:
         "--results", type=Path, default=None, help="results folder (default results/<name>)"
     )
     parser.add_argument(
-        "--clearance", type=float, default=0.0, help="required gap between bodies (m, default 0)"
+        "--clearance",
+        type=float,
+        default=None,
+        help="required gap between bodies (m, default: the scenario's traffic.clearance_m)",
     )
     parser.add_argument(
         "--cache", type=Path, default=Path(".cache") / "routes.sqlite", help="route cache file"
@@ -48,11 +52,12 @@ def check_command(args: argparse.Namespace) -> int:
     path = folder / "agv_intervals.parquet"
     if not path.is_file():
         raise InputFileError(path, "", "no such file (run `fleet run` first, or pass --results)")
-    if not args.clearance >= 0.0:
+    clearance = scenario.spec.traffic.clearance_m if args.clearance is None else args.clearance
+    if not clearance >= 0.0:
         raise InputFileError(args.scenario, "--clearance", "must be a non-negative number")
     intervals = pd.read_parquet(path)
     table = build_route_table(scenario, cache_path=args.cache, workers=args.workers)
-    report = check_no_overlap(intervals, table, scenario, clearance_m=args.clearance)
+    report = check_no_overlap(intervals, table, scenario, clearance_m=clearance)
     print(f"fleet check-traffic: {report.summary(0) if report.ok else ''}".rstrip())
     if report.ok:
         return 0
