@@ -13,6 +13,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+import yaml
 
 from fleet.scenario import load_scenario
 from fleet.study.experiment import load_experiment
@@ -34,7 +35,8 @@ def test_traffic_is_on_in_every_shipped_experiment() -> None:
     # Every configuration of every shipped study runs with traffic management, unless the study
     # sweeps it (the traffic study: on and off).
     for path in EXPERIMENTS:
-        if path.stem == "default":
+        if "study" not in yaml.safe_load(path.read_text(encoding="utf-8")):
+            assert load_scenario(path).spec.traffic.enabled, path.name  # a scenario file
             continue
         for config in load_experiment(path).configurations:
             swept = dict(config.values).get("traffic.enabled")
