@@ -8,6 +8,7 @@ space-time tests.
 
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from holding_cases import (
     crossing_scenario,
     cycle_scenario,
     load_case,
+    one_part,
 )
 from shapely.geometry import Polygon
 
@@ -253,3 +255,37 @@ def test_cycles_of_waits_of_any_length_are_found_through_the_agv_asking() -> Non
     assert find_cycle(waiting, "X") == ()  # waits on the cycle, is not on it
     assert find_cycle({"A": ("B",), "B": ("A",)}, "B") == ("B", "A")
     assert find_cycle({}, "A") == ()
+
+
+def test_no_stop_on_the_way_in_front_of_an_agv_standing_at_the_goal(
+    tmp_path: Path, cache: Path
+) -> None:
+    # AGV2 stands idle at N, the goal of AGV1's trip S -> N (over H). Its leg to H would be free,
+    # but the rest of the way from H meets AGV2 for good: AGV1 waits at S (not in the aisle at
+    # H) until AGV2, asked to make way, leaves for the parking station P.
+    layout = copy.deepcopy(CROSSING_LAYOUT)
+    layout["stations"].append({"name": "P", "pose": [8.0, 42.0, 0.0], "kind": "parking"})
+    data = crossing_scenario(0.0)
+    data["fleet"] = {
+        **data["fleet"],
+        "home_stations": ["S", "N"],
+        "parking_stations": ["P"],
+        "idle_delay_s": 200,
+    }
+    data["part_types"] = {"north": one_part("S", "N", 0.0)}
+    scenario, table = load_case(tmp_path, layout, data, cache)
+    assert table.holds[("rbk", "S", "N", 100.0)] == ("H",)
+    result = run_scenario(scenario, table)
+    record = result.traffic
+    assert record is not None and record.n_forced == 0 and record.n_holds == 0
+    legs = _trips(result, "AGV1")
+    assert [(s, a, b) for s, _, _, a, b in legs] == [
+        ("blocked", "S", "N"),
+        ("travel_loaded", "S", "N"),
+    ]
+    iv = result.agv_intervals
+    parked = iv[(iv["agv"] == "AGV2") & (iv["state"] == "parking")]
+    assert list(parked["from_station"]) == ["N"] and parked["start_s"].iloc[0] == legs[0][1]
+    assert list(record.waits["place"]) == ["S"] and list(record.waits["waits_on"]) == ["AGV2"]
+    report = check_no_overlap(result.agv_intervals, table, scenario, clearance_m=CLEARANCE_M)
+    assert report.ok, report.summary()
