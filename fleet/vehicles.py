@@ -1,4 +1,4 @@
-"""Loading vehicle types from YAML: a ``vehicles:`` mapping of name -> MODEL.md parameters."""
+"""Loading vehicle types from YAML: a ``vehicles:`` mapping of name -> docs/model.md parameters."""
 
 from __future__ import annotations
 

@@ -4,7 +4,8 @@ For each shipped layout (or ``--layout FILE``), each payload (empty and the vehi
 each method (``graph``, ``seed``): plan every ordered pair of stations (station poses: the route
 leaves with the start station's heading and arrives with the goal station's) and report the share
 found, the median and 95th percentile of the compute time, the mean route time and the median ratio
-of the route time to the lower bound of MODEL.md (shortest disc path driven with the 1-D profile).
+of the route time to the lower bound of docs/model.md (shortest disc path driven with the 1-D
+profile).
 A pair that raises a route error (unreachable goal) or ends at a search limit counts as not found.
 The CasADi solvers are built on first use; one warm-up route per layout is planned and not counted.
 
@@ -91,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         f"{'crawls':>7} {'vs baseline':>13} {'p95 baseline':>13}"
     )
     print(
-        "ratio: route time / lower bound (MODEL.md: the disc's shortest path in the layout, "
+        "ratio: route time / lower bound (docs/model.md: the disc's shortest path in the layout, "
         "driven with the 1-D profile); crawls: found routes below the creep speed mid-route or "
         "failing the dense check; baseline: route time / the forward-backward speed profile "
         "along the route's own lattice path (same limits, quasi-steady), median and 95th "
@@ -195,7 +196,7 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
         distance = _bound_distance(path, *sorted((a, b)))
         bound = profile_time(distance, vehicle)[0]
         traj = r.trajectory
-        # The dense check again, here, with MODEL.md's creep rule: a route that crawls between
+        # The dense check again, here, with docs/model.md's creep rule: a route that crawls between
         # its first and last 0.3 m of travel counts, whatever the planner's own check said.
         feas = check_feasibility(
             traj, vehicle, start_heading=stations[a].pose[2], goal_heading=stations[b].pose[2]

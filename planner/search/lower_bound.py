@@ -1,4 +1,4 @@
-"""A lower bound on any route's time (MODEL.md): shortest disc path driven with a 1-D profile.
+"""A lower bound on any route's time (docs/model.md): shortest disc path driven with a 1-D profile.
 
 The disc of radius width/2 centred on the CG lies inside the footprint, so every collision-free CG
 path is at least as long as the disc's shortest path (computed on a roadmap whose grown obstacles

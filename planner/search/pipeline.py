@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -349,12 +350,14 @@ def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
         )
 
 
-def lattice_path(
+def lattice_paths(
     planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
-) -> LatticePath:
-    """The lattice path of the widest radius that finds one (raises the last search's error)."""
+) -> Iterator[LatticePath]:
+    """The lattice paths of the radii in turn, widest first, each searched only when asked for
+    (raises the last search's error if none is found)."""
     check_docking(planner, start, goal)
     error: PlannerError | None = None
+    found = False
     for factor in settings.radius_factors:
         search = planner.with_radius_factor(factor)
         search.settings = replace(
@@ -364,11 +367,22 @@ def lattice_path(
             heuristic_weight=settings.heuristic_weight,
         )
         try:
-            return straight_lead_path(search, start, goal, settings)
+            path = straight_lead_path(search, start, goal, settings)
         except (NoLatticePathError, SearchLimitError) as exc:
             error = exc
-    assert error is not None, "radius_factors must not be empty"
-    raise error
+            continue
+        found = True
+        yield path
+    if not found:
+        assert error is not None, "radius_factors must not be empty"
+        raise error
+
+
+def lattice_path(
+    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+) -> LatticePath:
+    """The lattice path of the widest radius that finds one (raises the last search's error)."""
+    return next(lattice_paths(planner, start, goal, settings))
 
 
 def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:
@@ -424,7 +438,30 @@ def route_through_lattice(
         the expansion budget (all found before any solve).
     """
     cfg = settings if settings is not None else PipelineSettings()
-    path = lattice_path(planner, start, goal, cfg)
+    solves = repairs = 0
+    last = "no try"
+    path: LatticePath | None = None
+    # A tighter radius only when the wider one's path finds no feasible timing (or no path).
+    for path in lattice_paths(planner, start, goal, cfg):
+        route = _time_path(path, world, vehicle, start, goal, planner_settings, cfg)
+        solves += route.solves
+        repairs += route.repairs
+        if route.ok:
+            return replace(route, solves=solves, repairs=repairs)
+        last = route.message
+    return PipelineRoute("failed", path, np.zeros((0, 2)), None, solves, repairs, last)
+
+
+def _time_path(
+    path: LatticePath,
+    world: World,
+    vehicle: Vehicle,
+    start: Pose3,
+    goal: Goal,
+    planner_settings: PlannerSettings,
+    cfg: PipelineSettings,
+) -> PipelineRoute:
+    """Stages 2-6 on one lattice path: sparse positions first, then dense ones."""
     lead = lead_length(path, cfg)
     th0 = float(start[2])
     th1 = None if goal[2] is None else float(goal[2])

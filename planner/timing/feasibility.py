@@ -1,4 +1,4 @@
-"""Dense feasibility check of a trajectory against every limit of the vehicle (MODEL.md).
+"""Dense feasibility check of a trajectory against every limit of the vehicle (docs/model.md).
 
 The trajectory is sampled at most ``spacing_m`` of travel apart (1 cm by default), every interval
 end included, and the single-track model is evaluated at every sample. The worst use of each limit
@@ -14,7 +14,7 @@ is reported, 1.0 being exactly at the limit:
   both ends (above 1: the vehicle crawls mid-route, where the lateral limits would not be
   checked; slowing down must never be a way through a bend tighter than the turning radius)
 
-and, in radians, the heading errors in the direction form of MODEL.md:
+and, in radians, the heading errors in the direction form of docs/model.md:
 
 - ``start_heading``: the angle between the first acceleration 2·d of interval 1 and the start
   heading θ_i (π if the vehicle starts backwards)

@@ -4,7 +4,7 @@ A rest-to-rest clamped spline leaves along its first acceleration 2 d₁ ∝ 3 �
 arrives against its last one (∝ 3 Δ_{m−1} / t_{m−1} − v_{m−1}), where the knot velocities v solve
 a linear system whose right-hand side is linear in the passing positions. For fixed interval times
 both directions are therefore linear in the positions, and so is the heading error in the
-direction form of MODEL.md (d_x sin θ − d_y cos θ = 0). Sliding the first interior position p₁
+direction form of docs/model.md (d_x sin θ − d_y cos θ = 0). Sliding the first interior position p₁
 across the start heading and the last one p_{m−1} across the arrival heading is a 2 × 2 linear
 solve that meets both headings exactly at the given times: the times stay as the speed profile
 set them (the start point of the minimum-time solve), and the path moves by centimetres.

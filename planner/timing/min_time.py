@@ -1,26 +1,28 @@
 """Minimum-time trajectory through given passing points (the paper's section 2.2).
 
 :func:`solve_min_time` minimises the total time Σ t_j over the interval times subject to the
-paper's constraints (i)–(v) in the forms of MODEL.md, sampled along every interval (see
+paper's constraints (i)–(v) in the forms of docs/model.md, sampled along every interval (see
 :mod:`planner.timing.min_time_model` for the formulation), with exact derivatives. Steps:
 
-1. A feasible start: Gauss-Newton steps (minimum norm, in log-times, backtracking) zero the heading
-   errors from the default guess (a trapezoidal speed profile on the chords); then all times are
-   scaled by the smallest factor that meets every sampled constraint (scaling keeps the path, so
-   the headings, and slows everything down). If the headings cannot be met: status "infeasible".
+1. A feasible start: from the given interval times (the route pipeline passes its speed-profile
+   guess, whose lead positions already meet the headings) or the default guess (a trapezoidal
+   speed profile on the chords), Gauss-Newton steps (minimum norm, in log-times, backtracking)
+   zero what heading error is left; then all times are scaled by the smallest factor that meets
+   every sampled limit but the creep rows (scaling keeps the path, so the headings, and slows
+   everything down). If the headings cannot be met: status "infeasible".
 2. CasADi's ``sqpmethod`` (BFGS, DAQP as QP solver) from there, in log-times, each run bounded
-   to a factor of about 12 per interval and repeated with tighter bounds if it fails.
-3. The dense check (:func:`planner.timing.feasibility.check_feasibility`); where it fails, samples
-are
-   added at the failing positions and the problem is solved again from the previous optimum, up
-   to ``settings.max_refinements`` times. Status "ok" means converged and dense check passed.
+   to a factor of about 12 per interval and repeated with tighter bounds if it fails, within
+   ``settings.iteration_budget`` iterations in all. The problem is padded to a size bucket by
+   knots inserted on the spline (:mod:`planner.timing.knots`): one built solver per bucket.
+3. The dense check (:func:`planner.timing.feasibility.check_feasibility`); where it fails, knots
+   are inserted on the spline at the failing stretches (the trajectory is unchanged) and the
+   problem is solved again from the previous optimum, up to ``settings.max_refinements`` times.
+   Status "ok" means converged and dense check passed.
 
-qpOASES (the solver MODEL.md measured) hot-starts every QP from the previous one inside a built
-solver, and after one failed QP ("TQ factorisation") every later solve of that solver failed too,
-so results depended on what was solved before in the process; DAQP starts each QP afresh.
+DAQP starts each QP afresh: no solve depends on what the process solved before (qpOASES
+hot-starts every QP from the previous one inside a built solver).
 
-Assumptions stated here, beyond MODEL.md: steering and lateral tire forces are limited only
-where V ≥ the creep speed (in practice: during the start-up and the stop); the speed is kept below
+Assumptions stated here, beyond docs/model.md: the speed is kept below
 ``critical_speed_fraction`` of the vehicle's critical (oversteer) speed when that is below its
 ``max_speed_mps``, since the linear model means nothing above it (and the dynamics refuse it).
 """
@@ -63,7 +65,8 @@ class PlannerSettings:
         Constraint samples per interval (≥ 10; where the dense check fails, knots are inserted
         on the spline, so the failing stretch gets more intervals and samples).
     creep_speed_mps : float
-        Steering and lateral forces are limited only at speeds ≥ this (m/s).
+        Below this speed (m/s) only the start-up and the stop may be; the lateral limits
+        hold everywhere between (docs/model.md).
     feasibility_tolerance : float
         The dense check must pass with uses ≤ 1 + this (the contract's check uses 0.01).
     spacing_m : float

@@ -12,7 +12,7 @@ interval's k samples are one small function of its six spline coefficients and t
 sampled stretch, built once per k and mapped over the intervals (so a solver of a new size costs
 little to build), and the Jacobian is assembled by the chain rule: that function's 8-wide
 derivative block per interval times the spline's dense ∂(coefficients, stretch)/∂t. Constraints,
-all g ≤ 0 or g = 0 and scaled by their limits (MODEL.md's model and signs):
+all g ≤ 0 or g = 0 and scaled by their limits (docs/model.md's model and signs):
 
 * start heading, direction form: (d_x sin θ_i − d_y cos θ_i)/|d| = 0 and (d_x cos θ_i + d_y
   sin θ_i)/|d| ≥ ½ (with the equality: the first acceleration points along θ_i); the same at the
@@ -27,7 +27,7 @@ its part above creep speed in the first and last), interval ends included; the j
 (friction circles and steering: ω̇ jumps at a knot) also at the left end of every interior knot.
 
 **Creep speed.** Steering and lateral tire forces are exempt only during the start-up and the
-stop, below the creep speed (MODEL.md). In the first interval the sampled stretch starts at the
+stop, below the creep speed (docs/model.md). In the first interval the sampled stretch starts at the
 (symbolic, Newton-refined) time τ_c where V first reaches the creep speed, and in the last it ends
 where V falls to it again; the crossing, where the start-up steering demand peaks (δ ~ L ω/V with
 ω finite at the start), is always a sample. Below creep only the longitudinal rows are sampled,
@@ -36,7 +36,8 @@ that of the acceleration (its opposite at the stop). Between the crossings every
 all the lateral rows and a row V ≥ creep: a route never crawls mid-route, and no limit is relaxed
 at low speed there.
 
-**Branches.** The braking/accelerating split of F_x (MODEL.md) is discontinuous at A_x = 0 by the
+**Branches.** The braking/accelerating split of F_x (docs/model.md) is discontinuous at A_x = 0 by
+the
 rolling resistance; it is blended smoothly over |A_x| ≤ 2 ε on the conservative side (the larger
 force near A_x = 0 on each axle), so the sampled constraints are C² and never looser than the
 dense check.
@@ -339,7 +340,7 @@ def _sample_rows(
     ]
     if lateral:
         # Every lateral sample lies between the creep crossings after the start and before the
-        # stop, where the vehicle must not crawl (MODEL.md): V ≥ creep, and every lateral limit
+        # stop, where the vehicle must not crawl (docs/model.md): V ≥ creep, and every lateral limit
         # holds at whatever speed, so slowing down is never a way through a tight bend.
         rows.append(delta**2 / veh["steer_max"] ** 2 - 1.0)
         # (0.9 creep: the first and last sampled stretches start at the creep crossing, capped

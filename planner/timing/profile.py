@@ -2,7 +2,7 @@
 
 Along a path given by arc length s and signed curvature κ, the vehicle's speed is bounded point by
 point (v_max, the cornering speed at which an axle's friction circle is used up by the lateral
-force alone) and its tangential acceleration a by the limits of MODEL.md in quasi-steady form:
+force alone) and its tangential acceleration a by the limits of docs/model.md in quasi-steady form:
 
 - lateral axle forces of a steady turn, F_yF = m a_n L_b / L and F_yR = m a_n L_a / L with
   a_n = V² κ (yaw balance L_a F_yF = L_b F_yR; ω̇ and the sideslip β are neglected);

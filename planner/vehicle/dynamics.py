@@ -1,4 +1,4 @@
-"""Single-track (bicycle) dynamics along a trajectory, in the sign convention of MODEL.md.
+"""Single-track (bicycle) dynamics along a trajectory, in the sign convention of docs/model.md.
 
 Every quantity is derived from the path's time derivatives. With θ = atan2(ẏ, ẋ) the direction of
 the velocity, V its magnitude and ψ = θ − β the body heading:

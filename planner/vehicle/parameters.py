@@ -1,6 +1,7 @@
-"""Vehicle parameters of the single-track model (MODEL.md), frozen and checked when built.
+"""Vehicle parameters of the single-track model (docs/model.md), frozen and checked when built.
 
-Defaults are the paper's RBK robot; the values MODEL.md marks as assumptions (yaw inertia, cornering
+Defaults are the paper's RBK robot; the values docs/model.md marks as assumptions (yaw inertia,
+cornering
 stiffness, friction and rolling coefficients, steering limit, wheel radius, rear overhang, maximum
 payload) are documented there and can be overridden like any other parameter.
 """
@@ -149,12 +150,12 @@ class Vehicle:
         return replace(self, payload_kg=payload_kg)
 
     def to_dict(self) -> dict[str, Any]:
-        """Every parameter by its MODEL.md name (the trajectory JSON's ``vehicle`` object)."""
+        """Every parameter by its docs/model.md name (the trajectory JSON's ``vehicle`` object)."""
         return asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], name: str | None = None) -> Vehicle:
-        """Build from a mapping of MODEL.md names; an unknown key is an error naming it."""
+        """Build from a mapping of docs/model.md names; an unknown key is an error naming it."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -166,5 +167,5 @@ class Vehicle:
 
 
 def rbk() -> Vehicle:
-    """The paper's RBK robot with MODEL.md's assumed defaults, empty."""
+    """The paper's RBK robot with docs/model.md's assumed defaults, empty."""
     return Vehicle()

@@ -43,7 +43,7 @@ def _samples(doc: dict[str, Any], spacing_m: float = 0.01) -> dict[str, np.ndarr
 
 
 def independent_limit_uses(doc: dict[str, Any]) -> dict[str, float]:
-    """Worst use of each limit (1.0 = at the limit), from MODEL.md's equations."""
+    """Worst use of each limit (1.0 = at the limit), from docs/model.md's equations."""
     veh = doc["vehicle"]
     m = veh["mass_kg"] + doc["payload_kg"]
     iz = veh["yaw_inertia_kgm2"] * m / veh["mass_kg"]
@@ -57,7 +57,8 @@ def independent_limit_uses(doc: dict[str, Any]) -> dict[str, float]:
     moving = v >= CREEP
     theta = np.arctan2(dy, dx)
     # At a standstill the direction of travel is that of the acceleration when leaving and the
-    # opposite of it when arriving (MODEL.md's direction form); velocity there is rounding noise.
+    # opposite of it when arriving (docs/model.md's direction form); velocity there is rounding
+    # noise.
     still = v < 1e-6
     leaving = np.arange(v.size) < v.size // 2
     theta = np.where(still & leaving, np.arctan2(ddy, ddx), theta)

@@ -31,7 +31,7 @@ def test_payload_scales_mass_and_inertia() -> None:
 
 
 def test_critical_speed_matches_model_md() -> None:
-    # MODEL.md: sqrt(L^2 C / (m (La - Lb))) is about 14.7 m/s for the empty RBK.
+    # docs/model.md: sqrt(L^2 C / (m (La - Lb))) is about 14.7 m/s for the empty RBK.
     expected = math.sqrt(1.65**2 * 30000 / (690 * 0.55))
     assert rbk().critical_speed_mps == pytest.approx(expected)
     assert 14.0 < expected < 15.0

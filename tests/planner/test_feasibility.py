@@ -159,7 +159,8 @@ def test_tight_circle_fails_on_steering_above_creep_and_on_creep_below() -> None
         vehicle.wheelbase_m / radius / vehicle.max_steering_angle_rad, rel=0.1
     )
     # Below the creep speed the steering angle is not evaluated, but crawling is allowed only in
-    # the first and last 0.3 m of travel (MODEL.md): crawling through the bend is no way past it.
+    # the first and last 0.3 m of travel (docs/model.md): crawling through the bend is no way past
+    # it.
     creeping = check_feasibility(arc(radius, 0.1), vehicle)
     assert creeping.worst["steering"] == 0.0
     assert creeping.violated() == ["creep"]

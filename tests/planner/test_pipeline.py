@@ -1,8 +1,8 @@
 """The route pipeline on the default cell: routes that used to crawl, reproducibility, bad docks.
 
-Every route is checked with the dense feasibility check (creep rule of MODEL.md: below 0.2 m/s
+Every route is checked with the dense feasibility check (creep rule of docs/model.md: below 0.2 m/s
 only within the first and last 0.3 m) and the dense collision check, and its time is compared
-with the lower bound of MODEL.md.
+with the lower bound of docs/model.md.
 """
 
 import json

@@ -1,6 +1,7 @@
 """The forward-backward speed profile against closed forms.
 
-Straight line: bang-bang with the constant accelerations worked out here by hand from MODEL.md's
+Straight line: bang-bang with the constant accelerations worked out here by hand from
+docs/model.md's
 axle forces (the motor force limit, rear-wheel drive, braking split per axle with load transfer).
 Circle of radius R: the cornering speed at which the rear axle's friction circle, holding the
 steady lateral force and the rolling resistance, is used up.
