@@ -295,19 +295,22 @@ def straight_lead_path(
 
     A rest-to-rest cubic leaves and arrives with zero curvature at best (the lead fix makes it
     so), so the path should not turn within its first and last metres. Where those straights
-    are not free, or the middle search between them finds no way within its smaller budget, the
-    direct pose-to-pose path.
+    are not free (or the stations are closer than two of them), straights of half the length;
+    where neither fits, or the middle search between them finds no way within its smaller
+    budget, the direct pose-to-pose path.
     """
-    lead = 0.5 * settings.straight_m
     middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
-    try:
-        narrowed = copy.copy(planner)
-        narrowed.settings = middle
-        path, _ = plan_with_straight_leads(narrowed, start, goal, lead, fallback=False)
+    narrowed = copy.copy(planner)
+    narrowed.settings = middle
+    for straight in (settings.straight_m, 0.5 * settings.straight_m):
+        try:
+            path, _ = plan_with_straight_leads(
+                narrowed, start, goal, 0.5 * straight, fallback=False
+            )
+        except (NoLatticePathError, SearchLimitError):
+            break  # the middle search failed: a shorter straight will not help it
         if path is not None:
             return path
-    except (NoLatticePathError, SearchLimitError):
-        pass
     return planner.plan(start, goal)
 
 
