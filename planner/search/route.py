@@ -43,7 +43,15 @@ from planner.geometry.collision import Footprint, check_trajectory, pose_obstacl
 from planner.geometry.world import World
 from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
 from planner.search.pipeline import PipelineSettings, route_through_lattice
-from planner.search.roadmap import Roadmap, turn_aware_path
+from planner.search.roadmap_seed import (
+    add_leads,
+    dedupe,
+    graph_points,
+    lead_points,
+    relead,
+    roadmap_for,
+    turning_radius_m,
+)
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import trapezoid_durations
 from planner.timing.leads import meet_headings
@@ -191,14 +199,6 @@ def lattice_planner_for(
     return _own_lattice_planner(base, geometry).with_obstacles(world)
 
 
-@lru_cache(maxsize=32)
-def roadmap_for(
-    world: World, radius_m: float, grid_m: float = 0.0, max_edge_m: float = 0.0
-) -> Roadmap:
-    """Conservative roadmap of ``world`` for a disc of ``radius_m`` (cached by content)."""
-    return Roadmap(world, radius_m, quad_segs=2, outer=True, grid_m=grid_m, max_edge_m=max_edge_m)
-
-
 def usable(r: MinTimeResult) -> bool:
     """A solve whose trajectory passed the dense feasibility check (converged or not).
 
@@ -215,7 +215,7 @@ def usable(r: MinTimeResult) -> bool:
     )
 
 
-class _Search:
+class Search:
     """State shared by one planning call: budget, solve cache, checks."""
 
     def __init__(
@@ -384,7 +384,7 @@ class _Search:
             for cand in self.adjacent(poses, index, normal):
                 if float(np.min(np.hypot(*(pts - np.asarray(cand)).T))) < 0.5:
                     continue
-                child = _relead(
+                child = relead(
                     np.insert(pts, interval + 1, cand, axis=0),
                     self.start[2],
                     self.goal_heading,
@@ -443,7 +443,7 @@ class _Search:
 def _check_poses(
     world: World,
     vehicle: Vehicle,
-    search: _Search,
+    search: Search,
     start: tuple[float, float, float],
     goal: Pose,
 ) -> None:
@@ -472,219 +472,6 @@ def _check_poses(
             f"goal ({gx:.3f}, {gy:.3f}) cannot be reached from start ({start[0]:.3f}, "
             f"{start[1]:.3f}): it lies in a part of the floor enclosed by obstacles"
         )
-
-
-def turning_radius_m(vehicle: Vehicle) -> float:
-    """Kinematic minimum turning radius of the CG path, L / tan(δ_max) (m)."""
-    return vehicle.wheelbase_m / math.tan(vehicle.max_steering_angle_rad)
-
-
-def _graph_points(
-    search: _Search, start: tuple[float, float, float], goal: Pose
-) -> list[NDArray[np.float64]]:
-    """Candidate first passing positions, best first: a turn-aware roadmap path with split long
-    legs and departure/arrival arcs; the same with straight leads only; the bare lead points."""
-    s = search.settings
-    fp = Footprint.of(search.vehicle)
-    radius = 1.15 * turning_radius_m(search.vehicle)
-    sxy = (start[0], start[1])
-    gxy = (goal[0], goal[1])
-    for margin in (s.roadmap_margin_m, 0.0):
-        rm = roadmap_for(
-            search.world, fp.half_width_m + search.world.clearance_m + margin, s.grid_m
-        )
-        try:
-            path = turn_aware_path(
-                rm, sxy, start[2], gxy, goal[2], radius, end_free=search.tight.free
-            )
-        except UnreachableGoalError:
-            continue
-        pts = _split_legs(_dedupe(path.points, s.min_spacing_m), s.max_leg_m)
-        if s.shape_corners:
-            pts = _shape_corners(pts, radius, rm)
-        # The spline meets a heading only for some lead offsets, and the route time is sensitive
-        # to them: a few leads (length, offset scale) are tried, the fastest kept.
-        leads = [
-            _dedupe(_add_leads(pts, start, goal, lead, math.inf, scale))
-            for lead, scale in ((s.lead_m, 0.6), (s.lead_m, 1.0), (2 * s.lead_m, 0.8))
-        ]
-        with_arcs = _dedupe(_add_leads(pts, start, goal, s.lead_m, radius))
-        return [*leads, with_arcs, _lead_points(search, start, goal)]
-    return [_lead_points(search, start, goal)]
-
-
-def _departure_arc(
-    p0: NDArray[np.float64], heading: float, target: NDArray[np.float64], radius: float
-) -> list[NDArray[np.float64]]:
-    """Points on the arc of ``radius`` tangent to ``heading`` at ``p0`` that turns toward
-    ``target``, up to where the tangent points at it (every ≤ 45°, the tangent point included).
-
-    Empty if the target is nearly straight ahead or inside the turning circle.
-    """
-    if not math.isfinite(radius):
-        return []
-    h = np.array([math.cos(heading), math.sin(heading)])
-    d = target - p0
-    dist = float(np.hypot(*d))
-    if dist < 1e-9:
-        return []
-    cross = h[0] * d[1] - h[1] * d[0]
-    if math.acos(float(np.clip(np.dot(h, d) / dist, -1.0, 1.0))) < math.radians(8.0):
-        return []
-    side = 1.0 if cross > 0 else -1.0  # +1: turn left (counter-clockwise)
-    n_left = np.array([-h[1], h[0]])
-    c = p0 + side * radius * n_left
-    cp = target - c
-    dc = float(np.hypot(*cp))
-    if dc <= radius * 1.001:
-        return []
-    alpha = math.acos(radius / dc)
-    a0 = math.atan2(p0[1] - c[1], p0[0] - c[0])
-    ap = math.atan2(cp[1], cp[0])
-    a_t = ap - side * alpha
-    sweep = ((a_t - a0) * side) % (2.0 * math.pi)
-    if sweep > math.radians(200.0):
-        return []
-    n = max(1, math.ceil(sweep / math.radians(45.0)))
-    return [
-        c
-        + radius
-        * np.array([math.cos(a0 + side * sweep * k / n), math.sin(a0 + side * sweep * k / n)])
-        for k in range(1, n + 1)
-    ]
-
-
-def _add_leads(
-    pts: NDArray[np.float64],
-    start: tuple[float, float, float],
-    goal: Pose,
-    lead: float,
-    radius: float,
-    scale: float = 1.0,
-) -> NDArray[np.float64]:
-    """Departure and arrival: a short lead along the heading, then an arc toward the next point."""
-    s0 = np.asarray(pts[0], dtype=float)
-    head: list[NDArray[np.float64]] = [s0]
-    first = math.dist(pts[0], pts[1])
-    d = min(lead, 0.3 * first)
-    if d > 0.2:
-        head.append(_lead(s0, start[2], np.asarray(pts[1], dtype=float), d, scale))
-    head += _departure_arc(head[-1], start[2], np.asarray(pts[1], dtype=float), radius)
-    g0 = np.asarray(pts[-1], dtype=float)
-    tail: list[NDArray[np.float64]] = [g0]
-    if goal[2] is not None:
-        back = goal[2] + math.pi
-        last = math.dist(pts[-2], pts[-1])
-        d = min(lead, 0.3 * last)
-        if d > 0.2:
-            tail.append(_lead(g0, back, np.asarray(pts[-2], dtype=float), d, scale))
-        tail += _departure_arc(tail[-1], back, np.asarray(pts[-2], dtype=float), radius)
-    return np.array([*head, *pts[1:-1], *reversed(tail)], dtype=float)
-
-
-def _shape_corners(pts: NDArray[np.float64], radius: float, rm: Roadmap) -> NDArray[np.float64]:
-    """Around every bend, points where an arc of ``radius`` would meet the legs.
-
-    The bend point itself is kept where the inside of the bend is blocked (the path hugs an
-    obstacle corner); elsewhere it moves to the arc's midpoint.
-    """
-    out = [pts[0]]
-    for i in range(1, len(pts) - 1):
-        a, v, c = pts[i - 1], pts[i], pts[i + 1]
-        la, lc = math.dist(a, v), math.dist(v, c)
-        u, w = (v - a) / la, (c - v) / lc
-        phi = math.acos(float(np.clip(np.dot(u, w), -1.0, 1.0)))
-        if phi < math.radians(10.0):
-            out.append(v)
-            continue
-        t = min(radius * math.tan(phi / 2.0), 0.4 * la, 0.4 * lc)
-        r = t / math.tan(phi / 2.0)
-        bis = w - u
-        bis = bis / max(float(np.hypot(*bis)), 1e-12)
-        m = v + r * (1.0 / math.cos(phi / 2.0) - 1.0) * bis
-        mid = m if rm.is_free((float(m[0]), float(m[1]))) else v
-        if t > 0.3:
-            out.append(v - t * u)
-        out.append(mid)
-        if t > 0.3:
-            out.append(v + t * w)
-    out.append(pts[-1])
-    return np.array(out, dtype=float)
-
-
-def _lead(
-    p0: NDArray[np.float64],
-    heading: float,
-    nxt: NDArray[np.float64],
-    d: float,
-    scale: float = 1.0,
-) -> NDArray[np.float64]:
-    """A lead point ``d`` (m) along ``heading`` from ``p0``, offset toward ``nxt``.
-
-    With the lead exactly on the heading line the rest-to-rest spline can meet the heading only if
-    the velocity at the lead point is parallel to it, which the times often cannot achieve; a
-    lateral offset of d·tan(φ/2) toward the next point (φ: the angle between the heading and the
-    direction to it, offset at most d/2) leaves the times room to meet the heading.
-    """
-    h = np.array([math.cos(heading), math.sin(heading)])
-    n = np.array([-h[1], h[0]])
-    rel = np.asarray(nxt, dtype=float) - p0
-    phi = math.atan2(float(np.dot(rel, n)), float(np.dot(rel, h)))
-    lateral = scale * d * math.tan(float(np.clip(phi / 2.0, -1.2, 1.2)))
-    lateral = float(np.clip(lateral, -d / 2, d / 2))
-    return p0 + d * h + lateral * n
-
-
-def _relead(
-    points: NDArray[np.float64], start_heading: float, goal_heading: float | None, lead_m: float
-) -> NDArray[np.float64]:
-    """Re-place the lead points (index 1, and -2 with a goal heading) for their new neighbours."""
-    pts = np.array(points, dtype=float)
-    n_lead = 2 if goal_heading is not None else 1
-    if len(pts) < 2 + n_lead + 1:
-        return pts
-    d = min(lead_m, 0.4 * math.dist(pts[0], pts[2]))
-    pts[1] = _lead(pts[0], start_heading, pts[2], d)
-    if goal_heading is not None:
-        d = min(lead_m, 0.4 * math.dist(pts[-1], pts[-3]))
-        pts[-2] = _lead(pts[-1], goal_heading + math.pi, pts[-3], d)
-    return pts
-
-
-def _lead_points(
-    search: _Search, start: tuple[float, float, float], goal: Pose
-) -> NDArray[np.float64]:
-    """Start, two lead-out points along the start heading, two lead-in points (if a goal
-    heading), goal: the lead fix (:mod:`planner.timing.leads`) slides them sideways so that the
-    spline leaves and arrives along the headings with zero curvature."""
-    lead = min(search.settings.lead_m, 0.15 * math.dist(start[:2], goal[:2]))
-    s0, g0 = np.array(start[:2], dtype=float), np.array(goal[:2], dtype=float)
-    pts = [s0, _lead(s0, start[2], g0, lead), _lead(s0, start[2], g0, 2.0 * lead)]
-    if goal[2] is not None:
-        back = goal[2] + math.pi
-        pts += [_lead(g0, back, s0, 2.0 * lead), _lead(g0, back, s0, lead)]
-    pts.append(g0)
-    return _dedupe(np.array(pts, dtype=float))
-
-
-def _dedupe(points: NDArray[np.float64], tol: float = 0.05) -> NDArray[np.float64]:
-    """Drop interior points closer than ``tol`` (m) to the previous kept one or to the goal."""
-    keep = [points[0]]
-    for p in points[1:-1]:
-        if math.dist(p, keep[-1]) > tol and math.dist(p, points[-1]) > tol:
-            keep.append(p)
-    keep.append(points[-1])
-    return np.array(keep, dtype=float)
-
-
-def _split_legs(points: NDArray[np.float64], max_leg_m: float) -> NDArray[np.float64]:
-    out = [points[0]]
-    for a, b in itertools.pairwise(points):
-        n = max(1, math.ceil(math.dist(a, b) / max_leg_m))
-        for k in range(1, n):
-            out.append(a + (b - a) * k / n)
-        out.append(b)
-    return np.array(out, dtype=float)
 
 
 def plan_route(
@@ -735,7 +522,7 @@ def plan_route(
         raise ValueError(f"method must be 'graph' or 'seed', got {method!r}")
     start_t = (float(start[0]), float(start[1]), float(start[2]))
     goal_t: Pose = (float(goal[0]), float(goal[1]), None if goal[2] is None else float(goal[2]))
-    search = _Search(world, vehicle, start_t, goal_t[2], s, method)
+    search = Search(world, vehicle, start_t, goal_t[2], s, method)
     search.base_world = base_world
     _check_poses(world, vehicle, search, start_t, goal_t)
 
@@ -744,12 +531,12 @@ def plan_route(
         # chord, and so would every offspring whose first passing position is off the heading.
         # The seed therefore carries a lead-out point along the start heading (and a lead-in
         # point along the goal heading); it is the paper's single interval when both are aligned.
-        points = _lead_points(search, start_t, goal_t)
+        points = lead_points(search, start_t, goal_t)
         first = search.solve(points)
         if not usable(first):
             # A heading far from the chord: the lead turns toward the goal on an arc.
             radius = 1.15 * turning_radius_m(vehicle)
-            points = _dedupe(_add_leads(points[[0, -1]], start_t, goal_t, s.lead_m, radius))
+            points = dedupe(add_leads(points[[0, -1]], start_t, goal_t, s.lead_m, radius))
             first = search.solve(points)
     else:
         try:
@@ -760,7 +547,7 @@ def plan_route(
             # Already feasible and collision-free; the drop-a-point refinement is left to the
             # roadmap seed, whose points are not placed along a drivable path.
             return replace(_result(search, "ok", lattice[1], ""), seed_path=search.seed_path)
-        cands = _graph_points(search, start_t, goal_t)
+        cands = graph_points(search, start_t, goal_t)
         n_leads = len(cands) - 2 if len(cands) > 1 else 1
         tried: list[tuple[NDArray[np.float64], MinTimeResult]] = []
         for i, points in enumerate(cands):
@@ -781,7 +568,7 @@ def plan_route(
 
 
 def _lattice_first(
-    search: _Search,
+    search: Search,
     world: World,
     vehicle: Vehicle,
     start: tuple[float, float, float],
@@ -816,7 +603,7 @@ def _lattice_first(
     return np.asarray(route.points, dtype=float), route.min_time
 
 
-def _result(search: _Search, status: str, best: MinTimeResult | None, message: str) -> RouteResult:
+def _result(search: Search, status: str, best: MinTimeResult | None, message: str) -> RouteResult:
     traj = best.trajectory if best is not None else None
     feas = None
     if status == "ok" and traj is not None:

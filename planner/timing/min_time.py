@@ -42,12 +42,20 @@ from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
 from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
 from planner.timing.min_time_model import (
-    LOG_TIME_UNIT,
-    BuiltSolver,
     SolverSpec,
     build_solver,
     parameter_vector,
     vehicle_vector,
+)
+from planner.timing.sqp import (
+    MET,
+    STALL,
+    STALLED,
+    feasible_start,
+    run_sqp,
+    scaled_to_feasible,
+    violation,
+    worst_rows,
 )
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
@@ -408,20 +416,20 @@ def _solve_and_refine(
             points, veh, theta0, theta1, cfg.creep_speed_mps, base_samples(m, k), float(np.sum(t0))
         )
         if refinement == 0:
-            start, why = _feasible_start(built, par, durations, cfg)
+            start, why = feasible_start(built, par, durations, cfg)
             if why:
                 out.status, out.message = "infeasible", why
                 return out
         else:  # from the last optimum: only the refined stretches break the sampled rows
             start = durations
-        t, g, success, status, iters = _sqp(built, par, start, cfg)
-        if refinement > 0 and _violation(g, built) > _MET:
+        t, g, success, status, iters = run_sqp(built, par, start, cfg)
+        if refinement > 0 and violation(g, built) > MET:
             # The SQP could not restore the refined rows from there: start slowed down instead.
-            start, why = _scaled_to_feasible(built, par, durations, cfg)
+            start, why = scaled_to_feasible(built, par, durations, cfg)
             if why:
                 out.status, out.message = "infeasible", why
                 return out
-            t, g, success, status, more = _sqp(built, par, start, cfg)
+            t, g, success, status, more = run_sqp(built, par, start, cfg)
             iters += more
         out.iterations += iters
         out.converged = success
@@ -430,10 +438,10 @@ def _solve_and_refine(
             return out
         out.durations = durations = t
         out.points = points
-        if _violation(g, built) > _MET:
+        if violation(g, built) > MET:
             out.message = (
                 f"the SQP ended outside the sampled constraints ({status}); most violated: "
-                f"{', '.join(_worst_rows(g, built))}"
+                f"{', '.join(worst_rows(g, built))}"
             )
             out.trajectory = out.report = None
             return out
@@ -465,10 +473,10 @@ def _solve_and_refine(
             if out.converged:
                 out.status = "ok"
                 out.message = "converged; the dense check passed"
-                if status == _STALLED:
+                if status == STALLED:
                     out.message = (
                         "converged to the acceptable level (a feasible SQP run changed the total "
-                        f"time by under {100 * _STALL:g} %); the dense check passed"
+                        f"time by under {100 * STALL:g} %); the dense check passed"
                     )
             else:
                 out.message = (
@@ -483,197 +491,6 @@ def _solve_and_refine(
         f"the dense check still fails after {cfg.max_refinements} refinements: {', '.join(failing)}"
     )
     return out
-
-
-# Each SQP run keeps every log-time within ±bound of its start (a crude trust region); a run that
-# fails is repeated from the same start with the next, smaller bound.
-_STEP_BOUNDS = (2.5, 0.7, 0.25)
-_FEASIBLE = 1e-9  # a scaled constraint value up to this counts as met by a start point
-# An SQP iterate whose scaled rows are over by at most this meets them: 1e-4 of a limit, far
-# inside the dense check's tolerance (which decides), where the SQP's own tolerance 1e-7 often
-# stalls at a few 1e-5 with tiny steps.
-_MET = 1e-4
-_RESTARTS = 6
-# Relative change of the total time over a whole SQP run below which a feasible run that ran out
-# of iterations counts as converged ("acceptable level", as IPOPT calls it).
-_STALL = 1e-4
-_STALLED = "Solved_To_Acceptable_Level"
-
-
-def _sqp(
-    built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
-) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, str, int]:
-    """Run the SQP from ``t``: (times, constraint values, converged, status, iterations).
-
-    The NLP variables are x = log(t / t_start). Each run bounds x by ±bound on top of the
-    interval-time bounds; a converged run that ends on such a bound, or one that ran out of
-    iterations at a feasible point, is continued from there (fresh BFGS); a failed run is repeated
-    from ``t`` with a smaller bound. If no run converges, the best feasible iterate is returned.
-    """
-    m = t.size
-    iterations = 0
-    start = t
-    g0 = np.array(built.constraints(start, par)).ravel()
-    result: tuple[NDArray[np.float64], NDArray[np.float64], bool, str] = (start, g0, False, "")
-    best = result  # the lowest-time iterate that meets the sampled constraints
-    for bound in _STEP_BOUNDS:
-        t = start
-        for _ in range(_RESTARTS):
-            if iterations >= cfg.iteration_budget:
-                return (*best, iterations)  # the best feasible iterate so far
-            scale = t
-            lo = np.log(cfg.min_interval_time_s / scale)
-            hi = np.log(cfg.max_interval_time_s / scale)
-            lbx, ubx = np.maximum(lo, -bound), np.minimum(hi, bound)
-            sol = built.solver(
-                x0=np.zeros(m),
-                p=np.concatenate([par, scale]),
-                lbx=lbx / LOG_TIME_UNIT,
-                ubx=ubx / LOG_TIME_UNIT,
-                lbg=built.lbg,
-                ubg=built.ubg,
-            )
-            try:
-                stats = built.solver.stats()
-            except RuntimeError:
-                # CasADi cannot report the status of some failed QPs ("construction from null"):
-                # that run failed.
-                stats = {"success": False, "return_status": "solver_error"}
-            iterations += int(stats.get("iter_count", 0))
-            x = LOG_TIME_UNIT * np.array(sol["x"]).reshape(-1)
-            success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
-            t = np.exp(np.clip(np.nan_to_num(x), lbx, ubx)) * scale
-            result = (t, np.array(sol["g"]).reshape(-1), success, str(stats.get("return_status")))
-            feasible = _violation(result[1], built) <= _MET
-            if feasible and np.sum(t) < np.sum(best[0]):
-                best = (t, result[1], False, result[3])
-            if not success:
-                if feasible and result[3] == "Search_Direction_Becomes_Too_Small":
-                    # A feasible point the QP cannot improve: a vertex of the sampled rows
-                    # (the usual optimum of a few intervals with many active limits).
-                    return (t, result[1], True, _STALLED, iterations)
-                if feasible and result[3] == "Maximum_Iterations_Exceeded":
-                    # A whole run that changed the total time by under _STALL at a feasible point
-                    # has converged for practical purposes (typically cycling between active
-                    # sets); otherwise it is progressing slowly: restart with a fresh BFGS.
-                    if abs(np.sum(scale) - np.sum(t)) <= _STALL * np.sum(t):
-                        return (t, result[1], True, _STALLED, iterations)
-                    continue
-                break
-            on_bound = ((x <= lbx + 1e-6) & (lbx > lo)) | ((x >= ubx - 1e-6) & (ubx < hi))
-            if not on_bound.any():
-                return (*result, iterations)
-        if result[2]:
-            return (*result, iterations)
-    return (*best, iterations)
-
-
-def _feasible_start(
-    built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
-) -> tuple[NDArray[np.float64], str]:
-    """Interval times that meet every sampled constraint, near ``t``; or why there are none.
-
-    First the headings: Gauss-Newton steps of minimum norm in log-times zero the heading errors
-    (angles between the first/last acceleration and the start/arrival heading). Scaling all times
-    by k keeps the path and so the headings, and slows everything down: then the smallest k (by
-    doubling and bisection) that meets the sampled inequality constraints.
-    """
-    lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
-    z = np.log(np.clip(t, lo, hi))
-
-    def heading_errors(z: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        e, jac = built.headings(np.exp(z), par)
-        return np.array(e).ravel(), np.array(jac) * np.exp(z)[None, :]
-
-    err, jz = heading_errors(z)
-    for _ in range(60):
-        size = float(np.max(np.abs(err)))
-        if size < 1e-10:
-            break
-        step = -np.linalg.lstsq(jz, err, rcond=None)[0]
-        step *= min(1.0, 0.5 / max(float(np.max(np.abs(step))), 1e-300))
-        for _ in range(30):  # backtrack until the error shrinks
-            z_new = np.clip(z + step, math.log(lo), math.log(hi))
-            err_new, jz_new = heading_errors(z_new)
-            if float(np.max(np.abs(err_new))) < size:
-                break
-            step *= 0.5
-        else:
-            break
-        z, err, jz = z_new, err_new, jz_new
-    if np.max(np.abs(err)) > 1e-6:
-        names = ("start", "goal")
-        bad = int(np.argmax(np.abs(err)))
-        return np.exp(z), (
-            f"the {names[bad]} heading cannot be met by a spline through these passing points "
-            f"(closest found: {abs(err[bad]):.3f} rad off); add or move passing points"
-        )
-    return _scaled_to_feasible(built, par, np.exp(z), cfg)
-
-
-def _scaled_to_feasible(
-    built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
-) -> tuple[NDArray[np.float64], str]:
-    """``t`` times the smallest factor (to 1.6 %) that meets the sampled inequality constraints.
-
-    Scaling all times keeps the path and the headings and slows everything down: every limit
-    but the creep rows (a minimum speed, which slowing breaks) is met from some factor on, so the
-    factor is searched on those, and the creep rows are checked at the factor found.
-    """
-    lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
-    creep = np.array([kind == "creep" for kind in built.row_kinds])
-    inequality = ~np.isfinite(built.lbg) & ~creep
-
-    def worst(k: float) -> float:
-        g = np.array(built.constraints(k * t, par)).ravel()
-        return float(np.max(g[inequality]))
-
-    k_lo, k_hi = 0.0, 1.0
-    while worst(k_hi) > _FEASIBLE:
-        k_lo, k_hi = k_hi, 2.0 * k_hi
-        if k_hi * float(np.max(t)) > hi:
-            return k_hi * t, "no interval times within max_interval_time_s meet the constraints"
-    if k_lo == 0.0:  # already feasible: shrink while it stays feasible
-        k_lo = 0.5
-        while worst(k_lo) <= _FEASIBLE and k_lo * float(np.min(t)) > lo:
-            k_hi, k_lo = k_lo, 0.5 * k_lo
-    for _ in range(6):  # within 1.6 % of the tightest uniform scaling
-        mid = 0.5 * (k_lo + k_hi)
-        if worst(mid) <= _FEASIBLE:
-            k_hi = mid
-        else:
-            k_lo = mid
-    g = np.array(built.constraints(k_hi * t, par)).ravel()
-    if creep.any() and float(np.max(g[creep])) > _FEASIBLE:
-        return k_hi * t, (
-            "slowed down until every limit holds, the route crawls below the creep speed "
-            "between its start-up and its stop"
-        )
-    return np.clip(k_hi * t, lo, hi), ""
-
-
-def _violation(g: NDArray[np.float64], built: BuiltSolver) -> float:
-    """Largest violation of the scaled constraints lbg ≤ g ≤ ubg."""
-    if not np.all(np.isfinite(g)):
-        return math.inf
-    over = np.maximum(g - built.ubg, 0.0)
-    under = np.where(np.isfinite(built.lbg), np.maximum(built.lbg - g, 0.0), 0.0)
-    return float(np.max(np.maximum(over, under), initial=0.0))
-
-
-def _worst_rows(g: NDArray[np.float64], built: BuiltSolver, n: int = 3) -> list[str]:
-    """Kinds of the most violated constraint rows, worst first, without repeats."""
-    viol = np.maximum(g - built.ubg, 0.0)
-    viol = np.maximum(viol, np.where(np.isfinite(built.lbg), built.lbg - g, 0.0))
-    names: list[str] = []
-    for i in np.argsort(-viol):
-        if viol[i] <= 1e-5 or len(names) >= n:
-            break
-        j = int(built.row_interval[i])
-        label = built.row_kinds[i] + (f" (interval {j + 1})" if j >= 0 else "")
-        if label not in names:
-            names.append(label)
-    return names
 
 
 def _active(

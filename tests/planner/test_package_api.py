@@ -18,6 +18,15 @@ API = {
         "pose_collisions",
         "pose_obstacles",
     },
+    "planner.timing": {
+        "FeasibilityReport",
+        "MinTimeResult",
+        "PlannerSettings",
+        "Trajectory",
+        "check_feasibility",
+        "solve_min_time",
+    },
+    "planner.search": {"LowerBound", "RouteResult", "RouteSettings", "lower_bound", "plan_route"},
     "planner.vehicle": {
         "GRAVITY_MPS2",
         "DynamicsSamples",

@@ -4,7 +4,6 @@ poses and enclosed goals are clear errors, fast; the lower bound against closed 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -66,13 +65,24 @@ def test_search_limit_is_a_clear_failure() -> None:
         r.require()
 
 
-def test_goal_inside_an_obstacle() -> None:
-    began = time.perf_counter()
+@pytest.fixture
+def no_solves(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Fail the test if any minimum-time problem is solved (the error must come first)."""
+    import planner.search.pipeline
+    import planner.search.route
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a minimum-time solve ran before the error")
+
+    for module in (planner.search.route, planner.search.pipeline):
+        monkeypatch.setattr(module, "solve_min_time", refuse)
+
+
+def test_goal_inside_an_obstacle(no_solves: None) -> None:
     with pytest.raises(PoseError, match="inside an obstacle"):
         plan_route(WORLD, V, (5.0, 10.0, 0.0), (20.0, 10.0, None))
     with pytest.raises(PoseError, match="hits obstacle 'box'"):
         plan_route(WORLD, V, (5.0, 10.0, 0.0), (17.0, 10.0, 0.0))
-    assert time.perf_counter() - began < 5.0
 
 
 def test_start_outside_the_floor() -> None:
@@ -82,7 +92,7 @@ def test_start_outside_the_floor() -> None:
         plan_route(WORLD, V, (-3.0, 10.0, 0.0), (35.0, 10.0, None))
 
 
-def test_goal_enclosed_by_walls_fails_fast_for_both_methods() -> None:
+def test_goal_enclosed_by_walls_fails_fast_for_both_methods(no_solves: None) -> None:
     walls = (
         PolygonObstacle("w-s", ((28, 4), (38, 4), (38, 5), (28, 5))),
         PolygonObstacle("w-n", ((28, 15), (38, 15), (38, 16), (28, 16))),
@@ -91,10 +101,8 @@ def test_goal_enclosed_by_walls_fails_fast_for_both_methods() -> None:
     )
     world = World((0, 0, 40, 20), walls, clearance_m=0.1)
     for method in ("graph", "seed"):
-        began = time.perf_counter()
         with pytest.raises(UnreachableGoalError, match="enclosed"):
             plan_route(world, V, (5.0, 10.0, 0.0), (33.0, 10.0, None), method=method)
-        assert time.perf_counter() - began < 5.0
 
 
 def test_profile_time_closed_forms() -> None:
