@@ -46,13 +46,9 @@ dense check.
 from __future__ import annotations
 
 import math
-import os
-import sys
 from collections import OrderedDict
-from collections.abc import Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass, replace
-from functools import cache, lru_cache
+from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import casadi as ca
@@ -95,7 +91,6 @@ _VEHICLE_KEYS = (
 N_VEHICLE = len(_VEHICLE_KEYS)
 
 _QP_OPTIONS: dict[str, dict[str, Any]] = {
-    "qpoases": {"printLevel": "none", "error_on_fail": False},
     "qrqp": {"print_iter": False, "print_header": False, "error_on_fail": False},
     "daqp": {"error_on_fail": False},
 }
@@ -383,18 +378,6 @@ def build_solver(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolve
     return built
 
 
-@lru_cache(maxsize=6)
-def build_fallback_solver(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
-    """The same NLP with the exact (convexified) Hessian and qpOASES, for when BFGS fails.
-
-    It converges where BFGS' first steps leave the region where the linearisation holds (the
-    exact curvature keeps them short), but it costs more per iteration and to build. qpOASES
-    hot-starts each QP from the previous one in the same solver; after a failed solve the caller
-    clears this cache (:meth:`cache_clear`), so a broken hot-start never carries over.
-    """
-    return _build(m, k, has_goal, replace(spec, qpsol="qpoases", hessian="exact"))
-
-
 # Per interval: the spline coefficients b, d, e (x then y each), the ends lo, hi of its sampled
 # stretch (local time) and the vehicle vector followed by the creep speed.
 _N_COEF = 6
@@ -655,12 +638,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     }
     if spec.hessian == "exact":
         opts["convexify_strategy"] = "eigen-clip"
-    if spec.qpsol == "qpoases":  # it prints a banner whatever its print level
-        with stdout_silenced():
-            solver = ca.nlpsol("min_time", "sqpmethod", nlp, opts)
-        _first_call_silenced(solver, m, k, has_goal, n_p)
-    else:
-        solver = ca.nlpsol("min_time", "sqpmethod", nlp, opts)
+    solver = ca.nlpsol("min_time", "sqpmethod", nlp, opts)
     crossings = ca.Function("crossings", [t, p], [ca.vertcat(tau_c, sig_e)])
     headings = ca.Function("headings", [t, p], [heading_err, ca.jacobian(heading_err, t)])
     return BuiltSolver(
@@ -674,37 +652,3 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
         lbg=np.array(lbg),
         ubg=np.zeros(len(lbg)),
     )
-
-
-@contextmanager
-def stdout_silenced() -> Iterator[None]:
-    """Send the process's C-level stdout to /dev/null for the duration (qpOASES' output).
-
-    Process-wide (file descriptor 1): only used around qpOASES-based solvers, which print a
-    banner when built and error traces when a QP fails, whatever their print level.
-    """
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
-def _first_call_silenced(solver: Any, m: int, k: int, has_goal: bool, n_p: int) -> None:
-    """Call a fresh solver once on a straight route with stdout silenced.
-
-    qpOASES prints a copyright banner when its first QP object is created (inside the solver's
-    first call), whatever its print level; this call absorbs it.
-    """
-    pts = np.zeros((m + 1, 2))
-    pts[:, 0] = np.arange(m + 1) * 5.0
-    veh = vehicle_vector(Vehicle(), 8.0)
-    samples = np.tile(np.linspace(0.0, 1.0, k), (m, 1))
-    par = parameter_vector(pts, veh, 0.0, 0.0 if has_goal else None, 0.2, samples, 10.0)
-    assert par.size == n_p
-    with stdout_silenced():
-        solver(x0=np.zeros(m), p=np.concatenate([par, np.full(m, 3.0)]), lbx=-1.0, ubx=1.0, ubg=0.0)
