@@ -1,0 +1,325 @@
+"""The lattice planner's clearance grid: distances to the obstacles and fast footprint tests.
+
+A Euclidean distance grid of the obstacles decides most footprint tests at once: a cover of five
+discs along the body clears the poses that are surely free, the footprint perimeter's bounds
+settle most of the rest both ways, and only the poses left go to the exact test of
+:func:`planner.geometry.collision.pose_collisions`. :meth:`ClearanceGrid.with_obstacles` patches
+the grid for a world with more polygons (a station pair's keep-outs) in milliseconds.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import TYPE_CHECKING, Self
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from planner.geometry.collision import Footprint, pose_collisions
+from planner.geometry.world import PolygonObstacle, World
+from planner.vehicle.parameters import Vehicle
+
+if TYPE_CHECKING:
+    from planner.search.lattice import LatticeSettings
+
+
+class ClearanceGrid:
+    """Distance grid and footprint tests of one world (the base of the lattice planner).
+
+    The subclass sets ``world``, ``settings``, ``footprint``, the disc cover (``_disc_offsets``,
+    ``_disc_radius``) and ``_lb`` (CG to rear axle), then calls ``_build_distance_grid`` and
+    ``_build_footprint_bounds``.
+    """
+
+    world: World
+    vehicle: Vehicle
+    settings: LatticeSettings
+    footprint: Footprint
+    _disc_offsets: NDArray[np.float64]
+    _disc_radius: float
+    _lb: float
+
+    def with_obstacles(self, world: World, cap_m: float = 1.5) -> Self:
+        """This planner in ``world``: the same floor and clearance with more polygon obstacles.
+
+        The heuristics (the 2-D grid distances and the heading-aware fields, with their caches)
+        are shared with this planner: more obstacles only lengthen paths, so they stay lower
+        bounds. The distance grid takes the exact distance to each added polygon within
+        ``cap_m`` of it (every value is capped at ``cap_m``, far above any clearance the
+        search tests, so each stays a lower bound); the exact collision tests use ``world``.
+        Deriving the planner of every station pair of a layout from the layout's own costs a few
+        milliseconds instead of a new distance transform and new heuristics.
+        """
+        if world.bounds != self.world.bounds or world.clearance_m != self.world.clearance_m:
+            raise ValueError("with_obstacles: the floor and the clearance must be the same")
+        base = set(self.world.obstacles)
+        extra = [o for o in world.obstacles if o not in base]
+        if len(extra) + len(base) != len(world.obstacles) or any(
+            not isinstance(o, PolygonObstacle) for o in extra
+        ):
+            raise ValueError("with_obstacles: the world must add polygons to this planner's")
+        other = copy.copy(self)
+        other.world = world
+        dist = np.minimum(self._dist, cap_m)
+        e = self.settings.distance_cell_m
+        x0, y0 = world.bounds[0], world.bounds[1]
+        ny, nx = dist.shape
+        for o in extra:
+            assert isinstance(o, PolygonObstacle)
+            v = np.asarray(o.vertices, dtype=float)
+            lo, hi = v.min(axis=0) - cap_m, v.max(axis=0) + cap_m
+            j0, i0 = max(0, math.floor((lo[0] - x0) / e)), max(0, math.floor((lo[1] - y0) / e))
+            j1 = min(nx, math.ceil((hi[0] - x0) / e) + 1)
+            i1 = min(ny, math.ceil((hi[1] - y0) / e) + 1)
+            if j1 <= j0 or i1 <= i0:
+                continue
+            gx, gy = np.meshgrid(x0 + e * np.arange(j0, j1), y0 + e * np.arange(i0, i1))
+            d = _polygon_distance(v, gx, gy)
+            np.minimum(dist[i0:i1, j0:j1], d, out=dist[i0:i1, j0:j1])
+        other._dist = dist
+        other._dist_low = (dist - self._dist_err).ravel()
+        other._dist_flat = dist.ravel()
+        other._build_footprint_bounds()
+        return other
+
+    # --- precomputation ---------------------------------------------------------------------
+    def _build_distance_grid(self) -> None:
+        e = self.settings.distance_cell_m
+        x0, y0, x1, y1 = self.world.bounds
+        nx, ny = math.ceil((x1 - x0) / e) + 1, math.ceil((y1 - y0) / e) + 1
+        xs, ys = x0 + e * np.arange(nx), y0 + e * np.arange(ny)
+        occ = np.zeros((ny, nx), dtype=bool)
+        if self.world.obstacles:
+            # Grown by half a cell diagonal: every cell that meets an obstacle is occupied.
+            grown = self.world.union(e * math.sqrt(0.5), quad_segs=8, outer=True)
+            shapely.prepare(grown)
+            # Only the grid points within a part's bounding box can be in it.
+            near = np.zeros((ny, nx), dtype=bool)
+            for bx0, by0, bx1, by1 in shapely.bounds(shapely.get_parts(grown)):
+                i0, i1 = np.searchsorted(ys, by0, "left"), np.searchsorted(ys, by1, "right")
+                j0, j1 = np.searchsorted(xs, bx0, "left"), np.searchsorted(xs, bx1, "right")
+                near[i0:i1, j0:j1] = True
+            gx, gy = np.meshgrid(xs, ys)
+            occ[near] = shapely.contains_xy(grown, gx[near], gy[near])
+        if occ.any():
+            dist = ndimage.distance_transform_edt(~occ) * e
+        else:
+            dist = np.full((ny, nx), math.inf)
+        self._dist = np.asarray(dist, dtype=float)
+        self._dist_err = e * math.sqrt(2.0)
+        self._dist_low = (self._dist - self._dist_err).ravel()  # lower bounds, flat
+        self._dist_flat = self._dist.ravel()
+        # Upper bound: a point is within half a cell diagonal of its cell centre, that centre is
+        # the grid distance from an occupied centre, and an occupied centre lies in an obstacle
+        # grown by the outer 8-segment buffer of half a cell diagonal (of a circle of radius r:
+        # (r + grow) / cos(pi / 32) from its centre).
+        grow = e * math.sqrt(0.5)
+        widen = 1.0 / math.cos(math.pi / 32.0)
+        out = [grow * widen] + [(c.radius + grow) * widen - c.radius for c in self.world.circles]
+        self._dist_up = grow + max(out) * (1.0 + 1e-9) + 1e-9
+
+    def _build_footprint_bounds(self, spacing_m: float = 0.1) -> None:
+        """Perimeter samples of the footprint and one point of each obstacle (fast decisions).
+
+        A footprint is surely hit when a perimeter sample's upper bound of the obstacle distance
+        is below the clearance, and surely free when every sample's lower bound exceeds the
+        clearance plus half the sample spacing and no obstacle lies wholly inside (its anchor
+        point, a vertex or the centre, is not in the rectangle).
+        """
+        fp = self.footprint
+        rear, front, hw = fp.rear_m, fp.front_m, fp.half_width_m
+        corners = [(-rear, -hw), (front, -hw), (front, hw), (-rear, hw)]
+        us, vs, gap = [], [], 0.0
+        for (u0, v0), (u1, v1) in zip(corners, corners[1:] + corners[:1], strict=True):
+            side = math.hypot(u1 - u0, v1 - v0)
+            n = max(1, math.ceil(side / spacing_m))
+            f = np.arange(n) / n
+            us.append(u0 + f * (u1 - u0))
+            vs.append(v0 + f * (v1 - v0))
+            gap = max(gap, side / n)
+        self._perim_u = np.concatenate(us)
+        self._perim_v = np.concatenate(vs)
+        self._perim_half_gap = 0.5 * gap
+        # Only an obstacle no wider (in x or y) than the rectangle's diagonal can lie inside.
+        diag = math.hypot(front + rear, 2.0 * hw)
+        anchors = []
+        for o in self.world.polygons:
+            xs, ys = [v[0] for v in o.vertices], [v[1] for v in o.vertices]
+            if max(max(xs) - min(xs), max(ys) - min(ys)) <= diag + 1e-9:
+                anchors.append(o.vertices[0])
+        anchors += [c.center for c in self.world.circles if 2.0 * c.radius <= diag + 1e-9]
+        self._anchors = np.array(anchors, dtype=float).reshape(-1, 2)
+
+    def obstacle_distance(
+        self, x: NDArray[np.float64], y: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Lower bounds (n,) on the distance (m) from points to the obstacles and the floor edge."""
+        x0, y0, x1, y1 = self.world.bounds
+        d = self._dist_low[self._cells(x, y)]
+        edge = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
+        return np.asarray(np.minimum(d, edge), dtype=float)
+
+    def _cells(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.intp]:
+        """Flat indices (same shape as x, y) of the distance grid cells nearest the points."""
+        e = self.settings.distance_cell_m
+        x0, y0 = self.world.bounds[0], self.world.bounds[1]
+        ny, nx = self._dist.shape
+        ix = np.rint((x - x0) / e).astype(np.intp)
+        iy = np.rint((y - y0) / e).astype(np.intp)
+        np.minimum(np.maximum(ix, 0, out=ix), nx - 1, out=ix)
+        np.minimum(np.maximum(iy, 0, out=iy), ny - 1, out=iy)
+        iy *= nx
+        iy += ix
+        return iy
+
+    def collides(
+        self,
+        poses: NDArray[np.float64],
+        curvature: NDArray[np.float64],
+        clearance_m: float | NDArray[np.float64],
+    ) -> NDArray[np.bool_]:
+        """Which path poses (n, 3: x, y, θ) with curvatures (n,) put the footprint too close.
+
+        ``clearance_m`` is one gap (m) or one per pose (n,). The answer is exact (that of
+        :func:`planner.geometry.collision.pose_collisions`): the distance grid decides the poses it
+        can
+        (the disc cover for the surely free ones, then the footprint perimeter's bounds both
+        ways), the rest go to the exact test.
+        """
+        psi = poses[:, 2] - np.arctan(self._lb * curvature)
+        return self._collides_at(poses, psi, clearance_m)
+
+    def _collides_at(
+        self,
+        poses: NDArray[np.float64],
+        psi: NDArray[np.float64],
+        clearance_m: float | NDArray[np.float64],
+        group: NDArray[np.intp] | None = None,
+        n_groups: int = 0,
+    ) -> NDArray[np.bool_]:
+        """:meth:`collides` for poses (n, 3) with their body headings ``psi`` (n,) given (rad).
+
+        With ``group`` (n,) (group numbers 0 .. ``n_groups`` - 1 of the poses), whether any
+        pose of each group hits (``n_groups``,): the poses of a group already hit are skipped.
+        """
+        n = poses.shape[0]
+        scalar = np.ndim(clearance_m) == 0
+        clear = np.asarray(clearance_m, dtype=float)  # () or (n,)
+        c, sn = np.cos(psi), np.sin(psi)
+        dx = poses[:, 0:1] + self._disc_offsets[None, :] * c[:, None]
+        dy = poses[:, 1:2] + self._disc_offsets[None, :] * sn[:, None]
+        d = self.obstacle_distance(dx.ravel(), dy.ravel()).reshape(dx.shape)
+        need = float(clear) if scalar else clear[:, None]
+        unsure = (d < self._disc_radius + need).any(axis=1)
+        if group is None:
+            group, n_groups = np.arange(n), n
+        hit = np.zeros(n_groups, dtype=bool)
+        if not unsure.any():
+            return hit
+        # The disc centres lie in the footprint: one surely too close is a sure hit (the
+        # distance grid's upper bound there is at most the lower bound plus both errors).
+        hit[group[(d + (self._dist_err + self._dist_up) < need - 1e-9).any(axis=1)]] = True
+        todo = np.flatnonzero(unsure & ~hit[group])
+        if todo.size == 0:
+            return hit
+        sure_hit, sure_free = self._footprint_bounds(
+            poses[todo, 0], poses[todo, 1], c[todo], sn[todo], clear if scalar else clear[todo]
+        )
+        hit[group[todo[sure_hit]]] = True
+        rest = todo[~(sure_hit | sure_free)]
+        rest = rest[~hit[group[rest]]]
+        if rest.size == 0:
+            return hit
+        rest_clear = np.broadcast_to(clear, (n,))[rest]
+        for value in [float(clear)] if scalar else np.unique(rest_clear):
+            sel = rest if scalar else rest[rest_clear == value]
+            p = poses[sel]
+            exact = pose_collisions(
+                self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
+            )
+            hit[group[sel[exact]]] = True
+        return hit
+        sure_hit, sure_free = self._footprint_bounds(
+            poses[unsure, 0], poses[unsure, 1], c[unsure], sn[unsure], clear[unsure]
+        )
+        hit[unsure[sure_hit]] = True
+        rest = unsure[~(sure_hit | sure_free)]
+        rest_clear = clear[rest]
+        for value in np.unique(rest_clear):
+            sel = rest[rest_clear == value]
+            p = poses[sel]
+            hit[sel] = pose_collisions(
+                self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
+            )
+        return hit
+
+    def _footprint_bounds(
+        self,
+        x: NDArray[np.float64],
+        y: NDArray[np.float64],
+        cos_psi: NDArray[np.float64],
+        sin_psi: NDArray[np.float64],
+        clear: float | NDArray[np.float64],
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """Footprints (n) the distance grid proves hit, and those it proves free (both (n,)).
+
+        Parameters: CG positions (m), cosine and sine of the body heading, clearance (m), (n,)
+        each. Hit: some perimeter point is surely closer than the clearance to an obstacle or
+        the floor edge (the rectangle is then too). Free: every perimeter sample is surely
+        farther than the clearance plus half the spacing, and no obstacle lies wholly inside.
+        """
+        x0, y0, x1, y1 = self.world.bounds
+        c, s = cos_psi[:, None], sin_psi[:, None]
+        u, v = self._perim_u[None, :], self._perim_v[None, :]
+        px = x[:, None] + c * u - s * v
+        py = y[:, None] + s * u + c * v
+        grid = self._dist_flat[self._cells(px, py)]
+        edge = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
+        gap = clear if np.ndim(clear) == 0 else np.asarray(clear)[:, None]
+        sure_hit = (np.minimum(grid + self._dist_up, edge) < gap - 1e-9).any(axis=1)
+        low = np.minimum(grid - self._dist_err, edge)
+        sure_free = (low >= gap + self._perim_half_gap + 1e-9).all(axis=1) & ~sure_hit
+        if self._anchors.shape[0] and sure_free.any():
+            fp, tol = self.footprint, 1e-6
+            ax = self._anchors[None, :, 0] - x[:, None]
+            ay = self._anchors[None, :, 1] - y[:, None]
+            along, across = ax * c + ay * s, ay * c - ax * s
+            inside = (along >= -fp.rear_m - tol) & (along <= fp.front_m + tol)
+            inside &= np.abs(across) <= fp.half_width_m + tol
+            sure_free &= ~inside.any(axis=1)
+        return np.asarray(sure_hit, dtype=bool), np.asarray(sure_free, dtype=bool)
+
+    def _clearance(
+        self, poses: NDArray[np.float64], ends: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Search clearance per pose (n,): the world's within ``relax_radius_m`` of an end."""
+        s = self.settings
+        gap = np.hypot(poses[:, 0:1] - ends[None, :, 0], poses[:, 1:2] - ends[None, :, 1])
+        near = (gap < s.relax_radius_m).any(axis=1)
+        c = self.world.clearance_m
+        return np.where(near, c, c + s.extra_clearance_m)
+
+    # --- search -------------------------------------------------------------------------------
+
+
+def _polygon_distance(
+    vertices: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Euclidean distance (m) from points (x, y, any shape) to a simple polygon (0 inside)."""
+    best = np.full(x.shape, np.inf)
+    inside = np.zeros(x.shape, dtype=bool)
+    for (ax, ay), (bx, by) in zip(vertices, np.roll(vertices, -1, axis=0), strict=True):
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        t = np.clip(((x - ax) * dx + (y - ay) * dy) / length2, 0.0, 1.0)
+        np.minimum(best, np.hypot(x - (ax + t * dx), y - (ay + t * dy)), out=best)
+        # even-odd rule: edges crossing the horizontal ray to the right of the point
+        crosses = (ay > y) != (by > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            at = ax + (y - ay) * dx / dy
+        inside ^= crosses & (x < at)
+    best[inside] = 0.0
+    return best
