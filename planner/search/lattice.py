@@ -661,6 +661,16 @@ def seed_points(
     straights, or sooner once the heading has turned by ``max_turn_rad`` (denser in turns); none
     closer than ``spacing_m / 3`` to the next fixed one.
     """
+    p = path.poses
+    return np.asarray(
+        p[_seed_indices(path, spacing_m, max_turn_rad, lead_m, leads), :2], dtype=float
+    )
+
+
+def _seed_indices(
+    path: LatticePath, spacing_m: float, max_turn_rad: float, lead_m: float, leads: int
+) -> list[int]:
+    """Indices of the path samples :func:`seed_points` keeps, increasing."""
     if spacing_m <= 0.0 or max_turn_rad <= 0.0 or lead_m < 0.0 or leads < 1:
         raise ValueError("spacing_m and max_turn_rad must be positive, lead_m non-negative")
     p, arc = path.poses, path.arc_m
@@ -682,8 +692,7 @@ def seed_points(
                 if arc[b] - arc[j] >= spacing_m / 3.0:
                     keep.append(j)
         keep.append(b)
-    keep = sorted(set(keep))
-    return np.asarray(p[keep, :2], dtype=float)
+    return sorted(set(keep))
 
 
 def seed_arcs(
@@ -694,15 +703,8 @@ def seed_arcs(
     leads: int = 1,
 ) -> NDArray[np.float64]:
     """Arc lengths (m) of the :func:`seed_points` positions along ``path`` (increasing)."""
-    pts = seed_points(path, spacing_m, max_turn_rad, lead_m, leads)
-    pos = path.poses[:, :2]
-    # The seed points are path samples: each one's own sample, found in arc order (a path that
-    # passes near itself has other samples as close).
-    arcs, k = [], 0
-    for x, y in pts:
-        k += int(np.flatnonzero((pos[k:, 0] == x) & (pos[k:, 1] == y))[0])
-        arcs.append(float(path.arc_m[k]))
-    return np.array(arcs)
+    keep = _seed_indices(path, spacing_m, max_turn_rad, lead_m, leads)
+    return np.asarray(path.arc_m[keep], dtype=float)
 
 
 def arc_positions(path: LatticePath, points: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -381,13 +381,6 @@ def lattice_paths(
         raise error
 
 
-def lattice_path(
-    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
-) -> LatticePath:
-    """The lattice path of the widest radius that finds one (raises the last search's error)."""
-    return next(lattice_paths(planner, start, goal, settings))
-
-
 def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:
     """The lead spacing (m): ``lead_m`` where the path leaves and arrives along straights of
     twice that; half of it where it turns at once (a dock that can only be reached on an arc):

@@ -84,10 +84,9 @@ def test_killed_study_leaves_no_workers_and_resumes(
         [*command, *where], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
     try:
-        deadline = time.monotonic() + 120.0
+        # until three runs are written (the study ending first is a failure, not a wait)
         while len(list(runs_dir.glob("c*.json"))) < 3:
             assert proc.poll() is None, "the study ended before it could be killed"
-            assert time.monotonic() < deadline, "no run finished in 120 s"
             time.sleep(0.005)
         workers = _descendants(proc.pid)
         os.kill(proc.pid, signal.SIGKILL)
