@@ -16,6 +16,7 @@ near an obstacle.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -181,6 +182,10 @@ def trajectory_poses(
     return times, np.column_stack((dyn.x, dyn.y, psi))
 
 
+#: An exact footprint test: (poses (n, 3), body headings (n,), clearance (m)) → hits (n,).
+PoseTest = Callable[[NDArray[np.float64], NDArray[np.float64], float], NDArray[np.bool_]]
+
+
 def check_trajectory(
     world: World,
     vehicle: Vehicle,
@@ -188,10 +193,21 @@ def check_trajectory(
     *,
     spacing_m: float = 0.01,
     clearance_m: float | None = None,
+    pose_test: PoseTest | None = None,
 ) -> CollisionReport:
-    """Dense collision check: the footprint every ``spacing_m`` of travel and at interval ends."""
+    """Dense collision check: the footprint every ``spacing_m`` of travel and at interval ends.
+
+    ``pose_test`` (poses (n, 3), ψ (n,), clearance) → hits (n,) is an exact test of ``world``
+    that is faster than the polygon one (the lattice planner's distance grid decides most poses
+    at once); the obstacle named at the first hit is still found here.
+    """
     times, poses = trajectory_poses(traj, vehicle, spacing_m)
-    idx = first_collision(world, vehicle, poses[:, 0], poses[:, 1], poses[:, 2], clearance_m)
+    if pose_test is None:
+        idx = first_collision(world, vehicle, poses[:, 0], poses[:, 1], poses[:, 2], clearance_m)
+    else:
+        gap = world.clearance_m if clearance_m is None else float(clearance_m)
+        hits = pose_test(poses, poses[:, 2], gap)
+        idx = int(np.argmax(hits)) if hits.any() else None
     if idx is None:
         return CollisionReport(False, None, None, None, times, poses)
     names = pose_obstacles(

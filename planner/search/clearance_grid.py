@@ -64,26 +64,43 @@ class ClearanceGrid:
         other = copy.copy(self)
         other.world = world
         dist = np.minimum(self._dist, cap_m)
-        e = self.settings.distance_cell_m
-        x0, y0 = world.bounds[0], world.bounds[1]
-        ny, nx = dist.shape
         for o in extra:
             assert isinstance(o, PolygonObstacle)
-            v = np.asarray(o.vertices, dtype=float)
-            lo, hi = v.min(axis=0) - cap_m, v.max(axis=0) + cap_m
-            j0, i0 = max(0, math.floor((lo[0] - x0) / e)), max(0, math.floor((lo[1] - y0) / e))
-            j1 = min(nx, math.ceil((hi[0] - x0) / e) + 1)
-            i1 = min(ny, math.ceil((hi[1] - y0) / e) + 1)
-            if j1 <= j0 or i1 <= i0:
+            patch = self._polygon_patch(tuple(map(tuple, o.vertices)), cap_m)
+            if patch is None:
                 continue
-            gx, gy = np.meshgrid(x0 + e * np.arange(j0, j1), y0 + e * np.arange(i0, i1))
-            d = _polygon_distance(v, gx, gy)
+            (i0, i1, j0, j1), d = patch
             np.minimum(dist[i0:i1, j0:j1], d, out=dist[i0:i1, j0:j1])
         other._dist = dist
         other._dist_low = (dist - self._dist_err).ravel()
         other._dist_flat = dist.ravel()
         other._build_footprint_bounds()
         return other
+
+    def _polygon_patch(
+        self, vertices: tuple[tuple[float, ...], ...], cap_m: float
+    ) -> tuple[tuple[int, int, int, int], NDArray[np.float64]] | None:
+        """The grid window (i0, i1, j0, j1) within ``cap_m`` of a polygon and the exact distances
+        there, computed once per polygon and kept (the station keep-outs of a layout recur in
+        every pair's world; the patch depends only on the polygon and the grid)."""
+        cache = self.__dict__.setdefault("_patches", {})
+        key = (vertices, cap_m)
+        if key not in cache:
+            e = self.settings.distance_cell_m
+            x0, y0 = self.world.bounds[0], self.world.bounds[1]
+            ny, nx = self._dist.shape
+            v = np.asarray(vertices, dtype=float)
+            lo, hi = v.min(axis=0) - cap_m, v.max(axis=0) + cap_m
+            j0, i0 = max(0, math.floor((lo[0] - x0) / e)), max(0, math.floor((lo[1] - y0) / e))
+            j1 = min(nx, math.ceil((hi[0] - x0) / e) + 1)
+            i1 = min(ny, math.ceil((hi[1] - y0) / e) + 1)
+            if j1 <= j0 or i1 <= i0:
+                cache[key] = None
+            else:
+                gx, gy = np.meshgrid(x0 + e * np.arange(j0, j1), y0 + e * np.arange(i0, i1))
+                cache[key] = ((i0, i1, j0, j1), _polygon_distance(v, gx, gy))
+        result: tuple[tuple[int, int, int, int], NDArray[np.float64]] | None = cache[key]
+        return result
 
     # --- precomputation ---------------------------------------------------------------------
     def _build_distance_grid(self) -> None:
@@ -190,6 +207,13 @@ class ClearanceGrid:
         ways), the rest go to the exact test.
         """
         psi = poses[:, 2] - np.arctan(self._lb * curvature)
+        return self._collides_at(poses, psi, clearance_m)
+
+    def body_collisions(
+        self, poses: NDArray[np.float64], psi: NDArray[np.float64], clearance_m: float
+    ) -> NDArray[np.bool_]:
+        """Exact footprint test of poses (n, 3: CG x, y, anything) at body headings ``psi``
+        (n,) (a :data:`planner.geometry.collision.PoseTest` of this planner's world)."""
         return self._collides_at(poses, psi, clearance_m)
 
     def _collides_at(

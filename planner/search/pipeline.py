@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError, SearchLimitError
-from planner.geometry.collision import check_trajectory
+from planner.geometry.collision import PoseTest, check_trajectory
 from planner.geometry.dubins import Pose3
 from planner.geometry.world import World
 from planner.search.lattice import (
@@ -438,8 +438,10 @@ def route_through_lattice(
     last = "no try"
     path: LatticePath | None = None
     # A tighter radius only when the wider one's path finds no feasible timing (or no path).
+    # The planner's distance grid tests the dense poses exactly, and much faster, in its world.
+    pose_test = planner.body_collisions if planner.world == world else None
     for path in lattice_paths(planner, start, goal, cfg):
-        route = _time_path(path, world, vehicle, start, goal, planner_settings, cfg)
+        route = _time_path(path, world, vehicle, start, goal, planner_settings, cfg, pose_test)
         solves += route.solves
         repairs += route.repairs
         if route.ok:
@@ -456,6 +458,7 @@ def _time_path(
     goal: Goal,
     planner_settings: PlannerSettings,
     cfg: PipelineSettings,
+    pose_test: PoseTest | None = None,
 ) -> PipelineRoute:
     """Stages 2-6 on one lattice path: sparse positions first, then dense ones."""
     lead = lead_length(path, cfg)
@@ -479,7 +482,7 @@ def _time_path(
                 last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"
                 break
             assert res.trajectory is not None
-            hit = check_trajectory(world, vehicle, res.trajectory)
+            hit = check_trajectory(world, vehicle, res.trajectory, pose_test=pose_test)
             if not hit.collides or hit.first_index is None:
                 route = PipelineRoute(
                     "ok", path, res.trajectory.points, res, solves, repairs, res.message

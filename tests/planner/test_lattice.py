@@ -161,3 +161,32 @@ def test_planner_derived_for_added_obstacles_decides_collisions_as_its_own() -> 
     assert np.all(
         derived.obstacle_distance(pts[:500, 0], pts[:500, 1]) <= np.minimum(exact, edge) + 1e-9
     )
+
+
+def test_distance_grid_collision_test_equals_the_polygon_test() -> None:
+    """The grid-accelerated footprint test the dense route check uses gives exactly the answers
+    of the shapely polygon test, on random poses and on a trajectory driven through a machine."""
+    from planner.geometry.collision import pose_collisions
+    from planner.timing.trajectory import Trajectory
+
+    layout = load_layout(CELL)
+    world = layout.route_world("load", "M1-in", V)
+    grid = LatticePlanner(layout.world(), V).with_obstacles(world)
+    rng = np.random.default_rng(11)
+    x0, y0, x1, y1 = world.bounds
+    poses = np.column_stack(
+        [rng.uniform(x0, x1, 3000), rng.uniform(y0, y1, 3000), rng.uniform(-np.pi, np.pi, 3000)]
+    )
+    for clearance in (0.0, 0.05, 0.2):
+        expected = pose_collisions(world, V, poses[:, 0], poses[:, 1], poses[:, 2], clearance)
+        assert np.array_equal(grid.body_collisions(poses, poses[:, 2], clearance), expected)
+        assert 0 < expected.sum() < expected.size  # both answers occur
+    # a straight drive across the whole floor hits something; its report is the same either way
+    y = 0.5 * (y0 + y1)
+    traj = Trajectory.from_points(
+        np.array([[x0 + 2.0, y], [0.5 * (x0 + x1), y], [x1 - 2.0, y]]), np.array([6.0, 6.0])
+    )
+    plain = check_trajectory(world, V, traj)
+    fast = check_trajectory(world, V, traj, pose_test=grid.body_collisions)
+    assert plain.collides and fast.collides
+    assert (plain.first_index, plain.first_obstacle) == (fast.first_index, fast.first_obstacle)
