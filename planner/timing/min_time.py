@@ -90,7 +90,11 @@ class PlannerSettings:
         SQP iterations of one solve over its restarts: once used, the best feasible iterate so
         far is the solve's result (the dense check still decides).
     solver_tolerance : float
-        Primal tolerance of the SQP (constraints scaled by their limits).
+        Primal tolerance of the SQP (constraints scaled by their limits: 1e-6 of a limit, far
+        inside the dense check's tolerance, which decides). A run also ends when its step in
+        log-times falls below it (a stall at the optimum, where BFGS steps stop improving the
+        merit function: without this, two thirds of the iterations were failed line searches
+        at the optimum).
     dual_tolerance : float
         Dual (optimality) tolerance of the SQP; the objective is the total time over the starting
         total and the variables are log interval times, so 1e-4 leaves well under 0.1 % on the
@@ -115,7 +119,7 @@ class PlannerSettings:
     max_refinements: int = 4
     max_iterations: int = 60
     iteration_budget: int = 120
-    solver_tolerance: float = 1e-7
+    solver_tolerance: float = 1e-6
     dual_tolerance: float = 1e-4
     hessian: str = "limited-memory"
     min_interval_time_s: float = 0.05
@@ -167,6 +171,7 @@ class PlannerSettings:
             max_iter=self.max_iterations,
             tol_pr=self.solver_tolerance,
             tol_du=self.dual_tolerance,
+            min_step_size=self.solver_tolerance,
             hessian=self.hessian,
         )
 

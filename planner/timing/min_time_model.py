@@ -146,6 +146,7 @@ class SolverSpec:
     hessian: str = "limited-memory"
     qpsol: str = "daqp"
     max_iter_ls: int = 10
+    min_step_size: float = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -629,6 +630,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
         "tol_du": spec.tol_du,
         "hessian_approximation": spec.hessian,
         "max_iter_ls": spec.max_iter_ls,
+        "min_step_size": spec.min_step_size,
         "error_on_fail": False,
         "show_eval_warnings": False,
         "jac_fg": jac_fg,
@@ -641,10 +643,15 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     solver = ca.nlpsol("min_time", "sqpmethod", nlp, opts)
     crossings = ca.Function("crossings", [t, p], [ca.vertcat(tau_c, sig_e)])
     headings = ca.Function("headings", [t, p], [heading_err, ca.jacobian(heading_err, t)])
+    # The rows outside the solver (the start point's scaling evaluates them a dozen times) come
+    # from the solver's own SX copy at x = 0 (t = scale · e⁰ = t exactly): 20x faster than the
+    # MX graph (0.3 ms instead of 6 ms at 24 intervals, 12 samples), and no second expansion.
+    fg = solver.get_function("nlp_fg")
+    rows = fg(ca.MX.zeros(m), ca.vertcat(p, t))[1]
     return BuiltSolver(
         solver=solver,
         crossings=crossings,
-        constraints=constraints,
+        constraints=ca.Function("constraints", [t, p], [rows]),
         headings=headings,
         row_kinds=tuple(kinds),
         row_interval=np.array(where, dtype=int),
