@@ -43,7 +43,7 @@ from planner.geometry.dubins import (
 )
 from planner.geometry.world import World
 from planner.search.clearance_grid import ClearanceGrid
-from planner.search.lattice_heuristic import HeadingField
+from planner.search.lattice_heuristic import HeadingField, HeadingGraph
 from planner.vehicle.parameters import Vehicle
 
 
@@ -246,6 +246,7 @@ class LatticePlanner(ClearanceGrid):
         self._pset = _PrimitiveSet.of(self._primitives, self._lb, s.turn_penalty)
         self._goal_cache: dict[tuple[int, int, float], NDArray[np.float64]] = {}
         self._heading_cache: dict[tuple[float, ...], HeadingField] = {}
+        self._heading_graphs: dict[float, HeadingGraph] = {}
         # The heuristics are built from this planner's obstacle distances, also in the planners
         # derived from it (with_obstacles), which share the caches: a field must not depend on
         # which derived planner asked for it first.
@@ -336,15 +337,20 @@ class LatticePlanner(ClearanceGrid):
         if key not in self._heading_cache:
             if len(self._heading_cache) > 64:
                 self._heading_cache.clear()
-            self._heading_cache[key] = HeadingField(
-                self.world.bounds,
-                self._heuristic_distance,
-                self.footprint.half_width_m + self.world.clearance_m,
-                self.radius_m,
-                (gx, gy, gth),
-                cell_m=s.heading_field_cell_m,
-                n_headings=s.heading_field_bins,
-            )
+            graph = self._heading_graphs.get(self.radius_m)
+            if graph is None:
+                # The coarse lattice depends on the world and the radius only: one per radius,
+                # and one Dijkstra per goal.
+                graph = HeadingGraph(
+                    self.world.bounds,
+                    self._heuristic_distance,
+                    self.footprint.half_width_m + self.world.clearance_m,
+                    self.radius_m,
+                    cell_m=s.heading_field_cell_m,
+                    n_headings=s.heading_field_bins,
+                )
+                self._heading_graphs[self.radius_m] = graph
+            self._heading_cache[key] = graph.field((gx, gy, gth))
         return self._heading_cache[key]
 
     def _build_primitives(self) -> list[_Primitive]:

@@ -30,25 +30,12 @@ from scipy.sparse.csgraph import dijkstra
 Bounds = tuple[float, float, float, float]
 
 
-class HeadingField:
-    """Coarse forward-path distances (m) to one goal pose from every (x, y, heading).
+class HeadingGraph:
+    """The coarse (x, y, heading) lattice of one world and arc radius, for every goal.
 
-    Parameters
-    ----------
-    bounds : (x0, y0, x1, y1)
-        Floor bounds (m).
-    free_distance : callable
-        Lower bounds of the distance (m) from points (x, y arrays) to the obstacles and floor edge.
-    need_m : float
-        Distance a cell centre needs to be free (half-width plus clearance, m).
-    radius_m : float
-        Arc radius of the moves (m).
-    goal : (x, y, theta)
-        The goal pose (m, m, rad).
-    cell_m : float
-        Cell size (m).
-    n_headings : int
-        Heading bins.
+    Its edges (reversed: the Dijkstra runs from the goal backwards) do not depend on the goal,
+    so a planner builds the graph once and each goal costs one Dijkstra (:meth:`field`).
+    Parameters as those of :class:`HeadingField` without the goal.
     """
 
     def __init__(
@@ -57,7 +44,6 @@ class HeadingField:
         free_distance: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
         need_m: float,
         radius_m: float,
-        goal: tuple[float, float, float],
         cell_m: float = 1.0,
         n_headings: int = 16,
     ) -> None:
@@ -110,25 +96,87 @@ class HeadingField:
             else:
                 wts.append(np.full(int(ok.sum()), length))
         n = ny * nx * n_headings
-        graph = csr_matrix(
+        self._graph = csr_matrix(
             (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         )
-        gi = self._index(goal[0], goal[1], goal[2])
-        gk = gi % n_headings
+
+    def field(self, goal: tuple[float, float, float]) -> HeadingField:
+        """The field to ``goal`` (x, y, θ): the backward Dijkstra from the goal state and its
+        two neighbouring heading bins."""
+        gi = _state_index(self.bounds, self.shape, self.cell_m, goal[0], goal[1], goal[2])
+        nh = self.n_headings
+        gk = gi % nh
         base = gi - gk
-        goals = [base + (gk + d) % n_headings for d in (-1, 0, 1)]
-        dist = dijkstra(graph, directed=True, indices=goals, min_only=True)
-        self._dist = np.asarray(dist, dtype=float).reshape(self.shape)
+        goals = [base + (gk + d) % nh for d in (-1, 0, 1)]
+        dist = dijkstra(self._graph, directed=True, indices=goals, min_only=True)
+        return HeadingField.of_distances(
+            self.bounds, self.cell_m, np.asarray(dist, dtype=float).reshape(self.shape)
+        )
+
+
+class HeadingField:
+    """Coarse forward-path distances (m) to one goal pose from every (x, y, heading).
+
+    Parameters
+    ----------
+    bounds : (x0, y0, x1, y1)
+        Floor bounds (m).
+    free_distance : callable
+        Lower bounds of the distance (m) from points (x, y arrays) to the obstacles and floor edge.
+    need_m : float
+        Distance a cell centre needs to be free (half-width plus clearance, m).
+    radius_m : float
+        Arc radius of the moves (m).
+    goal : (x, y, theta)
+        The goal pose (m, m, rad).
+    cell_m : float
+        Cell size (m).
+    n_headings : int
+        Heading bins.
+    """
+
+    def __init__(
+        self,
+        bounds: Bounds,
+        free_distance: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
+        need_m: float,
+        radius_m: float,
+        goal: tuple[float, float, float],
+        cell_m: float = 1.0,
+        n_headings: int = 16,
+    ) -> None:
+        graph = HeadingGraph(bounds, free_distance, need_m, radius_m, cell_m, n_headings)
+        self._set(bounds, cell_m, graph.field(goal)._dist)
+
+    @classmethod
+    def of_distances(cls, bounds: Bounds, cell_m: float, dist: NDArray[np.float64]) -> HeadingField:
+        """The field of a computed distance array (ny, nx, n_headings)."""
+        field = cls.__new__(cls)
+        field._set(bounds, cell_m, dist)
+        return field
+
+    def _set(self, bounds: Bounds, cell_m: float, dist: NDArray[np.float64]) -> None:
+        self.bounds, self.cell_m = bounds, cell_m
+        self.shape = dist.shape
+        self.n_headings = dist.shape[2]
+        self._dist = dist
         self._flat = self._dist.reshape(-1)  # a view; .item() gives a Python float cheaply
 
     def _index(self, x: float, y: float, th: float) -> int:
-        x0, y0, _, _ = self.bounds
-        ny, nx, nh = self.shape
-        ix = min(max(int((x - x0) / self.cell_m), 0), nx - 1)
-        iy = min(max(int((y - y0) / self.cell_m), 0), ny - 1)
-        k = round((th % (2.0 * math.pi)) / (2.0 * math.pi / nh)) % nh
-        return (iy * nx + ix) * nh + k  # C order of (ny, nx, nh), all three in range
+        return _state_index(self.bounds, self.shape, self.cell_m, x, y, th)
 
     def distance(self, x: float, y: float, th: float) -> float:
         """Coarse forward-path length (m) from pose (x, y, th) to the goal; inf if none."""
         return float(self._flat.item(self._index(x, y, th)))
+
+
+def _state_index(
+    bounds: Bounds, shape: tuple[int, ...], cell_m: float, x: float, y: float, th: float
+) -> int:
+    """Flat index of the coarse state of pose (x, y, th): C order of (ny, nx, nh), in range."""
+    x0, y0, _, _ = bounds
+    ny, nx, nh = shape
+    ix = min(max(int((x - x0) / cell_m), 0), nx - 1)
+    iy = min(max(int((y - y0) / cell_m), 0), ny - 1)
+    k = round((th % (2.0 * math.pi)) / (2.0 * math.pi / nh)) % nh
+    return (iy * nx + ix) * nh + k
