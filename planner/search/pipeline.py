@@ -299,6 +299,12 @@ def straight_lead_path(
     where neither fits, or the middle search between them finds no way within its smaller
     budget, the direct pose-to-pose path.
     """
+    direct: LatticePath | None = None
+    if goal[2] is None:
+        # A free arrival heading: the direct path's own, approached along a straight if one
+        # fits (else the direct path, which may arrive turning).
+        direct = planner.plan(start, goal)
+        goal = (goal[0], goal[1], float(direct.poses[-1, 2]))
     middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
     narrowed = copy.copy(planner)
     narrowed.settings = middle
@@ -311,7 +317,7 @@ def straight_lead_path(
             break  # the middle search failed: a shorter straight will not help it
         if path is not None:
             return path
-    return planner.plan(start, goal)
+    return direct if direct is not None else planner.plan(start, goal)
 
 
 def _ways_out(planner: LatticePlanner, pose: Pose3, sign: float, length_m: float = 1.0) -> bool:
@@ -464,6 +470,10 @@ def _time_path(
     lead = lead_length(path, cfg)
     th0 = float(start[2])
     th1 = None if goal[2] is None else float(goal[2])
+    # A free arrival heading is still met by the leads along the path's own arrival heading: a
+    # rest-to-rest cubic whose last interval bends has unbounded curvature at the stop (the
+    # steering limit fails above creep speed at any time scaling). The solve leaves it free.
+    lead_th1 = th1 if th1 is not None else float(path.poses[-1, 2])
     solves = repairs = 0
     last = "no try"
     best: PipelineRoute | None = None
@@ -471,9 +481,9 @@ def _time_path(
         arcs = _seed(path, spacing, lead, cfg)
         for _ in range(cfg.max_repairs + 1):
             fixed, durations, arcs = timed_points(
-                path, arcs, vehicle, th0, th1, planner_settings, tangent_m=2.0 * lead
+                path, arcs, vehicle, th0, lead_th1, planner_settings, tangent_m=2.0 * lead
             )
-            if not _heads_forward(fixed, durations, th0, th1):
+            if not _heads_forward(fixed, durations, th0, lead_th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"
                 break
             res = _solve(fixed, durations, vehicle, th0, th1, planner_settings)
