@@ -41,12 +41,8 @@ from planner.errors import PlannerError, TrajectoryInputError
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
 from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
-from planner.timing.min_time_model import (
-    SolverSpec,
-    build_solver,
-    parameter_vector,
-    vehicle_vector,
-)
+from planner.timing.min_time_model import SolverSpec, build_solver, parameter_vector
+from planner.timing.nlp_rows import vehicle_vector
 from planner.timing.sqp import (
     MET,
     STALL,

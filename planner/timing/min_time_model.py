@@ -55,40 +55,19 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
-
-#: Names of the per-sample constraint kinds, in row order within a lateral sample.
-LATERAL_KINDS = (
-    "speed",
-    "drive",
-    "drive_power",
-    "friction_rear",
-    "friction_front",
-    "steering",
-    "creep",
+from planner.timing.nlp_rows import (
+    CREEP_KINDS,
+    CROSSING_CAP,
+    EPS_H,
+    JERK_KINDS,
+    LATERAL_KINDS,
+    N_VEHICLE,
+    creep_crossing,
+    interval_derivatives,
+    sample_rows,
+    spline_coefficients,
+    vehicle_dict,
 )
-# Kinds that depend on the jerk (through ω̇), sampled on both sides of every interior knot.
-_JERK_KINDS = ("friction_rear", "friction_front", "steering")
-#: Constraint kinds at a sample below the creep speed (no lateral force, no steering limit).
-CREEP_KINDS = ("speed", "drive", "drive_power", "friction_rear", "friction_front")
-
-# Layout of the vehicle parameter vector.
-_VEHICLE_KEYS = (
-    "mass",
-    "yaw_inertia",
-    "stiffness",
-    "cg_front",
-    "cg_rear",
-    "cg_height",
-    "friction",
-    "rolling",
-    "steer_max",
-    "speed_limit",
-    "force_max",
-    "power",
-    "brake_front",
-)
-N_VEHICLE = len(_VEHICLE_KEYS)
 
 _QP_OPTIONS: dict[str, dict[str, Any]] = {
     "qrqp": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -98,42 +77,6 @@ _QP_OPTIONS: dict[str, dict[str, Any]] = {
 #: The NLP variable is log(t / t_start) in units of this. BFGS starts from the identity, so the
 #: unit sets the length of the first steps (1: a unit step in log-time).
 LOG_TIME_UNIT = 1.0
-
-_EPS_V = 1e-6  # m/s: regularises V = sqrt(V² + ε²) where it is only used away from V = 0
-_EPS_D = 1e-4  # m/s²: regularises the norms of the accelerations at rest
-# m/s²: regularises |d| in the heading rows; far below any real start-up acceleration, so that
-# slowing a route down (which shrinks d like 1/k²) keeps the rows' values
-_EPS_H = 1e-9
-_BLEND_AX = 0.02  # m/s²: ε of the accelerating/braking blend of the tire forces
-_NEWTON_STEPS = 6  # Newton steps for the creep-speed crossing times
-# The drive rows hold this share of the motor curve: A_x depends on the sideslip β, which jumps
-# with the jerk at a knot, and the drive rows are sampled at the right limit of each knot only
-# (rows at both limits are near-duplicates there and make the QP degenerate); the margin covers
-# the jump, which the dense check would otherwise find just before the knot.
-_DRIVE_SHARE = 0.996
-_CREEP_ROW = 0.9  # share of the creep speed the lateral samples must keep
-_CROSSING_CAP = 0.45  # the crossing stays within this share of the interval
-
-
-def vehicle_vector(vehicle: Vehicle, speed_limit_mps: float) -> NDArray[np.float64]:
-    """The vehicle's parameters in the order the NLP expects, shape (N_VEHICLE,)."""
-    return np.array(
-        [
-            vehicle.total_mass_kg,
-            vehicle.total_yaw_inertia_kgm2,
-            vehicle.cornering_stiffness_n_per_rad,
-            vehicle.cg_to_front_axle_m,
-            vehicle.cg_to_rear_axle_m,
-            vehicle.cg_height_m,
-            vehicle.friction_coefficient,
-            vehicle.rolling_resistance_coefficient,
-            vehicle.max_steering_angle_rad,
-            speed_limit_mps,
-            vehicle.max_drive_force_n,
-            vehicle.drive_power_w,
-            vehicle.brake_share_front,
-        ]
-    )
 
 
 @dataclass(frozen=True)
@@ -208,153 +151,6 @@ def parameter_vector(
     )
 
 
-def _smoothstep(x: Any) -> Any:
-    """C² step: 0 for x ≤ 0, 1 for x ≥ 1 (smootherstep 6x⁵ − 15x⁴ + 10x³ between)."""
-    u = ca.fmin(ca.fmax(x, 0.0), 1.0)
-    return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
-
-
-def _spline(p: Any, t: Any, m: int) -> tuple[list[Any], list[Any]]:
-    """Coefficients (b, d, e) of each interval for x and y: lists of m (3, 2) SX rows."""
-    inv = [1.0 / t[j] for j in range(m)]
-    delta = [p[j + 1, :] - p[j, :] for j in range(m)]
-    # Knot velocities v_1..v_{m-1} (v_0 = v_m = 0): for i = 1..m-1
-    #   v_{i-1}/h_{i-1} + 2 (1/h_{i-1} + 1/h_i) v_i + v_{i+1}/h_i = 3 (Δ_{i-1}/h²_{i-1} + Δ_i/h²_i)
-    n = m - 1
-    vel: list[Any] = [ca.SX.zeros(1, 2) for _ in range(m + 1)]
-    if n > 0:
-        sub = [inv[i - 1] for i in range(1, m)]
-        diag = [2.0 * (inv[i - 1] + inv[i]) for i in range(1, m)]
-        sup = [inv[i] for i in range(1, m)]
-        rhs = [3.0 * (delta[i - 1] * inv[i - 1] ** 2 + delta[i] * inv[i] ** 2) for i in range(1, m)]
-        cp: list[Any] = [None] * n
-        dp: list[Any] = [None] * n
-        cp[0] = sup[0] / diag[0]
-        dp[0] = rhs[0] / diag[0]
-        for k in range(1, n):
-            den = diag[k] - sub[k] * cp[k - 1]
-            cp[k] = sup[k] / den
-            dp[k] = (rhs[k] - sub[k] * dp[k - 1]) / den
-        sol: list[Any] = [None] * n
-        sol[n - 1] = dp[n - 1]
-        for k in range(n - 2, -1, -1):
-            sol[k] = dp[k] - cp[k] * sol[k + 1]
-        for k in range(n):
-            vel[k + 1] = sol[k]
-    bs, ds, es = [], [], []
-    for j in range(m):
-        slope = delta[j] * inv[j]
-        bs.append(vel[j])
-        ds.append((3.0 * slope - 2.0 * vel[j] - vel[j + 1]) * inv[j])
-        es.append((vel[j] + vel[j + 1] - 2.0 * slope) * inv[j] ** 2)
-    return [bs, ds], es
-
-
-def _crossing(acc0: Any, jerk_half: Any, creep: Any, cap: Any) -> Any:
-    """Time σ > 0 where |σ (A + B σ)| = creep, by Newton from σ = creep/|A|, capped at ``cap``.
-
-    The velocity near a rest point is ±σ (A + B σ) with A the acceleration at rest and B = 3 e.
-    """
-    a_norm = ca.sqrt(ca.sumsqr(acc0) + _EPS_D**2)
-    b_norm = ca.sqrt(ca.sumsqr(jerk_half) + _EPS_D**2)
-    # Start where σ (|A| + |B| σ) = creep (a lower bound of the crossing), then Newton.
-    s = 2.0 * creep / (a_norm + ca.sqrt(a_norm**2 + 4.0 * b_norm * creep))
-    s = ca.fmin(s, cap)
-    for _ in range(_NEWTON_STEPS):
-        w = acc0 + jerk_half * s
-        g = ca.sumsqr(w)
-        f = s**2 * g - creep**2
-        df = 2.0 * s * g + 2.0 * s**2 * ca.dot(w, jerk_half)
-        s = s - f / ca.fmax(df, 1e-9)
-        s = ca.fmin(ca.fmax(s, 1e-6 * cap), cap)
-    return s
-
-
-def _sample_rows(
-    vel: Any, acc: Any, jerk: Any, veh: dict[str, Any], lateral: bool, rest_dir: Any = None
-) -> list[Any]:
-    """Scaled constraint rows (each an SX column over the samples) for the given derivatives.
-
-    ``vel``, ``acc``, ``jerk`` are (n, 2) SX. If ``rest_dir`` (n, 2) is given the samples are at
-    rest and that is the direction of motion (θ); only the longitudinal rows are then meaningful.
-    """
-    g = GRAVITY_MPS2
-    m, mu, mur = veh["mass"], veh["friction"], veh["rolling"]
-    la, lb, h = veh["cg_front"], veh["cg_rear"], veh["cg_height"]
-    wb = la + lb
-    vx, vy = vel[:, 0], vel[:, 1]
-    ax, ay = acc[:, 0], acc[:, 1]
-    v2 = vx**2 + vy**2
-    speed = ca.sqrt(v2 + _EPS_V**2)
-    if rest_dir is not None:
-        nrm = ca.sqrt(rest_dir[:, 0] ** 2 + rest_dir[:, 1] ** 2 + _EPS_D**2)
-        cos_t, sin_t = rest_dir[:, 0] / nrm, rest_dir[:, 1] / nrm
-    else:
-        cos_t, sin_t = vx / speed, vy / speed
-    a_t = ax * cos_t + ay * sin_t
-    a_n = -ax * sin_t + ay * cos_t
-    if lateral:
-        c, iz = veh["stiffness"], veh["yaw_inertia"]
-        jx, jy = jerk[:, 0], jerk[:, 1]
-        v2e = v2 + _EPS_V**2
-        omega = (vx * ay - vy * ax) / v2e
-        omega_dot = (vx * jy - vy * jx) / v2e - 2.0 * omega * a_t / speed
-        w_v = omega / speed
-        a12 = -(2.0 * c + m * a_t)
-        a22 = (lb - la) * c
-        r1 = m * a_n + c * (la - lb) * w_v
-        r2 = iz * omega_dot + c * (la**2 + lb**2) * w_v
-        det = c * (c * wb + m * la * a_t)
-        delta = (r1 * a22 - a12 * r2) / det
-        beta = (c * r2 - la * c * r1) / det
-        fy_f = c * (delta - beta - la * w_v)
-        fy_r = c * (-beta + lb * w_v)
-        a_x = a_t * ca.cos(beta) - a_n * ca.sin(beta)
-    else:
-        a_x = a_t
-    fz_f = m / wb * (lb * g - a_x * h)
-    fz_r = m / wb * (la * g + a_x * h)
-    share = veh["brake_front"]
-    drive = m * a_x + mur * m * g
-    # Conservative blend of the accelerating/braking branches (see the module docstring).
-    rear_acc = _smoothstep((a_x + 2.0 * _BLEND_AX) / (2.0 * _BLEND_AX))
-    front_brake = 1.0 - _smoothstep(a_x / (2.0 * _BLEND_AX))
-    fx_r = rear_acc * drive + (1.0 - rear_acc) * ((1.0 - share) * m * a_x + mur * fz_r)
-    fx_f = front_brake * (share * m * a_x + mur * fz_f)
-    fric_scale = (mu * m * g) ** 2
-    fr = fx_r**2 - (mu * fz_r) ** 2
-    ff = fx_f**2 - (mu * fz_f) ** 2
-    if lateral:
-        fr = fr + fy_r**2
-        ff = ff + fy_f**2
-    rows = [
-        v2 / veh["speed_limit"] ** 2 - 1.0,
-        drive / (_DRIVE_SHARE * veh["force_max"]) - 1.0,
-        drive * speed / (_DRIVE_SHARE * veh["power"]) - 1.0,
-        fr / fric_scale,
-        ff / fric_scale,
-    ]
-    if lateral:
-        # Every lateral sample lies between the creep crossings after the start and before the
-        # stop, where the vehicle must not crawl (docs/model.md): V ≥ creep, and every lateral limit
-        # holds at whatever speed, so slowing down is never a way through a tight bend.
-        rows.append(delta**2 / veh["steer_max"] ** 2 - 1.0)
-        # (0.9 creep: the first and last sampled stretches start at the creep crossing, capped
-        # at a share of their interval, and the dense check tests the crawl rule itself)
-        rows.append(_CREEP_ROW**2 - v2 / veh["creep"] ** 2)
-    return rows
-
-
-def _derivs(b: Any, d: Any, e: Any, tau: Any) -> tuple[Any, Any, Any]:
-    """Velocity, acceleration, jerk (n, 2) of one interval at local times ``tau`` (n, 1)."""
-    n = tau.shape[0]
-    ones = ca.SX.ones(n, 1)
-    vel = ones @ b + 2.0 * tau @ d + 3.0 * (tau**2) @ e
-    acc = 2.0 * ones @ d + 6.0 * tau @ e
-    jerk = 6.0 * ones @ e
-    return vel, acc, jerk
-
-
 #: Total m·k of the solvers :func:`build_solver` keeps: a built solver takes about 21 kB per
 #: constraint sample (m = 40, k = 12: 10 MB; its dense Jacobian buffers dominate), so this bounds
 #: the cache near 1.5 GB per process.
@@ -387,19 +183,13 @@ _N_CHAIN = _N_COEF + 2  # coefficients, lo, hi: what an interval's rows depend o
 _REST_KINDS = ("drive", "friction_rear", "friction_front")
 
 
-def _vehicle_dict(veh: Any) -> dict[str, Any]:
-    out = {key: veh[i] for i, key in enumerate(_VEHICLE_KEYS)}
-    out["creep"] = veh[N_VEHICLE]
-    return out
-
-
 def _spline_and_stretches(t: Any, pts: Any, creep: Any, m: int) -> tuple[Any, Any, Any]:
     """SX coefficients (6, m), sampled stretches [lo; hi] (2, m) and crossings [τ_c; σ_e]."""
-    (bs, ds), es = _spline(pts, t, m)
+    (bs, ds), es = spline_coefficients(pts, t, m)
     coef = ca.vertcat(*[ca.horzcat(bs[j], ds[j], es[j]) for j in range(m)]).T
     acc_end = 2.0 * ds[-1] + 6.0 * es[-1] * t[m - 1]
-    tau_c = _crossing(2.0 * ds[0], 3.0 * es[0], creep, _CROSSING_CAP * t[0])
-    sig_e = _crossing(-acc_end, 3.0 * es[-1], creep, _CROSSING_CAP * t[m - 1])
+    tau_c = creep_crossing(2.0 * ds[0], 3.0 * es[0], creep, CROSSING_CAP * t[0])
+    sig_e = creep_crossing(-acc_end, 3.0 * es[-1], creep, CROSSING_CAP * t[m - 1])
     lo = ca.vertcat(tau_c, ca.SX.zeros(m - 1, 1))
     hi = t - ca.vertcat(ca.SX.zeros(m - 1, 1), sig_e)
     return coef, ca.horzcat(lo, hi).T, ca.vertcat(tau_c, sig_e)
@@ -442,8 +232,8 @@ def _interval_function(k: int) -> Any:
     lo, hi = ca.SX.sym("lo"), ca.SX.sym("hi")
     s = ca.SX.sym("s", k)
     veh = ca.SX.sym("veh", N_VEHICLE + 1)
-    vel, acc, jerk = _derivs(coef[0:2].T, coef[2:4].T, coef[4:6].T, lo + s * (hi - lo))
-    rows = ca.vertcat(*_sample_rows(vel, acc, jerk, _vehicle_dict(veh), True))
+    vel, acc, jerk = interval_derivatives(coef[0:2].T, coef[2:4].T, coef[4:6].T, lo + s * (hi - lo))
+    rows = ca.vertcat(*sample_rows(vel, acc, jerk, vehicle_dict(veh), True))
     return ca.Function(
         "interval_rows",
         [coef, lo, hi, s, veh],
@@ -457,8 +247,8 @@ def _sample_function() -> Any:
     coef = ca.SX.sym("coef", _N_COEF)
     tau = ca.SX.sym("tau")
     veh = ca.SX.sym("veh", N_VEHICLE + 1)
-    vel, acc, jerk = _derivs(coef[0:2].T, coef[2:4].T, coef[4:6].T, tau)
-    rows = _sample_rows(vel, acc, jerk, _vehicle_dict(veh), False)
+    vel, acc, jerk = interval_derivatives(coef[0:2].T, coef[2:4].T, coef[4:6].T, tau)
+    rows = sample_rows(vel, acc, jerk, vehicle_dict(veh), False)
     return ca.Function("creep_rows", [coef, tau, veh], [ca.vertcat(*rows)])
 
 
@@ -469,7 +259,7 @@ def _rest_function() -> Any:
     direction = ca.SX.sym("dir", 2)
     veh = ca.SX.sym("veh", N_VEHICLE + 1)
     zero = ca.SX.zeros(1, 2)
-    rows = _sample_rows(zero, acc.T, zero, _vehicle_dict(veh), False, direction.T)
+    rows = sample_rows(zero, acc.T, zero, vehicle_dict(veh), False, direction.T)
     kept = [r for kind, r in zip(CREEP_KINDS, rows, strict=True) if kind in _REST_KINDS]
     return ca.Function("rest_rows", [acc, direction, veh], [ca.vertcat(*kept)])
 
@@ -541,12 +331,12 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
 
     # Headings.
     d0 = d_first
-    nd0 = ca.sqrt(ca.sumsqr(d0) + _EPS_H**2)
+    nd0 = ca.sqrt(ca.sumsqr(d0) + EPS_H**2)
     add((d0[0] * u_start[1] - d0[1] * u_start[0]) / nd0, "start_heading", equality=True)
     add(0.5 - (d0[0] * u_start[0] + d0[1] * u_start[1]) / nd0, "start_heading")
     acc_end = 2.0 * d_last + 6.0 * e_last * t[m - 1]
     if u_goal is not None:
-        ne = ca.sqrt(ca.sumsqr(acc_end) + _EPS_H**2)
+        ne = ca.sqrt(ca.sumsqr(acc_end) + EPS_H**2)
         add((acc_end[0] * u_goal[1] - acc_end[1] * u_goal[0]) / ne, "goal_heading", True)
         add(0.5 + (acc_end[0] * u_goal[0] + acc_end[1] * u_goal[1]) / ne, "goal_heading")
 
@@ -582,7 +372,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     for j in range(m):
         label([kind for kind in LATERAL_KINDS for _ in range(k)], [j] * n_rows * k)
     if m > 1:
-        jerk_rows = [LATERAL_KINDS.index(kind) for kind in _JERK_KINDS]
+        jerk_rows = [LATERAL_KINDS.index(kind) for kind in JERK_KINDS]
         ones = ca.DM.ones(1, m - 1)
         knot_rows, knot_jac = _interval_function(1).map(m - 1)(
             coef[:, 0 : m - 1], lo[0 : m - 1], hi[0 : m - 1], ones, veh
@@ -591,7 +381,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
         knot_chain = chain[:, 0 : m * (m - 1)]
         jac_parts.append(_chained(knot_jac[jerk_rows, :], knot_chain, len(jerk_rows), m, m - 1))
         for j in range(m - 1):
-            label(list(_JERK_KINDS), [j] * len(_JERK_KINDS))
+            label(list(JERK_KINDS), [j] * len(JERK_KINDS))
 
     g_rows = ca.vertcat(*g_parts)
     g_jac = ca.vertcat(*jac_parts)
