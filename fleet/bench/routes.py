@@ -62,6 +62,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="plan pairs in this many processes (each route's compute time is still its own) [1]",
     )
     parser.add_argument("--verbose", action="store_true", help="list the pairs not found")
+    parser.add_argument(
+        "--move-points",
+        action="store_true",
+        help="plan with route_settings.move_points (passing positions moved once timed)",
+    )
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -101,6 +106,9 @@ def run(args: argparse.Namespace) -> int:
     print(header)
     print("-" * len(header))
     pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
+    limits = (args.time_limit, args.move_points)
+    if args.move_points:
+        print("route_settings.move_points: passing positions moved once the times are optimal")
     try:
         for path in paths:
             layout = load_layout(path)
@@ -111,10 +119,7 @@ def run(args: argparse.Namespace) -> int:
                 pairs = [pairs[i] for i in sorted(pick)]
             for payload in payloads:
                 for method in methods:
-                    tasks = [
-                        (str(path), a, b, payload, method, args.time_limit, pairs[0])
-                        for a, b in pairs
-                    ]
+                    tasks = [(str(path), a, b, payload, method, limits, pairs[0]) for a, b in pairs]
                     rows = []
                     for row in pool.map(plan_pair, tasks) if pool else map(plan_pair, tasks):
                         rows.append(row)
@@ -146,7 +151,9 @@ def _layout(path: str) -> Any:
     return load_layout(Path(path))
 
 
-def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) -> dict[str, Any]:
+def plan_pair(
+    task: tuple[str, str, str, float, str, tuple[float, bool], tuple[str, str]],
+) -> dict[str, Any]:
     """Plan one ordered station pair in its route world (a process-pool task).
 
     The first task of a (layout, payload, method) in a process first plans the warm-up pair,
@@ -159,10 +166,10 @@ def plan_pair(task: tuple[str, str, str, float, str, float, tuple[str, str]]) ->
     from planner.timing.profile import speed_profile
     from planner.vehicle.parameters import rbk
 
-    path, a, b, payload, method, time_limit, warm = task
+    path, a, b, payload, method, (time_limit, move), warm = task
     layout = _layout(path)
     vehicle = rbk().with_payload(payload)
-    settings = RouteSettings(time_limit_s=time_limit)
+    settings = RouteSettings(time_limit_s=time_limit, move_points=move)
     stations = layout.stations
 
     def plan(x: str, y: str, world: Any) -> Any:
@@ -265,7 +272,7 @@ def run_paper(args: argparse.Namespace) -> int:
     layout = load_layout(args.layout[0] if args.layout else LAYOUT_DIR / "paper-site.yaml")
     world = layout.world()
     vehicle = rbk()
-    settings = RouteSettings(time_limit_s=args.time_limit)
+    settings = RouteSettings(time_limit_s=args.time_limit, move_points=args.move_points)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     header = (
         f"{'example':<10} {'method':<6} {'time s':>8} {'paper s':>8} {'compute ms':>11} "

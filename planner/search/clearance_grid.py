@@ -216,6 +216,16 @@ class ClearanceGrid:
         (n,) (a :data:`planner.geometry.collision.PoseTest` of this planner's world)."""
         return self._collides_at(poses, psi, clearance_m)
 
+    def body_distance(self, poses: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Lower bounds (n,) of the distance (m) from the footprint at poses (n, 3: CG x, y,
+        body heading) to the obstacles and the floor edge (negative: it overlaps one): the
+        nearest of the discs that cover the body."""
+        c, sn = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        dx = poses[:, 0:1] + self._disc_offsets[None, :] * c[:, None]
+        dy = poses[:, 1:2] + self._disc_offsets[None, :] * sn[:, None]
+        d = self.obstacle_distance(dx.ravel(), dy.ravel()).reshape(dx.shape)
+        return np.asarray(d.min(axis=1) - self._disc_radius, dtype=float)
+
     def _collides_at(
         self,
         poses: NDArray[np.float64],

@@ -17,6 +17,10 @@ Each stage does one thing, in the order of the data:
 6. **Dense checks**: feasibility (inside the solve) and collision; where the spline cuts into an
    obstacle, the lattice path's position nearest the hit is inserted and the route timed again
    from stage 3.
+7. **Moving the passing positions** (``move_points``, off by default: it costs several solves'
+   compute): from the optimum, one more SQP moves the interior positions within the room the
+   distance grid leaves the body there (:mod:`planner.timing.move_points`); kept when faster,
+   dense-feasible and collision-free.
 
 Everything is deterministic: no stage's outcome depends on wall time or on what the process
 solved before, so the same inputs give the same route in any process and any order.
@@ -45,6 +49,7 @@ from planner.search.lattice import (
 from planner.search.lattice_route import plan_with_straight_leads
 from planner.timing.leads import end_directions, meet_headings
 from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
+from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import Vehicle
@@ -78,6 +83,9 @@ class PipelineSettings:
     heuristic_weight : float
         Weight of the lattice search's heuristic (weighted A*: the path is at most this many
         times the shortest, in practice a few per cent longer; the timing makes up for it).
+    move_points : bool
+        Whether the passing positions are moved within the free corridor once the times are
+        optimal (:mod:`planner.timing.move_points`).
     """
 
     radius_factors: tuple[float, ...] = (1.6, 1.3)
@@ -90,6 +98,7 @@ class PipelineSettings:
     max_expansions: int = 20000
     time_limit_s: float = 60.0
     heuristic_weight: float = 3.0
+    move_points: bool = False
 
 
 @dataclass(frozen=True)
@@ -445,15 +454,49 @@ def route_through_lattice(
     path: LatticePath | None = None
     # A tighter radius only when the wider one's path finds no feasible timing (or no path).
     # The planner's distance grid tests the dense poses exactly, and much faster, in its world.
-    pose_test = planner.body_collisions if planner.world == world else None
+    own = planner.world == world
+    pose_test = planner.body_collisions if own else None
     for path in lattice_paths(planner, start, goal, cfg):
         route = _time_path(path, world, vehicle, start, goal, planner_settings, cfg, pose_test)
         solves += route.solves
         repairs += route.repairs
         if route.ok:
-            return replace(route, solves=solves, repairs=repairs)
+            if cfg.move_points and own:
+                route = _moved(route, planner, world, vehicle, start, goal, planner_settings)
+            return replace(route, solves=solves + route.solves, repairs=repairs)
         last = route.message
     return PipelineRoute("failed", path, np.zeros((0, 2)), None, solves, repairs, last)
+
+
+def _moved(
+    route: PipelineRoute,
+    planner: LatticePlanner,
+    world: World,
+    vehicle: Vehicle,
+    start: Pose3,
+    goal: Goal,
+    settings: PlannerSettings,
+) -> PipelineRoute:
+    """``route`` with its passing positions moved within the free corridor (stage 7), when
+    that is faster, feasible and collision-free; a spline that hits something is tried once
+    more with half the room."""
+    assert route.min_time is not None
+    th1 = None if goal[2] is None else float(goal[2])
+    for share in (0.5, 0.25):
+        moved = move_points(
+            route.min_time,
+            vehicle,
+            start_heading=float(start[2]),
+            goal_heading=th1,
+            settings=settings,
+            room_m=corridor_room(planner.body_distance, world.clearance_m, share),
+        )
+        if moved is None or moved.trajectory is None:
+            break
+        hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
+        if not hit.collides:
+            return replace(route, points=moved.trajectory.points, min_time=moved, solves=1)
+    return replace(route, solves=1)
 
 
 def _time_path(

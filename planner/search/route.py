@@ -102,6 +102,10 @@ class RouteSettings:
         Run the graph method's time-buying refinement.
     split_length_m : float
         Refinement tries to split intervals longer than this (m).
+    move_points : bool
+        Once the times of a lattice route are optimal, move its passing positions within the
+        free corridor and solve again (:mod:`planner.timing.move_points`): routes 5-15 % faster
+        on the shipped cell, at several times the compute.
     planner : PlannerSettings
         Settings of every minimum-time solve.
     """
@@ -119,6 +123,7 @@ class RouteSettings:
     min_spacing_m: float = 1.5
     refine: bool = True
     split_length_m: float = 10.0
+    move_points: bool = False
     planner: PlannerSettings = field(default_factory=PlannerSettings)
 
 
@@ -585,6 +590,7 @@ def _lattice_first(
     pipeline = PipelineSettings(
         max_expansions=search.settings.lattice_expansions,
         time_limit_s=search.settings.time_limit_s,
+        move_points=search.settings.move_points,
     )
     try:
         route = route_through_lattice(

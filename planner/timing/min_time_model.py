@@ -155,22 +155,26 @@ def parameter_vector(
 #: constraint sample (m = 40, k = 12: 10 MB; its dense Jacobian buffers dominate), so this bounds
 #: the cache near 1.5 GB per process.
 SOLVER_CACHE_BUDGET = 70000
-_SOLVERS: OrderedDict[tuple[int, int, bool, SolverSpec], BuiltSolver] = OrderedDict()
+_SOLVERS: OrderedDict[tuple[int, int, bool, SolverSpec, bool], BuiltSolver] = OrderedDict()
 
 
-def build_solver(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
+def build_solver(
+    m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False
+) -> BuiltSolver:
     """Build (once per key, least recently used first out) the SQP over m times, k samples each.
 
-    See :func:`_build` for the formulation and the parameter layout. The cache is bounded by
-    :data:`SOLVER_CACHE_BUDGET` (sum of m·k), not by a count: solvers grow with their size.
+    With ``move`` the m − 1 interior passing points are variables too (offsets from the points
+    of the parameter vector, m). See :func:`_build` for the formulation and the parameter
+    layout. The cache is bounded by :data:`SOLVER_CACHE_BUDGET` (sum of m·k), not by a count:
+    solvers grow with their size.
     """
-    key = (m, k, has_goal, spec)
+    key = (m, k, has_goal, spec, move)
     if key in _SOLVERS:
         _SOLVERS.move_to_end(key)
         return _SOLVERS[key]
-    built = _build(m, k, has_goal, spec)
+    built = _build(m, k, has_goal, spec, move)
     _SOLVERS[key] = built
-    while len(_SOLVERS) > 1 and sum(a * b for a, b, _, _ in _SOLVERS) > SOLVER_CACHE_BUDGET:
+    while len(_SOLVERS) > 1 and sum(a * b for a, b, *_ in _SOLVERS) > SOLVER_CACHE_BUDGET:
         _SOLVERS.popitem(last=False)
     return built
 
@@ -196,20 +200,22 @@ def _spline_and_stretches(t: Any, pts: Any, creep: Any, m: int) -> tuple[Any, An
 
 
 @cache
-def _spline_functions(m: int) -> tuple[Any, Any]:
+def _spline_functions(m: int, move: bool = False) -> tuple[Any, Any]:
     """The spline of m intervals as SX functions of (t, points (m+1, 2), creep).
 
-    ``values`` → coefficients (6, m), stretches (2, m), crossings (2); ``chain`` → (8, m·m): per
-    interval j (columns j·m to j·m + m − 1) the derivatives of its coefficients, lo and hi in t.
-    Two functions, so the derivatives of the small rows (headings, rest points) never
-    differentiate the chain blocks.
+    ``values`` → coefficients (6, m), stretches (2, m), crossings (2); ``chain`` → (8, m·n): per
+    interval j (columns j·n to j·n + n − 1) the derivatives of its coefficients, lo and hi in
+    the n variables: the m times, and with ``move`` also the interior points (x₁, y₁, x₂, …, in
+    that order; n = m + 2(m − 1)). Two functions, so the derivatives of the small rows
+    (headings, rest points) never differentiate the chain blocks.
     """
     t = ca.SX.sym("t", m)
     pts = ca.SX.sym("pts", m + 1, 2)
     creep = ca.SX.sym("creep")
     coef, stretch, cross = _spline_and_stretches(t, pts, creep, m)
-    d_coef = ca.jacobian(ca.vec(coef), t)  # (6m, m), interval by interval
-    d_stretch = ca.jacobian(ca.vec(stretch), t)  # (2m, m)
+    wrt = ca.vertcat(t, ca.vec(pts[1:m, :].T)) if move else t
+    d_coef = ca.jacobian(ca.vec(coef), wrt)  # (6m, n), interval by interval
+    d_stretch = ca.jacobian(ca.vec(stretch), wrt)  # (2m, n)
     blocks = [
         ca.vertcat(d_coef[_N_COEF * j : _N_COEF * (j + 1), :], d_stretch[2 * j : 2 * j + 2, :])
         for j in range(m)
@@ -273,13 +279,18 @@ def _block_product(rows: int, m: int) -> Any:
 
 
 def _chained(rows_jac: Any, chain: Any, rows: int, m: int, n: int) -> Any:
-    """∂rows/∂t (n·rows, m) of n intervals from their blocks (rows, 8n) and chains (8, n·m)."""
+    """∂rows/∂z (n·rows, m) of n intervals from their blocks (rows, 8n) and chains (8, n·m),
+    for m variables z."""
     products = _block_product(rows, m).map(n)(rows_jac, chain)  # (rows, n·m)
     return ca.vertcat(*ca.horzsplit(products, m))
 
 
-def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
+def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False) -> BuiltSolver:
     """Build the SQP over m interval times with k samples per interval.
+
+    With ``move``, the NLP variables are followed by the offsets (m) of the m − 1 interior
+    points from those of the parameter vector (x₁, y₁, x₂, …); the helper functions are those
+    of the unmoved points.
 
     Parameter vector layout: points (m+1, 2) row-major; the vehicle vector (N_VEHICLE); cos, sin of
     the start heading; cos, sin of the goal heading (only if ``has_goal``); creep speed (m/s);
@@ -310,7 +321,14 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     pos += 2
     sam = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): column j holds interval j's positions
 
-    values, chain_fn = _spline_functions(m)
+    n_off = 2 * (m - 1) if move else 0
+    off = ca.MX.sym("off", n_off)
+    if move:
+        moved = ca.reshape(off, 2, m - 1).T
+        pts = pts + ca.vertcat(ca.MX.zeros(1, 2), moved, ca.MX.zeros(1, 2))
+    z = ca.vertcat(t, off)  # what the constraint Jacobian is taken in
+    n_z = m + n_off
+    values, chain_fn = _spline_functions(m, move)
     coef, stretch, cross = values(t, pts, creep)
     tau_c, sig_e = cross[0], cross[1]
     d_first = coef[2:4, 0].T
@@ -363,12 +381,12 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     # Every interval above creep, kind by kind over its k samples; then the left limits at the
     # interior knots: the jerk (so ω̇, β, δ and the lateral forces) jumps at a knot, and the
     # sample at a knot above is the right limit (the start of the next interval).
-    chain = chain_fn(t, pts, creep)  # (8, m·m)
+    chain = chain_fn(t, pts, creep)  # (8, m·n_z)
     lo, hi = stretch[0, :], stretch[1, :]
     n_rows = len(LATERAL_KINDS)
     interval_rows, interval_jac = _interval_function(k).map(m)(coef, lo, hi, sam, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
-    jac_parts = [ca.jacobian(g_small, t), _chained(interval_jac, chain, n_rows * k, m, m)]
+    jac_parts = [ca.jacobian(g_small, z), _chained(interval_jac, chain, n_rows * k, n_z, m)]
     for j in range(m):
         label([kind for kind in LATERAL_KINDS for _ in range(k)], [j] * n_rows * k)
     if m > 1:
@@ -378,36 +396,37 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
             coef[:, 0 : m - 1], lo[0 : m - 1], hi[0 : m - 1], ones, veh
         )
         g_parts.append(ca.vec(knot_rows[jerk_rows, :]))
-        knot_chain = chain[:, 0 : m * (m - 1)]
-        jac_parts.append(_chained(knot_jac[jerk_rows, :], knot_chain, len(jerk_rows), m, m - 1))
+        knot_chain = chain[:, 0 : n_z * (m - 1)]
+        jac_parts.append(_chained(knot_jac[jerk_rows, :], knot_chain, len(jerk_rows), n_z, m - 1))
         for j in range(m - 1):
             label(list(JERK_KINDS), [j] * len(JERK_KINDS))
 
     g_rows = ca.vertcat(*g_parts)
     g_jac = ca.vertcat(*jac_parts)
-    constraints = ca.Function("constraints", [t, p], [g_rows])
-    constraint_jacobian = ca.Function("constraint_jacobian", [t, p], [g_rows, g_jac])
+    constraints = ca.Function("constraints", [t, off, p], [g_rows])
+    constraint_jacobian = ca.Function("constraint_jacobian", [t, off, p], [g_rows, g_jac])
 
     # The NLP works in log-times relative to a per-interval scale (the starting times):
     # t = scale · exp(x). Accelerations go like 1/t², so they are far closer to linear in x.
-    x = ca.MX.sym("x", m)
+    # Offsets of moved points stay in metres.
+    x = ca.MX.sym("x", m + n_off)
     p_all = ca.MX.sym("p", n_p + m)
-    t_x = p_all[n_p:] * ca.exp(LOG_TIME_UNIT * x)
+    t_x = p_all[n_p:] * ca.exp(LOG_TIME_UNIT * x[:m])
+    off_x = x[m:]
     f_x = ca.sum1(t_x) * p_all[inv_scale_index]
-    g_x, jac_t = constraint_jacobian(t_x, p_all[:n_p])
+    g_x, jac_z = constraint_jacobian(t_x, off_x, p_all[:n_p])
+    jac_x = ca.mtimes(jac_z[:, :m], ca.diag(LOG_TIME_UNIT * t_x))
+    if move:
+        jac_x = ca.horzcat(jac_x, jac_z[:, m:])
+    grad_f = ca.vertcat(LOG_TIME_UNIT * t_x * p_all[inv_scale_index], ca.MX.zeros(n_off))
     jac_fg = ca.Function(
         "nlp_jac_fg",
         [x, p_all],
-        [
-            f_x,
-            LOG_TIME_UNIT * t_x * p_all[inv_scale_index],
-            g_x,
-            ca.mtimes(jac_t, ca.diag(LOG_TIME_UNIT * t_x)),
-        ],
+        [f_x, grad_f, g_x, jac_x],
         ["x", "p"],
         ["f", "grad_f_x", "g", "jac_g_x"],
     )
-    nlp = {"x": x, "p": p_all, "f": f_x, "g": constraints(t_x, p_all[:n_p])}
+    nlp = {"x": x, "p": p_all, "f": f_x, "g": constraints(t_x, off_x, p_all[:n_p])}
     opts: dict[str, Any] = {
         "qpsol": spec.qpsol,
         "qpsol_options": _QP_OPTIONS[spec.qpsol],
@@ -431,13 +450,16 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec) -> BuiltSolver:
     if spec.hessian == "exact":
         opts["convexify_strategy"] = "eigen-clip"
     solver = ca.nlpsol("min_time", "sqpmethod", nlp, opts)
-    crossings = ca.Function("crossings", [t, p], [ca.vertcat(tau_c, sig_e)])
-    headings = ca.Function("headings", [t, p], [heading_err, ca.jacobian(heading_err, t)])
+    unmoved = ca.MX.zeros(n_off)
+    crossings = ca.Function("crossings", [t, off, p], [ca.vertcat(tau_c, sig_e)])
+    crossings = ca.Function("crossings", [t, p], [crossings(t, unmoved, p)])
+    headings = ca.Function("headings", [t, off, p], [heading_err, ca.jacobian(heading_err, t)])
+    headings = ca.Function("headings", [t, p], list(headings(t, unmoved, p)))
     # The rows outside the solver (the start point's scaling evaluates them a dozen times) come
     # from the solver's own SX copy at x = 0 (t = scale · e⁰ = t exactly): 20x faster than the
     # MX graph (0.3 ms instead of 6 ms at 24 intervals, 12 samples), and no second expansion.
     fg = solver.get_function("nlp_fg")
-    rows = fg(ca.MX.zeros(m), ca.vertcat(p, t))[1]
+    rows = fg(ca.MX.zeros(m + n_off), ca.vertcat(p, t))[1]
     return BuiltSolver(
         solver=solver,
         crossings=crossings,

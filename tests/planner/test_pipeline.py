@@ -102,3 +102,33 @@ def test_a_dock_that_cannot_be_entered_forward_is_an_error_before_any_solve() ->
         plan_route(world, rbk(), (5.0, 10.0, 0.0), goal)
     # the same pocket with the heading into it is a route
     assert plan_route(world, rbk(), (5.0, 10.0, 0.0), (22.5, 10.0, 0.0)).ok
+
+
+def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_route() -> None:
+    """Stage 7 (route_settings.move_points): the same pair, the positions moved once the times
+    are optimal. The moved route passes both dense checks (run here, independently of the
+    pipeline's own: shapely's polygon test), keeps the stations' poses and is faster than the
+    fixed-position route by more than noise; the positions did move off the fixed route."""
+    import numpy as np
+
+    from planner.search.route import RouteSettings
+
+    layout = load_layout(CELL)
+    vehicle = rbk()
+    a, b = "M3-out", "M6-out"
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    fixed = plan_route(world, vehicle, start, goal).require()
+    moved = plan_route(world, vehicle, start, goal, settings=RouteSettings(move_points=True))
+    traj = moved.require()
+    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
+    assert feas.feasible, feas.violated()
+    assert not check_trajectory(world, vehicle, traj).collides
+    assert np.allclose(traj.points[0], start[:2]) and np.allclose(traj.points[-1], goal[:2])
+    assert traj.total_time < 0.99 * fixed.total_time
+    # some position lies off the fixed route's spline: not a re-timing of the same path
+    off = [
+        float(np.min(np.hypot(*(fixed.evaluate(fixed.dense_times(0.01)) - p).T)))
+        for p in traj.points
+    ]
+    assert max(off) > 0.02

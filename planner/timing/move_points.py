@@ -1,0 +1,186 @@
+"""Moving the passing positions once the interval times are optimal.
+
+The paper keeps the passing positions fixed and minimises the interval times only. A spline
+through fixed positions on a lattice path bends where the path bends, and often tighter (it
+overshoots the arcs between sparse positions), so the friction circles cap the speed there. Here
+one more SQP, warm-started at the optimum of the fixed positions, moves the interior positions
+too, each within a box of half-side ``radius`` around its place (the room the caller measured
+there, e.g. in the free corridor of the lattice path), and minimises the same total time under
+the same sampled rows. The result is dense-checked like every other solve; the caller checks
+the footprint against the obstacles (the boxes bound the positions, not the spline between
+them).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.timing.feasibility import check_feasibility
+from planner.timing.guess import base_samples
+from planner.timing.knots import bucket_size, padded_to
+from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
+from planner.timing.min_time_model import LOG_TIME_UNIT, build_solver, parameter_vector
+from planner.timing.nlp_rows import vehicle_vector
+from planner.timing.sqp import MET, violation
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import Vehicle
+
+#: Largest change of a log interval time in the moving solve (a trust region, as in run_sqp).
+_LOG_TIME_BOUND = 0.7
+#: A moved solution must be faster than the fixed one by at least this share to be kept.
+_MIN_GAIN = 1e-4
+
+
+def move_points(
+    result: MinTimeResult,
+    vehicle: Vehicle,
+    *,
+    start_heading: float,
+    goal_heading: float | None,
+    settings: PlannerSettings,
+    room_m: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    fixed_end_m: float = 1.5,
+    iterations: int = 20,
+) -> MinTimeResult | None:
+    """The minimum-time trajectory with the interior passing positions moved, or None.
+
+    Parameters
+    ----------
+    result : MinTimeResult
+        A feasible solve (its trajectory passed the dense check).
+    room_m : callable
+        Poses (n, 3: x, y, heading of travel) → radius (m, ≥ 0) of the disc each position may
+        move within.
+    fixed_end_m : float
+        Positions within this distance of the start or the goal stay put: they are the lead
+        positions that make the spline leave and arrive straight along the headings.
+    iterations : int
+        SQP iterations of the moving solve. Where it ends just outside the sampled rows, the
+        fixed-position solve times the moved positions from its last iterate (measured on cell
+        routes: 20 iterations give nearly all of the gain that 60 give, at a third of the cost).
+
+    Returns
+    -------
+    MinTimeResult or None
+        A feasible result faster than ``result``; None when the SQP finds none (the caller keeps
+        ``result``).
+    """
+    began = time.perf_counter()
+    traj = result.trajectory
+    if traj is None or traj.points.shape[0] < 3:
+        return None
+    points, durations = padded_to(traj.points, traj.durations, bucket_size(traj.durations.size))
+    m = durations.size
+    inner = points[1:m]
+    near_end = (
+        np.minimum(np.hypot(*(inner - points[0]).T), np.hypot(*(inner - points[-1]).T))
+        < fixed_end_m
+    )
+    vel = Trajectory.from_points(points, durations).evaluate(np.cumsum(durations)[:-1], 1)
+    poses = np.column_stack([inner, np.arctan2(vel[:, 1], vel[:, 0])])
+    room = np.where(near_end, 0.0, np.maximum(np.asarray(room_m(poses), dtype=float), 0.0))
+    if not np.any(room > 0.0):
+        return None
+    k = settings.samples_per_interval
+    v_lim = speed_limit(vehicle, settings)
+    spec = replace(settings.solver_spec(), max_iter=iterations)
+    built = build_solver(m, k, goal_heading is not None, spec, move=True)
+    par = parameter_vector(
+        points,
+        vehicle_vector(vehicle, v_lim),
+        start_heading,
+        goal_heading,
+        settings.creep_speed_mps,
+        base_samples(m, k),
+        float(np.sum(durations)),
+    )
+    lo_t = np.maximum(np.log(settings.min_interval_time_s / durations), -_LOG_TIME_BOUND)
+    hi_t = np.minimum(np.log(settings.max_interval_time_s / durations), _LOG_TIME_BOUND)
+    # x and y of each interior position: a box inside the disc of radius ``room``
+    box = np.repeat(room / math.sqrt(2.0), 2)
+    sol = built.solver(
+        x0=np.zeros(m + box.size),
+        p=np.concatenate([par, durations]),
+        lbx=np.concatenate([lo_t / LOG_TIME_UNIT, -box]),
+        ubx=np.concatenate([hi_t / LOG_TIME_UNIT, box]),
+        lbg=built.lbg,
+        ubg=built.ubg,
+    )
+    try:
+        used = int(built.solver.stats().get("iter_count", 0))
+    except RuntimeError:  # CasADi cannot report some failed QPs: that run failed
+        return None
+    x = np.array(sol["x"]).reshape(-1)
+    g = np.array(sol["g"]).reshape(-1)
+    if not np.all(np.isfinite(x)):
+        return None
+    t = durations * np.exp(LOG_TIME_UNIT * np.clip(x[:m], lo_t, hi_t))
+    if np.sum(t) >= (1.0 - _MIN_GAIN) * result.total_time:
+        return None
+    moved = points.copy()
+    moved[1:m] += np.clip(x[m:], -box, box).reshape(m - 1, 2)
+    if violation(g, built) > MET:
+        # Out of iterations just outside the sampled rows: the times of the moved positions
+        # from there, by the fixed-position solve.
+        polished = solve_min_time(
+            moved,
+            vehicle,
+            start_heading=start_heading,
+            goal_heading=goal_heading,
+            settings=settings,
+            initial_durations=t,
+        )
+        if not polished.ok or polished.total_time >= (1.0 - _MIN_GAIN) * result.total_time:
+            return None
+        return replace(
+            polished,
+            iterations=result.iterations + used + polished.iterations,
+            solve_time_s=result.solve_time_s + time.perf_counter() - began,
+            message=polished.message + "; passing positions moved",
+        )
+    new = Trajectory.from_points(moved, t)
+    report = check_feasibility(
+        new,
+        vehicle,
+        start_heading=start_heading,
+        goal_heading=goal_heading,
+        spacing_m=settings.spacing_m,
+        creep_speed_mps=settings.creep_speed_mps,
+        tolerance=settings.feasibility_tolerance,
+        heading_tolerance_rad=settings.heading_tolerance_rad,
+    )
+    if not report.feasible:
+        return None
+    return replace(
+        result,
+        total_time=float(np.sum(t)),
+        durations=t,
+        iterations=result.iterations + used,
+        solve_time_s=result.solve_time_s + time.perf_counter() - began,
+        trajectory=new,
+        feasibility=report,
+        message=result.message + "; passing positions moved",
+    )
+
+
+def corridor_room(
+    body_distance: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    clearance_m: float,
+    share: float = 0.5,
+    cap_m: float = 0.5,
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """Room (m) of poses: ``share`` of the body's distance to the obstacles beyond the
+    clearance (the rest covers the turn of the body that a moved position brings), at most
+    ``cap_m``."""
+
+    def room(poses: NDArray[np.float64]) -> NDArray[np.float64]:
+        gap = body_distance(poses) - clearance_m
+        return np.asarray(np.clip(share * gap, 0.0, cap_m), dtype=float)
+
+    return room
