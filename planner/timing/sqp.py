@@ -165,6 +165,9 @@ def scaled_to_feasible(
     while worst(k_hi) > _FEASIBLE:
         k_lo, k_hi = k_hi, 2.0 * k_hi
         if k_hi * float(np.max(t)) > hi:
+            local = _slowed_locally(built, par, t, cfg, inequality | creep)
+            if local is not None:
+                return local, ""
             return k_hi * t, "no interval times within max_interval_time_s meet the constraints"
     if k_lo == 0.0:  # already feasible: shrink while it stays feasible
         k_lo = 0.5
@@ -178,11 +181,55 @@ def scaled_to_feasible(
             k_lo = mid
     g = np.array(built.constraints(k_hi * t, par)).ravel()
     if creep.any() and float(np.max(g[creep])) > _FEASIBLE:
+        local = _slowed_locally(built, par, t, cfg, inequality | creep)
+        if local is not None:
+            return local, ""
         return k_hi * t, (
             "slowed down until every limit holds, the route crawls below the creep speed "
             "between its start-up and its stop"
         )
     return np.clip(k_hi * t, lo, hi), ""
+
+
+def _slowed_locally(
+    built: BuiltSolver,
+    par: NDArray[np.float64],
+    t: NDArray[np.float64],
+    cfg: PlannerSettings,
+    rows: NDArray[np.bool_],
+    factor: float = 1.25,
+    rounds: int = 40,
+) -> NDArray[np.float64] | None:
+    """Times that meet the sampled ``rows``, slowed only where they fail, or None.
+
+    Where no uniform scaling works (a tight bend that needs walking pace, where the rest of the
+    route then crawls), the intervals with a failing row and their neighbours are slowed by
+    ``factor`` round by round (slowing a stretch changes the spline there only). Interval
+    times stay within the settings' bounds; the creep rows are among ``rows``, so a route
+    that crawls is not returned.
+    """
+    lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
+    m = t.size
+    t = t.copy()
+    kinds = np.array(built.row_kinds)
+    # rows of no interval (rest points, headings) belong to the first or the last
+    at = np.where(built.row_interval >= 0, built.row_interval, 0)
+    for _ in range(rounds):
+        g = np.array(built.constraints(t, par)).ravel()
+        bad = rows & (g > _FEASIBLE)
+        if not bad.any():
+            return np.asarray(np.clip(t, lo, hi), dtype=float)
+        grow = np.zeros(m, dtype=bool)
+        for j in np.unique(at[bad & (kinds != "creep")]):
+            grow[max(0, j - 1) : j + 2] = True
+        # a creep row fails where the route has become too slow: that interval is sped up
+        shrink = np.zeros(m, dtype=bool)
+        shrink[np.unique(at[bad & (kinds == "creep")])] = True
+        shrink &= ~grow
+        t = np.where(grow, t * factor, np.where(shrink, t / factor, t))
+        if np.any(t > hi) or np.any(t < lo):
+            return None
+    return None
 
 
 def violation(g: NDArray[np.float64], built: BuiltSolver) -> float:

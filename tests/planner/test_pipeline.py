@@ -132,3 +132,22 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
         for p in traj.points
     ]
     assert max(off) > 0.02
+
+
+def test_a_bend_that_needs_walking_pace_is_slowed_locally_not_the_whole_route() -> None:
+    """Warehouse A3-13 -> A4-13 with 500 kg: its lattice spline has a bend that no uniform time
+    scaling passes without the rest of the route crawling below the creep speed; the start
+    point is slowed only where rows fail. The route passes the dense checks of docs/model.md."""
+    warehouse = ROOT / "layouts" / "warehouse.yaml"
+    layout = load_layout(warehouse)
+    vehicle = rbk().with_payload(500.0)
+    world = layout.route_world("A3-13", "A4-13", rbk())
+    start, goal = layout.stations["A3-13"].pose, layout.stations["A4-13"].pose
+    r = plan_route(world, vehicle, start, goal, base_world=layout.world())
+    assert r.ok, r.message
+    traj = r.require()
+    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
+    assert feas.feasible, feas.violated()
+    assert feas.worst["creep"] <= 1.0
+    assert not check_trajectory(world, vehicle, traj).collides
+    assert lower_bound(world, vehicle, start[:2], goal[:2]).time_s <= traj.total_time
