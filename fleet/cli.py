@@ -8,9 +8,13 @@ handler so that ``fleet --help`` stays fast.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import io
+import os
 import sys
 from collections.abc import Sequence
+from typing import TextIO
 
 from fleet.errors import USER_ERRORS
 
@@ -36,18 +40,69 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class QuietPipe(io.TextIOBase):
+    """Standard output that goes quiet when its reader leaves (``fleet study ... | head``).
+
+    A closed pipe must not stop the command: its files (tables, dashboard) are still written and
+    it exits as it would have; only the rest of its printing is dropped.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.closed_by_reader = False
+
+    def write(self, text: str) -> int:
+        if not self.closed_by_reader:
+            try:
+                self.stream.write(text)
+            except BrokenPipeError:
+                self._reader_left()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.closed_by_reader:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._reader_left()
+
+    def _reader_left(self) -> None:
+        self.closed_by_reader = True
+        # Python flushes the real stdout at exit too: point it at /dev/null, no second error.
+        with contextlib.suppress(OSError, ValueError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self.stream.fileno())
+            os.close(devnull)
+
+    def isatty(self) -> bool:
+        return self.stream.isatty()
+
+    def fileno(self) -> int:
+        return self.stream.fileno()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    stdout = sys.stdout
+    sys.stdout = QuietPipe(stdout)
     try:
         code = int(args.handler(args))
     except USER_ERRORS as exc:
         # A user's mistake: a clear message and a non-zero exit, no traceback.
         print(f"fleet {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        # A path the command cannot read or write (permissions, a full disk, a file for a folder).
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"fleet {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"fleet {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout.flush()
+        sys.stdout = stdout
     return code
 
 

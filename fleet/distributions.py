@@ -15,6 +15,8 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from fleet.limits import MAX_DURATION_S
+
 Sampler = Callable[[np.random.Generator], float]
 
 _PARAMETERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -37,15 +39,16 @@ class Distribution(BaseModel):
     defaulting to 0); ``lognormal`` (mean_s and std_s of the time itself, not of its logarithm).
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: no bool or string taken for a number; every parameter finite and at most a year
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
     dist: Literal["constant", "exponential", "uniform", "triangular", "normal", "lognormal"]
-    value_s: float | None = Field(None, ge=0)
-    mean_s: float | None = Field(None, gt=0)
-    std_s: float | None = Field(None, ge=0)
-    low_s: float | None = Field(None, ge=0)
-    mode_s: float | None = Field(None, ge=0)
-    high_s: float | None = Field(None, gt=0)
+    value_s: float | None = Field(None, ge=0, le=MAX_DURATION_S)
+    mean_s: float | None = Field(None, gt=0, le=MAX_DURATION_S)
+    std_s: float | None = Field(None, ge=0, le=MAX_DURATION_S)
+    low_s: float | None = Field(None, ge=0, le=MAX_DURATION_S)
+    mode_s: float | None = Field(None, ge=0, le=MAX_DURATION_S)
+    high_s: float | None = Field(None, gt=0, le=MAX_DURATION_S)
 
     @model_validator(mode="before")
     @classmethod

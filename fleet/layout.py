@@ -24,7 +24,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, get_args
+from typing import Annotated, Any, Literal, get_args
 
 import shapely
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -242,18 +242,22 @@ def parse_pose(
 
 # --- the file schema (pydantic) ----------------------------------------------------------------
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict numbers (no bool or string), all finite; the lists of YAML may fill tuples
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+_Point = Annotated[tuple[float, float], Field(strict=False)]
 
 
 class _CircleSpec(_Strict):
-    center: tuple[float, float]
+    center: _Point
     radius: float = Field(gt=0)
 
 
 class _ObstacleSpec(_Strict):
     name: str = Field(min_length=1)
     kind: ObstacleKind = "obstacle"
-    polygon: list[tuple[float, float]] | None = None
+    polygon: list[_Point] | None = None
     circle: _CircleSpec | None = None
 
     @model_validator(mode="after")
@@ -265,7 +269,7 @@ class _ObstacleSpec(_Strict):
 
 class _StationSpec(_Strict):
     name: str = Field(min_length=1)
-    pose: tuple[float, float, float]
+    pose: tuple[float, float, float] = Field(strict=False)
     kind: StationKind
     machine: str | None = None
 
@@ -278,8 +282,8 @@ class _KeepOutSpec(_Strict):
 class _LayoutSpec(_Strict):
     name: str = Field(min_length=1)
     description: str = ""
-    bounds: tuple[float, float, float, float]
-    clearance_m: float = Field(default=0.1, ge=0)
+    bounds: tuple[float, float, float, float] = Field(strict=False)
+    clearance_m: float = Field(default=0.1, ge=0, le=10.0)
     station_keep_out: _KeepOutSpec = _KeepOutSpec()
     obstacles: list[_ObstacleSpec] = []
     stations: list[_StationSpec] = []

@@ -314,6 +314,8 @@ def build_route_table(
         When a route cannot be planned; the message names the station that cannot be reached
         (or left).
     """
+    if workers is not None and (isinstance(workers, bool) or workers < 1):
+        raise FleetError(f"--workers must be >= 1, got {workers}")
     specs = required_routes(scenario)
     for vehicle in scenario.vehicles.values():
         scenario.layout.check_stations(vehicle)  # every type fits its stations and their gaps
@@ -336,8 +338,15 @@ def build_route_table(
 
 
 def _cache_file(cache_path: Path | str | None) -> Path:
+    """The cache file, checked to be a writable file path (its folder created)."""
+    from fleet.files import check_output_file
+
     path = Path(cache_path) if cache_path is not None else Path(".cache") / "routes.sqlite"
-    path.parent.mkdir(parents=True, exist_ok=True)
+    check_output_file(path, "--cache")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FleetError(f"--cache {path}: cannot create its folder ({exc.strerror})") from None
     return path
 
 
@@ -347,7 +356,7 @@ def _cached_distances(
     """:func:`_shortest_distances` through the route cache (keyed like the routes)."""
     from planner.route_cache import RouteCache, route_key
 
-    world_hash = scenario.layout.world().content_hash()
+    world_hash = geometry_hash(scenario.layout.world())
     version = _planner_version()
     keys: dict[RouteSpec, str] = {}
     for s in specs:
@@ -470,7 +479,7 @@ def route_tasks(
         task = _route_task(scenario, s)
         world = task["world"]
         if world not in hashes:
-            hashes[world] = world.content_hash()
+            hashes[world] = geometry_hash(world)
         key = route_key(
             world=hashes[world],
             vehicle=task["vehicle"],
@@ -483,6 +492,35 @@ def route_tasks(
         )
         out[key] = task
     return out
+
+
+def geometry_hash(world: World) -> str:
+    """SHA-256 of what a route depends on in its world: floor, clearance, obstacle shapes.
+
+    Obstacle names (and the station names in the keep-out obstacles) are labels: renaming one
+    changes no route, so they stay out (the shapes are sorted, so their order does not count).
+    Numbers are rounded to 9 decimals, as in :meth:`planner.geometry.world.World.content_hash`.
+    """
+    import hashlib
+    import json
+
+    shapes = [{k: v for k, v in o.to_dict().items() if k != "name"} for o in world.obstacles]
+    data = {
+        "bounds": [round(v, 9) for v in world.bounds],
+        "clearance_m": round(world.clearance_m, 9),
+        "obstacles": sorted(json.dumps(_round9(d), sort_keys=True) for d in shapes),
+    }
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
+def _round9(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return round(obj, 9)
+    if isinstance(obj, list):
+        return [_round9(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _round9(v) for k, v in obj.items()}
+    return obj
 
 
 def plan_one(task: Mapping[str, Any]) -> dict[str, Any]:

@@ -48,10 +48,19 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from fleet.distributions import Distribution
 from fleet.errors import InputFileError
+from fleet.files import check_name
+from fleet.limits import (
+    MAX_HORIZON_S,
+    MAX_RATE_PER_H,
+    MAX_RELEASES,
+    MIN_INTERVAL_S,
+    Seconds,
+    Seed,
+)
 from fleet.traffic.spec import TrafficSpec
 from fleet.vehicles import DEFAULT_VEHICLE_FILE, load_vehicles, read_yaml
 from planner.vehicle.parameters import Vehicle
@@ -61,7 +70,8 @@ if TYPE_CHECKING:
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: no bool or string taken for a number; finite: no .inf or .nan anywhere
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class BatterySpec(_Model):
@@ -74,12 +84,12 @@ class BatterySpec(_Model):
     charging station taken it works on and tries again after its next job.
     """
 
-    capacity_kwh: float = Field(gt=0)
+    capacity_kwh: float = Field(gt=0, le=10_000)
     initial_soc: float = Field(1.0, ge=0, le=1)
     charge_below_soc: float = Field(ge=0, le=1)
     charge_to_soc: float = Field(1.0, gt=0, le=1)
-    charge_power_kw: float = Field(gt=0)
-    base_power_kw: float = Field(0.0, ge=0)
+    charge_power_kw: float = Field(gt=0, le=10_000)
+    base_power_kw: float = Field(0.0, ge=0, le=10_000)
     charging_stations: list[str] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -105,13 +115,13 @@ class FleetSpec(_Model):
     free input slot (reserved for it); with ``false`` AGVs may wait, blocked, at full inputs.
     """
 
-    agvs: dict[str, Annotated[int, Field(ge=0)]] = Field(min_length=1)
+    agvs: dict[str, Annotated[int, Field(ge=0, le=1000)]] = Field(min_length=1)
     vehicles_file: str | None = None
     home_stations: list[str] = Field(min_length=1)
     parking_stations: list[str] = Field(default_factory=list)
-    load_time_s: float = Field(ge=0)
-    unload_time_s: float = Field(ge=0)
-    idle_delay_s: float = Field(60.0, ge=0)
+    load_time_s: Seconds
+    unload_time_s: Seconds
+    idle_delay_s: Seconds = 60.0
     reserve_dropoff: bool = True
     battery: BatterySpec | None = None
 
@@ -148,8 +158,8 @@ class MachineSpec(_Model):
 
     input_station: str
     output_station: str | None = None
-    input_buffer: int = Field(2, ge=1)
-    output_buffer: int = Field(2, ge=1)
+    input_buffer: int = Field(2, ge=1, le=10_000)
+    output_buffer: int = Field(2, ge=1, le=10_000)
     breakdowns: BreakdownSpec | None = None
 
     @property
@@ -168,9 +178,9 @@ class ReleaseSpec(_Model):
     """How parts enter: ``poisson`` (rate_per_h), ``interval`` (interval_s) or ``csv`` (file)."""
 
     kind: Literal["poisson", "interval", "csv"]
-    rate_per_h: float | None = Field(None, gt=0)
-    interval_s: float | None = Field(None, gt=0)
-    offset_s: float = Field(0.0, ge=0)
+    rate_per_h: float | None = Field(None, gt=0, le=MAX_RATE_PER_H)
+    interval_s: float | None = Field(None, ge=MIN_INTERVAL_S, le=MAX_HORIZON_S)
+    offset_s: Seconds = 0.0
     file: str | None = None
 
     @model_validator(mode="after")
@@ -187,7 +197,7 @@ class ReleaseSpec(_Model):
 class PartTypeSpec(_Model):
     """A part type: mass (kg), where it enters and leaves, its routing and its release process."""
 
-    mass_kg: float = Field(ge=0)
+    mass_kg: float = Field(ge=0, le=100_000)
     source: str
     sink: str
     release: ReleaseSpec
@@ -197,8 +207,8 @@ class PartTypeSpec(_Model):
 class ConstantSpeedSpec(_Model):
     """The naive travel model: a trapezoidal speed profile (m/s, m/s²)."""
 
-    speed_mps: float = Field(default=1.5, gt=0)
-    acceleration_mps2: float = Field(default=0.5, gt=0)
+    speed_mps: float = Field(default=1.5, ge=0.01, le=50)
+    acceleration_mps2: float = Field(default=0.5, ge=0.01, le=50)
 
 
 class ScenarioSpec(_Model):
@@ -210,14 +220,36 @@ class ScenarioSpec(_Model):
     machines: dict[str, MachineSpec] = Field(default_factory=dict)
     part_types: dict[str, PartTypeSpec] = Field(min_length=1)
     dispatching: str = "nearest_vehicle"
-    horizon_s: float = Field(gt=0)
-    warmup_s: float = Field(0.0, ge=0)
-    seed: int = 0
+    horizon_s: float = Field(gt=0, le=MAX_HORIZON_S)
+    warmup_s: Seconds = 0.0
+    seed: Seed = 0
     travel_model: Literal["dynamic", "constant_speed"] = "dynamic"
     constant_speed: ConstantSpeedSpec = ConstantSpeedSpec()
     route_method: Literal["graph", "seed"] = "graph"
     route_settings: dict[str, float | int | bool] = Field(default_factory=dict)
     traffic: TrafficSpec = TrafficSpec()
+
+    @field_validator("name")
+    @classmethod
+    def _folder_name(cls, name: str | None) -> str | None:
+        return None if name is None else check_name(name, "name")
+
+    @model_validator(mode="after")
+    def _releases(self) -> ScenarioSpec:
+        # The parts the horizon asks for bound the run's events (and its memory).
+        expected = 0.0
+        for pt in self.part_types.values():
+            r = pt.release
+            if r.rate_per_h is not None:
+                expected += r.rate_per_h * self.horizon_s / 3600.0
+            elif r.interval_s is not None:
+                expected += max(self.horizon_s - r.offset_s, 0.0) / r.interval_s
+        if expected > MAX_RELEASES:
+            raise ValueError(
+                f"horizon_s ({self.horizon_s:g}) and the release rates ask for about "
+                f"{expected:.3g} parts; at most {MAX_RELEASES:,} per run"
+            )
+        return self
 
     @model_validator(mode="after")
     def _warmup(self) -> ScenarioSpec:
@@ -266,6 +298,9 @@ class Scenario:
         The vehicle types the fleet uses, empty (no payload), by name.
     release_times : dict[str, ndarray]
         For part types released from a CSV: the release times (s), sorted, shape (n,).
+    sources : tuple of (str, str)
+        Every file the scenario refers to (layout, vehicle types, release CSVs) as (resolved
+        path, SHA-256 of its bytes), read when loaded.
     """
 
     name: str
@@ -274,6 +309,18 @@ class Scenario:
     layout: Layout
     vehicles: dict[str, Vehicle]
     release_times: dict[str, npt.NDArray[np.float64]]
+    sources: tuple[tuple[str, str], ...] = ()
+
+    def sources_digest(self) -> str:
+        """A hash of the contents of every file the scenario refers to (see ``sources``).
+
+        With the scenario's own content it identifies a run's inputs: editing a release CSV or
+        moving a station in the layout changes it, whatever the file names.
+        """
+        import hashlib
+
+        text = "\n".join(f"{p}\t{h}" for p, h in self.sources)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def agvs(self) -> list[AgvSpec]:
         """The AGVs in a fixed order (``AGV1`` …), homes assigned round-robin."""
@@ -353,14 +400,31 @@ def load_scenario(path: Path | str) -> Scenario:
     }
     _check_dispatching(path, spec.dispatching)
     _check_route_settings(path, spec.route_settings)
+    name = spec.name or path.stem
+    try:
+        check_name(name, "the scenario's name (the file's stem)")
+    except ValueError as exc:
+        raise InputFileError(path, "name", str(exc)) from None
+    files = [base / spec.layout, vehicle_file]
+    files += [base / pt.release.file for pt in spec.part_types.values() if pt.release.file]
     return Scenario(
-        name=spec.name or path.stem,
+        name=name,
         path=path,
         spec=spec,
         layout=layout,
         vehicles=vehicles,
         release_times=release_times,
+        sources=tuple((str(f.resolve()), _file_digest(path, f)) for f in files),
     )
+
+
+def _file_digest(yaml_path: Path, path: Path) -> str:
+    import hashlib
+
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise InputFileError(yaml_path, "", f"cannot read {path} ({exc.strerror})") from None
 
 
 def _check_references(
@@ -431,8 +495,30 @@ def _check_route_settings(path: Path, overrides: dict[str, float | int | bool]) 
             raise InputFileError(
                 path, f"route_settings.{name}", f"unknown key (known: {', '.join(sorted(known))})"
             )
-        if isinstance(value, bool) != isinstance(getattr(RouteSettings(), name), bool):
-            raise InputFileError(path, f"route_settings.{name}", f"wrong type ({value!r})")
+        default = getattr(RouteSettings(), name)
+        key = f"route_settings.{name}"
+        if isinstance(value, bool) != isinstance(default, bool):
+            raise InputFileError(path, key, f"wrong type ({value!r})")
+        if isinstance(default, int) and not isinstance(value, int):
+            raise InputFileError(path, key, f"must be a whole number, got {value!r}")
+        if isinstance(value, bool):
+            continue
+        low, high = _ROUTE_SETTING_RANGES.get(name, (0.0, 1e6))
+        if not low <= value <= high:
+            raise InputFileError(path, key, f"must lie in [{low:g}, {high:g}], got {value!r}")
+
+
+#: route_settings ranges: budgets and lengths that let a search end (the rest: [0, 1e6]).
+_ROUTE_SETTING_RANGES: dict[str, tuple[float, float]] = {
+    "time_limit_s": (0.001, 3600.0),  # per route; an hour is far beyond any route found
+    "max_expansions": (1, 1_000_000),
+    "lattice_expansions": (1, 10_000_000),
+    "spacing_m": (0.001, 0.5),  # the dense check's sample spacing
+    "step_m": (0.01, 100.0),
+    "max_leg_m": (0.1, 1000.0),
+    "min_spacing_m": (0.0, 100.0),
+    "split_length_m": (0.1, 1000.0),
+}
 
 
 def _check_dispatching(path: Path, rule: str) -> None:
@@ -465,9 +551,19 @@ def _read_release_csv(yaml_path: Path, key: str, csv_path: Path) -> npt.NDArray[
             raise InputFileError(
                 yaml_path, key, f"{csv_path} row {i + 1}: {row[0]!r} is not a time in seconds"
             ) from None
-        if not t >= 0:
-            raise InputFileError(yaml_path, key, f"{csv_path} row {i + 1}: negative time {t}")
+        if not 0 <= t <= MAX_HORIZON_S:
+            raise InputFileError(
+                yaml_path,
+                key,
+                f"{csv_path} row {i + 1}: time {t} must lie in [0, {MAX_HORIZON_S:g}] s",
+            )
         times.append(t)
+    if not times:
+        raise InputFileError(yaml_path, key, f"{csv_path} holds no release times")
+    if len(times) > MAX_RELEASES:
+        raise InputFileError(
+            yaml_path, key, f"{csv_path} holds {len(times)} releases; at most {MAX_RELEASES:,}"
+        )
     return np.sort(np.asarray(times, dtype=float))
 
 

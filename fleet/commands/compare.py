@@ -48,8 +48,11 @@ def study_folder(target: Path, results_root: Path) -> Path:
         from fleet.study.experiment import load_experiment
 
         folder = results_root / load_experiment(target).name
-    if not (folder / "runs.parquet").exists():
-        raise FleetError(f"{folder}: no runs.parquet (run `fleet study` first)")
+    if not folder.is_dir():
+        raise FleetError(f"{folder}: no such study folder (run `fleet study` first)")
+    from fleet.study.results import check_finished
+
+    check_finished(folder)  # tables of an unfinished or changed go are never compared
     return folder
 
 
@@ -57,13 +60,14 @@ def run(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from fleet.errors import FleetError
+    from fleet.files import read_parquet
     from fleet.study.compare import compare_configurations, comparison_frame, verdict
     from fleet.study.curve import fleet_size_curve
     from fleet.study.results import ID_COLUMNS
 
     folder = study_folder(args.study, args.results)
-    runs = pd.read_parquet(folder / "runs.parquet")
-    summary = pd.read_parquet(folder / "summary.parquet")
+    runs = read_parquet(folder / "runs.parquet", "the runs table")
+    summary = read_parquet(folder / "summary.parquet", "the summary table")
     sweep_keys = [
         c
         for c in summary.columns

@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from fleet.dashboard.run_dashboard import write_run_dashboard
     from fleet.dashboard.run_data import PlaybackSettings
     from fleet.errors import FleetError
+    from fleet.files import check_output_file
 
     try:
         settings = PlaybackSettings(
@@ -52,11 +53,18 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise FleetError(f"playback: {exc}") from None
     results_dir: Path = args.results_dir
+    if not results_dir.is_dir():
+        raise FleetError(f"{results_dir}: no such results folder")
     if (results_dir / "summary.csv").is_file() or (results_dir / "summary.parquet").is_file():
         from fleet.dashboard.study_dashboard import write_study_dashboard
+        from fleet.study.results import check_finished
 
+        check_finished(results_dir)  # an unfinished go's tables are never shown as results
+        if args.out is not None:
+            check_output_file(args.out, "--out")
         path = write_study_dashboard(results_dir, out=args.out)
     else:
+        check_output_file(args.out or results_dir / "dashboard.html", "--out")
         path = write_run_dashboard(
             results_dir,
             layout=args.layout,

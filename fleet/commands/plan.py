@@ -194,7 +194,41 @@ def _kept_out(layout: Any, origin: str, destination: str) -> list[str]:
     return [n for n in layout.stations if n not in (origin, destination)]
 
 
+def _check_form(args: argparse.Namespace) -> None:
+    """Options of the other form are an error, not silently ignored; outputs checked first."""
+    from fleet.errors import FleetError
+    from fleet.files import check_output_file
+
+    if args.layout is not None:
+        given = [
+            o for o, v in (("--start", args.start), ("--via", args.via), ("--goal", args.goal)) if v
+        ]
+        if given:
+            raise FleetError(
+                f"{', '.join(given)}: free-form options; the layout form (--layout) takes "
+                "--from and --to"
+            )
+    else:
+        given = [
+            o
+            for o, v in (
+                ("--from", args.from_),
+                ("--to", args.to),
+                ("--time-limit", args.time_limit),
+            )
+            if v is not None
+        ]
+        if given:
+            raise FleetError(f"{', '.join(given)}: layout-form options; they need --layout FILE")
+    if not math.isfinite(args.payload) or args.payload < 0:
+        raise FleetError(f"--payload: must be a non-negative number of kg, got {args.payload}")
+    check_output_file(args.json, "--json")
+    if args.html is not None:
+        check_output_file(args.html, "--html")
+
+
 def run(args: argparse.Namespace) -> int:
+    _check_form(args)
     if args.layout is not None:
         return _run_layout(args)
     from fleet.vehicles import load_vehicle

@@ -51,12 +51,19 @@ def run_command(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from fleet.analytic import estimate_fleet
+    from fleet.files import check_output_file, claim_folder
+    from fleet.limits import check_seed
     from fleet.routes import build_route_table
     from fleet.scenario import load_scenario
     from fleet.sim import run_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
     out = Path(args.out) if args.out is not None else Path("results") / scenario.name
+    # Every output checked before planning and simulating: nothing computed is lost at the end.
+    claim_folder(out, "run", "--out" if args.out is not None else "results folder")
+    check_output_file(Path(args.cache), "--cache")
     with tqdm(total=0, desc="routes", unit="route", disable=args.quiet, leave=False) as bar:
 
         def route_progress(done: int, total: int) -> None:
@@ -93,18 +100,27 @@ def write_results(
     *,
     dashboard: bool = True,
 ) -> Path:
-    """Write the results folder ``out`` atomically (a temporary folder renamed at the end)."""
+    """Write the results folder ``out`` atomically (a temporary folder renamed at the end).
+
+    ``out`` must be absent, empty or the results folder of a run (:func:`fleet.files.claim_folder`,
+    checked here too); temporary folders that killed runs left beside it are removed.
+    """
     import json
     import os
     import shutil
 
-    out = Path(out)
+    from fleet.files import claim_folder, mark_folder, remove_leftovers
+
+    out = Path(out).absolute()
+    claim_folder(out, "run", "results folder")
     out.parent.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(out.parent)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
+        mark_folder(tmp, "run")
         result.events.to_parquet(tmp / "events.parquet", index=False)
         result.agv_intervals.to_parquet(tmp / "agv_intervals.parquet", index=False)
         result.kpi_table().to_csv(tmp / "kpis.csv", index=False)

@@ -40,9 +40,8 @@ def register(subparsers: Any) -> None:
 
 
 def check_command(args: argparse.Namespace) -> int:
-    import pandas as pd
-
     from fleet.errors import InputFileError
+    from fleet.files import read_parquet
     from fleet.routes import build_route_table
     from fleet.scenario import load_scenario
     from fleet.traffic import check_no_overlap
@@ -55,7 +54,12 @@ def check_command(args: argparse.Namespace) -> int:
     clearance = scenario.spec.traffic.clearance_m if args.clearance is None else args.clearance
     if not clearance >= 0.0:
         raise InputFileError(args.scenario, "--clearance", "must be a non-negative number")
-    intervals = pd.read_parquet(path)
+    intervals = read_parquet(path, "AGV intervals")
+    from fleet.sim import INTERVAL_COLUMNS
+
+    missing = [c for c in INTERVAL_COLUMNS if c not in intervals.columns]
+    if missing:
+        raise InputFileError(path, missing[0], "column missing: not the AGV intervals of a run")
     table = build_route_table(scenario, cache_path=args.cache, workers=args.workers)
     report = check_no_overlap(intervals, table, scenario, clearance_m=clearance)
     print(f"fleet check-traffic: {report.summary(0) if report.ok else ''}".rstrip())

@@ -83,9 +83,10 @@ def run_scenario(
     progress : callable, optional
         Called with the simulated time (s) reached, 50 times over the horizon.
     """
+    from fleet.limits import check_seed
     from fleet.metrics import compute_kpis, energy_kpis
 
-    seed = scenario.spec.seed if seed is None else int(seed)
+    seed = scenario.spec.seed if seed is None else check_seed(seed)
     started = time.perf_counter()
     model = CellModel(scenario, route_table, seed)
     recorder = model.run(scenario.spec.horizon_s, progress)

@@ -36,15 +36,18 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from fleet.errors import InputFileError
+from fleet.files import check_name
+from fleet.limits import MAX_HORIZON_S, MAX_REPLICATIONS, MAX_RUNS, Seed
 from fleet.vehicles import read_yaml
 
 _PATH_KEYS = (
@@ -58,16 +61,21 @@ _PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
 class StudySpec(BaseModel):
     """The validated ``study:`` mapping of a study file."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
     name: str | None = Field(None, min_length=1)
     scenario: str | dict[str, Any]
     set: dict[str, Any] = Field(default_factory=dict)
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
-    replications: int
-    seed: int | None = None
-    warmup_s: float | None = Field(None, ge=0)
-    horizon_s: float | None = Field(None, gt=0)
+    replications: int = Field(ge=1, le=MAX_REPLICATIONS)
+    seed: Seed | None = None
+    warmup_s: float | None = Field(None, ge=0, le=MAX_HORIZON_S)
+    horizon_s: float | None = Field(None, gt=0, le=MAX_HORIZON_S)
+
+    @field_validator("name")
+    @classmethod
+    def _folder_name(cls, name: str | None) -> str | None:
+        return None if name is None else check_name(name, "name")
 
 
 @dataclass(frozen=True)
@@ -168,9 +176,14 @@ def load_experiment(path: Path | str) -> Experiment:
         err = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
         key = ".".join(["study", *(str(p) for p in err["loc"])])
         reason = "unknown key" if err["type"] == "extra_forbidden" else str(err["msg"])
+        value = err.get("input")
+        if err["type"] not in ("extra_forbidden", "missing") and not isinstance(value, dict | list):
+            reason += f" (got {value!r})"
         raise InputFileError(path, key, reason.removeprefix("Value error, ")) from None
-    if spec.replications < 1:
-        raise InputFileError(path, "study.replications", f"must be >= 1, got {spec.replications}")
+    try:
+        check_name(spec.name or path.stem, "the study's name (the file's stem)")
+    except ValueError as exc:
+        raise InputFileError(path, "study.name", str(exc)) from None
 
     if isinstance(spec.scenario, str):
         scenario_path = (path.resolve().parent / spec.scenario).resolve()
@@ -220,6 +233,14 @@ def load_experiment(path: Path | str) -> Experiment:
         _set_path(base, _split(path, key, key), _absolute(key, value, scenario_dir))
 
     keys = tuple(spec.sweep)
+    n_configurations = math.prod(len(spec.sweep[k]) for k in keys)
+    if n_configurations * spec.replications > MAX_RUNS:  # checked before the grid is built
+        raise InputFileError(
+            path,
+            "study.replications",
+            f"{n_configurations} configurations × {spec.replications} replications = "
+            f"{n_configurations * spec.replications} runs; at most {MAX_RUNS:,} per study",
+        )
     configurations = []
     for index, combo in enumerate(itertools.product(*(spec.sweep[k] for k in keys))):
         data = copy.deepcopy(base)

@@ -13,6 +13,7 @@ Summary table (``summary.parquet`` / ``summary.csv``), long form, one row per (c
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,6 +27,21 @@ if TYPE_CHECKING:
     from fleet.study.tasks import RunRecord
 
 ID_COLUMNS = ("configuration", "label", "replication", "seed")
+#: The record of a finished study: written last, after its tables (:func:`write_finished`).
+FINISHED_FILE = "study.json"
+#: Files made from the run files; removed when a new go starts (they would be stale).
+DERIVED_FILES = (
+    FINISHED_FILE,
+    "runs.parquet",
+    "runs.csv",
+    "summary.parquet",
+    "summary.csv",
+    "analytic.csv",
+    "comparison.csv",
+    "fleet_curve.csv",
+    "traffic_factor.csv",
+    "dashboard.html",
+)
 SUMMARY_STATS = ("n", "mean", "std", "ci_low", "ci_high", "half_width", "confidence")
 
 
@@ -97,7 +113,7 @@ def write_tables(out_dir: Path, runs: pd.DataFrame, summary: pd.DataFrame) -> li
     for name, frame in (("runs", runs), ("summary", summary)):
         for suffix in (".parquet", ".csv"):
             path = out_dir / f"{name}{suffix}"
-            tmp = path.with_name(path.name + ".tmp")
+            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
             if suffix == ".parquet":
                 frame.to_parquet(tmp, index=False)
             else:
@@ -128,3 +144,75 @@ def labelled_groups(frame: pd.DataFrame, columns: Sequence[str]) -> list[tuple[s
         label = ", ".join(f"{c}={v!s}" for c, v in zip(columns, items, strict=True))
         groups.append((label, part))
     return groups
+
+
+def forget_finished(out_dir: Path) -> None:
+    """Remove the record of a finished go and every table made from run files (a new go starts).
+
+    Until the new go writes its tables and :data:`FINISHED_FILE`, the folder is not finished.
+    """
+    for name in DERIVED_FILES:
+        (out_dir / name).unlink(missing_ok=True)
+
+
+def write_finished(out_dir: Path, tables: Sequence[Path], run_files: Sequence[Path]) -> Path:
+    """Write :data:`FINISHED_FILE`: the run files the tables were made from and their hashes."""
+    import json
+
+    record = {
+        "format": "fleet-study/1",
+        "runs": sorted(p.name for p in run_files),
+        "tables": {p.name: _sha256(p) for p in tables},
+    }
+    path = out_dir / FINISHED_FILE
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(record, indent=1), encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+def check_finished(out_dir: Path) -> None:
+    """Raise a :class:`~fleet.errors.FleetError` unless ``out_dir`` holds a finished study.
+
+    Finished: :data:`FINISHED_FILE` is there, every table it lists has the content it recorded,
+    and every run file the tables were made from is still in ``runs/``. The message names what
+    is missing or changed.
+    """
+    import json
+
+    from fleet.errors import FleetError
+
+    record_path = out_dir / FINISHED_FILE
+    n_runs = len(list((out_dir / "runs").glob("*.json")))
+    if not record_path.is_file():
+        raise FleetError(
+            f"{out_dir}: not a finished study (no {FINISHED_FILE}; {n_runs} run files in runs/): "
+            "run `fleet study FILE --resume` to finish it"
+        )
+    try:
+        record = json.loads(record_path.read_text(encoding="utf-8"))
+        tables, runs = dict(record["tables"]), list(record["runs"])
+    except (OSError, ValueError, KeyError, TypeError):
+        raise FleetError(f"{record_path}: damaged; run `fleet study FILE` again") from None
+    for name, digest in tables.items():
+        path = out_dir / name
+        if not path.is_file():
+            raise FleetError(f"{out_dir}: {name} is missing; run `fleet study FILE --resume`")
+        if _sha256(path) != digest:
+            raise FleetError(
+                f"{out_dir}: {name} is not the table the study wrote (changed since); "
+                "run `fleet study FILE --resume`"
+            )
+    missing = [name for name in runs if not (out_dir / "runs" / name).is_file()]
+    if missing:
+        raise FleetError(
+            f"{out_dir}: {len(missing)} run files of its tables are missing (runs/{missing[0]}"
+            + (", ..." if len(missing) > 1 else "")
+            + "); run `fleet study FILE --resume`"
+        )
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()

@@ -31,7 +31,14 @@ import yaml
 from fleet.errors import InputFileError
 from fleet.study.engine import Backend, Engine
 from fleet.study.experiment import Experiment
-from fleet.study.results import runs_table, summary_table, write_tables
+from fleet.study.results import (
+    forget_finished,
+    runs_table,
+    summary_table,
+    write_finished,
+    write_tables,
+)
+from fleet.study.routing import DEFAULT_CACHE
 from fleet.study.tasks import RunContext, RunRecord, RunTask, run_replication
 
 ProgressFactory = Callable[[int, int, str], Any]
@@ -129,6 +136,15 @@ def read_run(path: Path, digest: str, seed: int) -> RunRecord | None:
         return None
 
 
+def run_digest(config: Any, scenario: Any) -> str:
+    """What a run file must match to be kept: the configuration's scenario and the contents of
+    every file it refers to (layout, vehicle types, release CSVs)."""
+    import hashlib
+
+    text = f"{config.digest()}:{scenario.sources_digest()}"
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def all_tasks(experiment: Experiment) -> list[RunTask]:
     """Every run, replication-major (all configurations of replication 0 first)."""
     seeds = experiment.seeds()
@@ -167,7 +183,7 @@ def execute_runs(
     if not resume and runs_dir.exists():
         shutil.rmtree(runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
-    digests = [c.digest() for c in experiment.configurations]
+    digests = [run_digest(c, context.scenarios[c.index]) for c in experiment.configurations]
     done: list[RunRecord] = []
     todo: list[RunTask] = []
     for task in all_tasks(experiment):
@@ -230,10 +246,20 @@ def run_study(
     engine : Engine, optional
         An already open engine for ``backend`` (kept open); by default one is opened and closed.
     """
+    from fleet.files import check_output_file, claim_folder, mark_folder, remove_leftovers
     from fleet.study.routing import plan_route_tables
 
     start = time.perf_counter()
     out_dir = study_dir(experiment, results_root)
+    # Checked before any work: the folder is ours to write, and every output can be written.
+    claim_folder(out_dir, "study", "study folder")
+    check_output_file(Path(cache_path) if cache_path is not None else DEFAULT_CACHE, "--cache")
+    remove_leftovers(Path(results_root))
+    for folder in (out_dir, out_dir / "runs"):
+        remove_leftovers(folder)
+    mark_folder(out_dir, "study")
+    forget_finished(out_dir)  # until this go's tables are written, the folder is not finished
+    shutil.rmtree(out_dir / "configs", ignore_errors=True)  # a smaller grid leaves none stale
     scenarios = load_scenarios(experiment, out_dir)
     with contextlib.nullcontext(engine) if engine is not None else Engine(backend) as engine:
         route_start = time.perf_counter()
@@ -253,6 +279,8 @@ def run_study(
     summary = summary_table(runs, experiment.sweep_keys)
     files = write_tables(out_dir, runs, summary)
     files.append(write_analytic(experiment, context, out_dir))
+    run_files = [run_file(out_dir, r.configuration, r.replication) for r in records]
+    files.append(write_finished(out_dir, files, run_files))
     return StudyResult(
         experiment,
         out_dir,

@@ -53,21 +53,23 @@ class TrafficSpec(BaseModel):
         (s); it stops there only if that leg is taken.
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict numbers (no bool or string), all finite; the bounds on the times keep the departure
+    # search and the retries of a run finite (a 1e-9 s step would ask for 1e11 departures)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
     enabled: bool = True
     clearance_m: float = Field(default=0.1, ge=0.0, le=2.0)
-    step_s: float = Field(default=0.5, gt=0.0)
-    lookahead_s: float = Field(default=120.0, gt=0.0)
-    retry_s: float = Field(default=30.0, gt=0.0)
-    max_wait_s: float = Field(default=600.0, gt=0.0)
+    step_s: float = Field(default=0.5, ge=0.01, le=60.0)
+    lookahead_s: float = Field(default=120.0, gt=0.0, le=3600.0)
+    retry_s: float = Field(default=30.0, ge=0.1, le=3600.0)
+    max_wait_s: float = Field(default=600.0, gt=0.0, le=86400.0)
     spacing_m: float = Field(default=0.05, gt=0.0, le=0.2)
     coarse_m: float = Field(default=1.0, gt=0.0, le=5.0)
     holding: bool = True
     hold_radius_m: float = Field(default=1.0, gt=0.0, le=5.0)
     hold_heading_rad: float = Field(default=0.35, gt=0.0, le=1.6)
     max_holds: int = Field(default=2, ge=0, le=6)
-    request_ahead_s: float = Field(default=3.0, ge=0.0)
+    request_ahead_s: float = Field(default=3.0, ge=0.0, le=600.0)
 
     @property
     def kept_gap_m(self) -> float:

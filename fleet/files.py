@@ -1,0 +1,182 @@
+"""Where the commands write: folders they may replace, paths checked before any work, leftovers.
+
+A results folder (of a run or of a study) holds a marker file, :data:`MARKER`, naming its kind. A
+command writes into a folder only when it is absent, empty, or marked with the same kind, so it
+never deletes files it did not write; the check comes before any planning or simulating, as does
+a check that every output path can be written. Results names are single folder names, so they
+cannot leave the results root. Temporary folders and files of a killed run carry the killed
+process's id; the next run into the same folder or root removes those whose process is gone.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+from fleet.errors import FleetError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+MARKER = ".fleet-results"
+Kind = Literal["run", "study"]
+#: ``.NAME.tmp-PID``, ``.NAME.old-PID`` (a run's folder), ``.FILE.PID.tmp`` (a study's run file).
+_LEFTOVER = re.compile(r"^\..+\.(?:tmp-|old-)(\d+)$|^\..+\.(\d+)\.tmp$")
+
+
+class OutputError(FleetError):
+    """An output path that must not or cannot be written (the message names it)."""
+
+
+def check_name(name: str, what: str) -> str:
+    """``name`` if it is one folder name (not empty, no separator, not hidden, not ``.``/``..``)."""
+    if (
+        not name
+        or name in (".", "..")
+        or name.startswith(".")
+        or "/" in name
+        or "\\" in name
+        or "\0" in name
+    ):
+        raise ValueError(
+            f"{what} {name!r} must be a single folder name (no '/', not starting with '.'): "
+            "results stay inside the results folder"
+        )
+    return name
+
+
+def claim_folder(folder: Path, kind: Kind, option: str) -> None:
+    """Check that ``folder`` may be (re)written as a results folder of ``kind``.
+
+    It may when it does not exist, is empty, or holds the :data:`MARKER` of ``kind``; and when a
+    file can be created where it goes. Nothing is written or removed here except a probe file.
+
+    Raises
+    ------
+    OutputError
+        Naming the folder and the option that chose it (e.g. ``--out``).
+    """
+    folder = Path(folder)
+    resolved = folder.resolve()
+    here = Path.cwd().resolve()
+    if resolved == here or resolved in here.parents:
+        raise OutputError(
+            f"{option} {folder}: is the working folder or holds it; name a results folder"
+        )
+    if folder.exists() or folder.is_symlink():
+        if not folder.is_dir():
+            raise OutputError(f"{option} {folder}: exists and is not a folder; nothing written")
+        entries = sorted(p.name for p in folder.iterdir())
+        if entries:
+            marker = folder / MARKER
+            found = marker.read_text(encoding="utf-8").strip() if marker.is_file() else None
+            if found is None:
+                shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
+                raise OutputError(
+                    f"{option} {folder}: not empty and not a results folder of fleet "
+                    f"(holds {shown}; no {MARKER} file); nothing written: choose another folder "
+                    "or empty it"
+                )
+            if found != kind:
+                raise OutputError(
+                    f"{option} {folder}: holds the results of a {found}, not of a {kind}; "
+                    "nothing written: choose another folder"
+                )
+        probe_in = folder
+    else:
+        probe_in = _existing_parent(folder, option)
+    check_writable_folder(probe_in, option)
+
+
+def mark_folder(folder: Path, kind: Kind) -> None:
+    """Write the marker of ``kind`` into ``folder`` (created if missing)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / MARKER).write_text(f"{kind}\n", encoding="utf-8")
+
+
+def check_writable_folder(folder: Path, option: str) -> None:
+    """Create and remove a probe file in ``folder`` (an existing folder)."""
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".fleet-probe-"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{option} {folder}: cannot write here ({exc.strerror})") from None
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """Check that the file ``path`` can be written: not a folder, and its folder writable."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{option} {path}: is a folder; give a file name")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputError(f"{option} {path}: the file is read-only")
+    check_writable_folder(_existing_parent(path, option), option)
+
+
+def _existing_parent(path: Path, option: str) -> Path:
+    """The nearest existing ancestor of ``path``; an error when it is not a folder."""
+    parent = Path(path).absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputError(f"{option} {path}: {parent} is a file, not a folder")
+    return parent
+
+
+def remove_leftovers(folder: Path) -> list[Path]:
+    """Remove the temporary folders and files of killed processes in ``folder``; return them.
+
+    Only names of the temporary forms the commands write, and only when the process whose id
+    they carry no longer runs.
+    """
+    removed: list[Path] = []
+    if not Path(folder).is_dir():
+        return removed
+    for entry in Path(folder).iterdir():
+        match = _LEFTOVER.match(entry.name)
+        if match is None:
+            continue
+        pid = int(match.group(1) or match.group(2))
+        if pid == os.getpid() or _alive(pid):
+            continue
+        with contextlib.suppress(OSError):
+            if entry.is_dir() and not entry.is_symlink():
+                shutil.rmtree(entry)
+            else:
+                entry.unlink()
+            removed.append(entry)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
+def read_parquet(path: Path, what: str) -> pd.DataFrame:
+    """``pandas.read_parquet(path)``; a missing or unreadable file is an :class:`InputFileError`."""
+    import pandas as pd
+    import pyarrow as pa
+
+    from fleet.errors import InputFileError
+
+    try:
+        return pd.read_parquet(path)
+    except OSError as exc:
+        if exc.strerror:  # the file system's error (missing, not permitted)
+            raise InputFileError(path, "", f"cannot read {what} ({exc.strerror})") from None
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise InputFileError(path, "", f"not a readable Parquet file of {what} ({first})") from None
+    except (ValueError, pa.ArrowException) as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise InputFileError(path, "", f"not a readable Parquet file of {what} ({first})") from None
