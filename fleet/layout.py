@@ -31,6 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from shapely.geometry import Polygon
 
 from fleet.errors import InputFileError
+from fleet.limits import error_reason
 from fleet.vehicles import read_yaml
 from planner.errors import WorldError
 from planner.geometry.collision import Footprint, pose_obstacles
@@ -316,7 +317,7 @@ def parse_layout(
         spec = _LayoutSpec.model_validate(data)
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise InputFileError(path, _loc(tuple(err["loc"]), data), err["msg"]) from None
+        raise InputFileError(path, _loc(tuple(err["loc"]), data), error_reason(err)) from None
 
     obstacles: list[Obstacle] = []
     kinds: dict[str, str] = {}

@@ -7,7 +7,8 @@ parts per run.
 
 from __future__ import annotations
 
-from typing import Annotated
+from collections.abc import Mapping
+from typing import Annotated, Any
 
 from pydantic import Field
 
@@ -40,3 +41,41 @@ def check_seed(seed: int, what: str = "seed") -> int:
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
         raise FleetError(f"{what}: must be an integer from 0 to 2**63 - 1, got {seed!r}")
     return seed
+
+
+#: Why a bound is where it is, by the key's last name (said in the message).
+_WHY = {
+    "horizon_s": "a year of simulated time",
+    "warmup_s": "a year of simulated time",
+    "rate_per_h": "a part a second",
+    "interval_s": "a part a second",
+    "replications": "runs must finish",
+    "step_s": "the departure search tries lookahead_s / step_s departures",
+    "retry_s": "a blocked AGV retries this often",
+}
+_SYMBOL = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def error_reason(err: Mapping[str, Any]) -> str:
+    """The reason of one pydantic error: ``input should be greater than 0 (got -3)``.
+
+    Range errors state the bound (and, for the bounds of this module, why it is there); type
+    errors say what was given instead of a number.
+    """
+    kind = str(err["type"])
+    value = err.get("input")
+    shown = "" if isinstance(value, dict | list) or value is None else f" (got {value!r})"
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind == "missing":
+        return "required key missing"
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    if kind in _SYMBOL:  # pydantic's words name the bound; add why it is there
+        name = next((str(p) for p in reversed(err["loc"]) if isinstance(p, str)), "")
+        if name in _WHY and kind.startswith("less"):
+            msg += f" ({_WHY[name]})"
+    if isinstance(value, bool) and kind in ("float_type", "int_type"):
+        msg = "must be a number, not true/false"
+    if isinstance(value, str) and kind in ("float_type", "int_type"):
+        msg = "must be a number, not a string (no quotes)"
+    return f"{msg[:1].lower()}{msg[1:]}{shown}"

@@ -551,11 +551,14 @@ def _read_release_csv(yaml_path: Path, key: str, csv_path: Path) -> npt.NDArray[
             raise InputFileError(
                 yaml_path, key, f"{csv_path} row {i + 1}: {row[0]!r} is not a time in seconds"
             ) from None
-        if not 0 <= t <= MAX_HORIZON_S:
+        if t < 0:
+            raise InputFileError(yaml_path, key, f"{csv_path} row {i + 1}: negative time {t}")
+        if not t <= MAX_HORIZON_S:  # also nan and inf
             raise InputFileError(
                 yaml_path,
                 key,
-                f"{csv_path} row {i + 1}: time {t} must lie in [0, {MAX_HORIZON_S:g}] s",
+                f"{csv_path} row {i + 1}: time {t} is not a finite time of at most "
+                f"{MAX_HORIZON_S:g} s (a year)",
             )
         times.append(t)
     if not times:
@@ -569,19 +572,10 @@ def _read_release_csv(yaml_path: Path, key: str, csv_path: Path) -> npt.NDArray[
 
 def _input_error(path: Path, exc: ValidationError) -> InputFileError:
     """The first pydantic error as an InputFileError with a dotted key path."""
+    from fleet.limits import error_reason
+
     err = exc.errors()[0]
-    key = _key_path(err["loc"])
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        reason = "unknown key"
-    elif kind == "missing":
-        reason = "required key missing"
-    else:
-        msg = str(err["msg"]).removeprefix("Value error, ")
-        value = err.get("input")
-        shown = "" if isinstance(value, dict | list) or value is None else f" (got {value!r})"
-        reason = f"{msg[:1].lower()}{msg[1:]}{shown}"
-    return InputFileError(path, key, reason)
+    return InputFileError(path, _key_path(err["loc"]), error_reason(err))
 
 
 def _key_path(loc: tuple[Any, ...]) -> str:

@@ -47,7 +47,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from fleet.errors import InputFileError
 from fleet.files import check_name
-from fleet.limits import MAX_HORIZON_S, MAX_REPLICATIONS, MAX_RUNS, Seed
+from fleet.limits import MAX_HORIZON_S, MAX_REPLICATIONS, MAX_RUNS, Seed, error_reason
 from fleet.vehicles import read_yaml
 
 _PATH_KEYS = (
@@ -175,11 +175,7 @@ def load_experiment(path: Path | str) -> Experiment:
     except ValidationError as exc:
         err = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
         key = ".".join(["study", *(str(p) for p in err["loc"])])
-        reason = "unknown key" if err["type"] == "extra_forbidden" else str(err["msg"])
-        value = err.get("input")
-        if err["type"] not in ("extra_forbidden", "missing") and not isinstance(value, dict | list):
-            reason += f" (got {value!r})"
-        raise InputFileError(path, key, reason.removeprefix("Value error, ")) from None
+        raise InputFileError(path, key, error_reason(err)) from None
     try:
         check_name(spec.name or path.stem, "the study's name (the file's stem)")
     except ValueError as exc:

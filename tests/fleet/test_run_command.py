@@ -19,6 +19,7 @@ RESULT_FILES = {
     "routes.json",
     "run.json",
     "dashboard.html",
+    ".fleet-results",
 }
 
 

@@ -166,9 +166,8 @@ def test_normal_truncated_to_its_range():
 def test_truncated_normal_mean_against_scipy(low, high):
     from scipy.stats import truncnorm
 
-    d = Distribution.model_validate(
-        {"dist": "normal", "mean_s": 100.0, "std_s": 30.0, "low_s": low, "high_s": high}
-    )
+    bounds = {"low_s": low} | ({"high_s": high} if math.isfinite(high) else {})  # no high: none
+    d = Distribution.model_validate({"dist": "normal", "mean_s": 100.0, "std_s": 30.0, **bounds})
     ref = truncnorm.mean((low - 100.0) / 30.0, (high - 100.0) / 30.0, loc=100.0, scale=30.0)
     assert d.mean() == pytest.approx(ref, rel=1e-9)
     draw = d.sampler()

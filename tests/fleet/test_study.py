@@ -155,7 +155,11 @@ def test_portable_study_loads_elsewhere_to_the_same_configurations(tmp_path: Pat
             "no such key in the scenario",
         ),
         ({"sweep": {"fleet.agvs.rbk": []}, "replications": 2}, "sweep.fleet.agvs.rbk", "empty"),
-        ({"sweep": {"fleet.agvs.rbk": [1]}, "replications": 0}, "study.replications", ">= 1"),
+        (
+            {"sweep": {"fleet.agvs.rbk": [1]}, "replications": 0},
+            "study.replications",
+            "greater than or equal to 1",
+        ),
         ({"sweep": {"fleet.agvs.rbk": [1]}, "replication": 3}, "study.replication", "unknown key"),
     ],
 )
