@@ -73,8 +73,7 @@ def claim_folder(folder: Path, kind: Kind, option: str) -> None:
             raise OutputError(f"{option} {folder}: exists and is not a folder; nothing written")
         entries = sorted(p.name for p in folder.iterdir())
         if entries:
-            marker = folder / MARKER
-            found = marker.read_text(encoding="utf-8").strip() if marker.is_file() else None
+            found = folder_kind(folder)
             if found is None:
                 shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
                 raise OutputError(
@@ -91,6 +90,15 @@ def claim_folder(folder: Path, kind: Kind, option: str) -> None:
     else:
         probe_in = _existing_parent(folder, option)
     check_writable_folder(probe_in, option)
+
+
+def folder_kind(folder: Path) -> str | None:
+    """The kind its :data:`MARKER` names (``run`` or ``study``), None without a marker."""
+    marker = Path(folder) / MARKER
+    try:
+        return marker.read_text(encoding="utf-8").strip() if marker.is_file() else None
+    except OSError:
+        return None
 
 
 def mark_folder(folder: Path, kind: Kind) -> None:

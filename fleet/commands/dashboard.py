@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from fleet.dashboard.run_dashboard import write_run_dashboard
     from fleet.dashboard.run_data import PlaybackSettings
     from fleet.errors import FleetError
-    from fleet.files import check_output_file
+    from fleet.files import check_output_file, folder_kind
 
     try:
         settings = PlaybackSettings(
@@ -55,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     results_dir: Path = args.results_dir
     if not results_dir.is_dir():
         raise FleetError(f"{results_dir}: no such results folder")
-    if (results_dir / "summary.csv").is_file() or (results_dir / "summary.parquet").is_file():
+    if folder_kind(results_dir) == "study" or any(
+        (results_dir / name).is_file() for name in ("summary.csv", "summary.parquet")
+    ):
         from fleet.dashboard.study_dashboard import write_study_dashboard
         from fleet.study.results import check_finished
 
