@@ -39,7 +39,8 @@ def _case(folder: Path, layout: dict[str, Any] | None = None, **changes: Any) ->
 
 def _run(path: Path, out: Path, *extra: str) -> int:
     cache = str(out.parent / "c.db")
-    return main(["run", str(path), "--out", str(out), "--quiet", "--no-dashboard", "--cache", cache, *extra])  # fmt: skip
+    fixed = ["--out", str(out), "--quiet", "--no-dashboard", "--cache", cache]
+    return main(["run", str(path), *fixed, *extra])
 
 
 def _dead_pid() -> int:
@@ -211,11 +212,12 @@ def test_a_closed_pipe_is_quiet_and_loses_nothing(tmp_path: Path) -> None:
     assert (tmp_path / "results" / "pair" / "dashboard.html").is_file()
 
 
+SPARE = {"name": "spare", "pose": [12.0, 8.5, 0.0], "kind": "buffer"}
+PRESS = {"name": "press-1", "kind": "machine", "polygon": [[18, 0.5], [22, 0.5], [22, 2], [18, 2]]}
 OBSTACLE_LAYOUT: dict[str, Any] = {
     **PAIR_LAYOUT,
-    "obstacles": [
-        {"name": "press-1", "kind": "machine", "polygon": [[18, 0.5], [22, 0.5], [22, 2], [18, 2]]}
-    ],  # fmt: skip
+    "stations": [*PAIR_LAYOUT["stations"], SPARE],
+    "obstacles": [PRESS],
 }
 
 
@@ -223,7 +225,10 @@ def _route_keys(folder: Path, layout: dict[str, Any]) -> set[str]:
     from fleet.routes import route_tasks
     from fleet.scenario import load_scenario
 
-    return set(route_tasks(load_scenario(_case(folder, layout))))
+    scenario = load_scenario(_case(folder, layout))
+    tasks = route_tasks(scenario)
+    assert all(len(t["world"].obstacles) == 2 for t in tasks.values())  # press and spare dock
+    return set(tasks)
 
 
 def test_labels_stay_out_of_the_route_keys(tmp_path: Path) -> None:
@@ -233,6 +238,8 @@ def test_labels_stay_out_of_the_route_keys(tmp_path: Path) -> None:
     relabelled["obstacles"][0].update(name="press-7", kind="fixture")
     relabelled["description"] = "the same floor, other labels"
     assert _route_keys(tmp_path / "b", relabelled) == keys
+    relabelled["stations"][2]["name"] = "spare-9"  # kept out of the routes A-B under its name
+    assert _route_keys(tmp_path / "b2", relabelled) == keys
     moved = copy.deepcopy(OBSTACLE_LAYOUT)
     moved["obstacles"][0]["polygon"] = [[18.01, 0.5], [22, 0.5], [22, 2], [18.01, 2]]
     assert not _route_keys(tmp_path / "c", moved) & keys  # 1 cm of geometry is a new route
