@@ -5,7 +5,8 @@ The results folder (default ``results/<scenario name>/``) holds ``events.parquet
 ``battery.parquet`` (with batteries),
 ``traffic_waits.csv`` (with traffic management) and
 ``dashboard.html``. It is written to a temporary folder beside it and renamed at the end, so a
-failed run leaves nothing that looks complete.
+failed run leaves nothing that looks complete. The folder must be absent, empty or a run's results
+folder (:mod:`fleet.files`), and the cache writable: both are checked before any planning.
 """
 
 from __future__ import annotations

@@ -5,12 +5,17 @@ Layout of ``results/<study name>/``:
 - ``configs/cNNN.yaml``: the full scenario of each configuration (paths absolute), as simulated;
 - ``runs/cNNN-rRRR.json``: one file per finished run (its task, the configuration's content hash
   and every KPI), written atomically the moment the run finishes;
-- ``runs.parquet``, ``runs.csv``, ``summary.parquet``, ``summary.csv``: assembled from the per-run
-  files at the end (:mod:`fleet.study.results`).
+- ``runs.parquet``, ``runs.csv``, ``summary.parquet``, ``summary.csv``, ``analytic.csv``:
+  assembled from the per-run files at the end (:mod:`fleet.study.results`);
+- ``study.json``: written last, the record that the tables belong to a finished go.
+
+The folder must be absent, empty or a study's (:func:`fleet.files.claim_folder`), checked before
+any work; a go starts by removing the tables and the record of the previous one.
 
 With ``resume=True`` a run whose file exists and matches the current study (same configuration
-content, replication and seed) is not run again; a file that does not match (the study file changed)
-is run again and reported. Without ``resume`` the ``runs/`` folder is cleared first.
+content, same contents of the files it refers to, replication and seed) is not run again; a file
+that does not match (the study or one of its files changed) is run again. Without ``resume`` the
+``runs/`` folder is cleared first.
 """
 
 from __future__ import annotations
