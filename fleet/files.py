@@ -89,7 +89,7 @@ def claim_folder(folder: Path, kind: Kind, option: str) -> None:
         probe_in = folder
     else:
         probe_in = _existing_parent(folder, option)
-    check_writable_folder(probe_in, option)
+    check_writable_folder(probe_in, option, folder)
 
 
 def folder_kind(folder: Path) -> str | None:
@@ -107,13 +107,16 @@ def mark_folder(folder: Path, kind: Kind) -> None:
     (folder / MARKER).write_text(f"{kind}\n", encoding="utf-8")
 
 
-def check_writable_folder(folder: Path, option: str) -> None:
-    """Create and remove a probe file in ``folder`` (an existing folder)."""
+def check_writable_folder(folder: Path, option: str, target: Path | None = None) -> None:
+    """Create and remove a probe file in ``folder`` (an existing folder that ``target``, the
+    path the option names, lies in or is)."""
     try:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".fleet-probe-"):
             pass
     except OSError as exc:
-        raise OutputError(f"{option} {folder}: cannot write here ({exc.strerror})") from None
+        named = target if target is not None else folder
+        where = "" if Path(named) == Path(folder) else f" into {folder}"
+        raise OutputError(f"{option} {named}: cannot write{where} ({exc.strerror})") from None
 
 
 def check_output_file(path: Path, option: str) -> None:
@@ -123,7 +126,7 @@ def check_output_file(path: Path, option: str) -> None:
         raise OutputError(f"{option} {path}: is a folder; give a file name")
     if path.exists() and not os.access(path, os.W_OK):
         raise OutputError(f"{option} {path}: the file is read-only")
-    check_writable_folder(_existing_parent(path, option), option)
+    check_writable_folder(_existing_parent(path, option), option, path)
 
 
 def _existing_parent(path: Path, option: str) -> Path:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import re
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -196,6 +197,13 @@ CASES = [
     Case("study-into-user-folder", _study(before=lambda t: _user_folder(t / "results"),
                                           name="victim"),
          r"study folder .*victim: not empty and not a results folder"),
+    Case("read-only-out", _run_args("--out", "/sys/fleet-results"),
+         r"--out /sys/fleet-results: cannot write into /sys"),
+    Case("read-only-cache", _run_args("--cache", "/sys/routes.sqlite"),
+         r"--cache /sys/routes.sqlite: cannot write into /sys"),
+    Case("read-only-results", _study("--results", "/sys"), r"study folder /sys/pair-study: cannot"),
+    Case("read-only-json", _plan("--start", "1,2,0", "--goal", "10,2", "--json", "/sys/p.json"),
+         r"--json /sys/p.json: cannot write into /sys"),
     Case("plan-json-under-file",
          _plan("--start", "1,2,0", "--goal", "10,2", "--json", "{tmp}/notes.txt/p.json",
                before=_user_file), r"--json .*notes.txt is a file, not a folder"),
@@ -265,6 +273,14 @@ CASES = [
 ]  # fmt: skip
 
 
+def _writable(folder: Path) -> bool:
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
 def _snapshot(root: Path) -> dict[str, str]:
     """Every path under ``root`` with its content hash ("dir" for folders)."""
     out = {}
@@ -276,6 +292,8 @@ def _snapshot(root: Path) -> dict[str, str]:
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
 def test_bad_input(case: Case, tmp_path: Path, monkeypatch, capsys) -> None:
+    if case.id.startswith("read-only") and (not Path("/sys").is_dir() or _writable(Path("/sys"))):
+        pytest.skip("needs a folder this user cannot write: /sys (Linux), not writable")
     monkeypatch.chdir(tmp_path)
     argv = case.setup(tmp_path)
     (tmp_path / ".cache").mkdir(exist_ok=True)  # the default cache's folder, made beforehand
