@@ -139,11 +139,13 @@ def _existing_parent(path: Path, option: str) -> Path:
     return parent
 
 
-def remove_leftovers(folder: Path) -> list[Path]:
+def remove_leftovers(folder: Path, *, ours: bool = False) -> list[Path]:
     """Remove the temporary folders and files of killed processes in ``folder``; return them.
 
     Only names of the temporary forms the commands write, and only when the process whose id
-    they carry no longer runs.
+    they carry no longer runs. Unless ``folder`` is a results folder of ours (``ours``), only
+    folders that hold the :data:`MARKER` (or nothing) go: a user's own file that happens to
+    have such a name is never touched.
     """
     removed: list[Path] = []
     if not Path(folder).is_dir():
@@ -155,6 +157,8 @@ def remove_leftovers(folder: Path) -> list[Path]:
         pid = int(match.group(1) or match.group(2))
         if pid == os.getpid() or _alive(pid):
             continue
+        if not ours and not _marked_or_empty(entry):
+            continue
         with contextlib.suppress(OSError):
             if entry.is_dir() and not entry.is_symlink():
                 shutil.rmtree(entry)
@@ -162,6 +166,12 @@ def remove_leftovers(folder: Path) -> list[Path]:
                 entry.unlink()
             removed.append(entry)
     return removed
+
+
+def _marked_or_empty(entry: Path) -> bool:
+    if not entry.is_dir() or entry.is_symlink():
+        return False
+    return (entry / MARKER).is_file() or not any(entry.iterdir())
 
 
 def _alive(pid: int) -> bool:

@@ -74,6 +74,9 @@ def run(args: argparse.Namespace) -> int:
             f"study {experiment.name}: {len(experiment.configurations)} configurations × "
             f"{experiment.replications} replications = {experiment.n_runs} runs ({where})"
         )
+        from fleet.files import claim_folder
+
+        claim_folder(args.results / experiment.name, "study", "study folder")  # before any word
         earlier = args.results / experiment.name / "runs"
         n_earlier = len(list(earlier.glob("*.json"))) if earlier.is_dir() else 0
         if n_earlier and not args.resume:

@@ -261,7 +261,7 @@ def run_study(
     check_output_file(Path(cache_path) if cache_path is not None else DEFAULT_CACHE, "--cache")
     remove_leftovers(Path(results_root))
     for folder in (out_dir, out_dir / "runs"):
-        remove_leftovers(folder)
+        remove_leftovers(folder, ours=True)
     mark_folder(out_dir, "study")
     forget_finished(out_dir)  # until this go's tables are written, the folder is not finished
     shutil.rmtree(out_dir / "configs", ignore_errors=True)  # a smaller grid leaves none stale

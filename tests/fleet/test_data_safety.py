@@ -83,13 +83,17 @@ def test_the_python_api_refuses_a_folder_it_did_not_write(tmp_path: Path) -> Non
 def test_leftovers_of_killed_runs_are_removed_by_the_next_run(tmp_path: Path) -> None:
     root = tmp_path / "results"
     dead, alive = _dead_pid(), os.getppid()
-    (root / f".pair.tmp-{dead}" / "sub").mkdir(parents=True)
-    (root / f".other.old-{dead}").mkdir()
-    (root / f".pair.tmp-{alive}").mkdir()  # a running process's: kept
+    for name in (f".pair.tmp-{dead}", f".other.old-{dead}", f".pair.tmp-{alive}"):
+        (root / name / "sub").mkdir(parents=True)  # as a killed run leaves it: marked
+        (root / name / MARKER).write_text("run\n")
+    (root / f".empty.tmp-{dead}").mkdir()  # killed before it wrote its marker
+    (root / f".notes.tmp-{dead}").mkdir()  # a user's folder of such a name: not ours, kept
+    (root / f".notes.tmp-{dead}" / "draft.txt").write_text("mine")
     (root / ".hidden-notes").mkdir()  # not a name the commands write: kept
     assert _run(_case(tmp_path / "in"), root / "pair") == 0
     left = sorted(p.name for p in root.iterdir() if not p.name.startswith("c.db"))
-    assert left == [".hidden-notes", f".pair.tmp-{alive}", "pair"]
+    assert left == [".hidden-notes", f".notes.tmp-{dead}", f".pair.tmp-{alive}", "pair"]
+    assert (root / f".notes.tmp-{dead}" / "draft.txt").read_text() == "mine"
 
 
 def _study_files(folder: Path, replications: int = 2) -> Path:
