@@ -82,10 +82,18 @@ class QuietPipe(io.TextIOBase):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
     stdout = sys.stdout
     sys.stdout = QuietPipe(stdout)
+    try:
+        return _run(argv)
+    finally:
+        sys.stdout.flush()
+        sys.stdout = stdout
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
         code = int(args.handler(args))
     except USER_ERRORS as exc:
@@ -100,9 +108,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"fleet {args.command}: interrupted", file=sys.stderr)
         return 130
-    finally:
-        sys.stdout.flush()
-        sys.stdout = stdout
     return code
 
 
