@@ -52,8 +52,10 @@ def check_command(args: argparse.Namespace) -> int:
     if not path.is_file():
         raise InputFileError(path, "", "no such file (run `fleet run` first, or pass --results)")
     clearance = scenario.spec.traffic.clearance_m if args.clearance is None else args.clearance
-    if not clearance >= 0.0:
-        raise InputFileError(args.scenario, "--clearance", "must be a non-negative number")
+    if not 0.0 <= clearance <= 10.0:  # also nan and inf
+        raise InputFileError(args.scenario, "--clearance", "must be a number from 0 to 10 (m)")
+    if args.limit < 0:
+        raise InputFileError(args.scenario, "--limit", "must be >= 0")
     intervals = read_parquet(path, "AGV intervals")
     from fleet.sim import INTERVAL_COLUMNS
 
