@@ -40,7 +40,6 @@ Example::
 
 from __future__ import annotations
 
-import csv
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,6 +59,12 @@ from fleet.limits import (
     MIN_INTERVAL_S,
     Seconds,
     Seed,
+)
+from fleet.scenario_checks import (
+    check_dispatching,
+    check_route_settings,
+    file_digest,
+    read_release_csv,
 )
 from fleet.traffic.spec import TrafficSpec
 from fleet.vehicles import DEFAULT_VEHICLE_FILE, load_vehicles, read_yaml
@@ -394,12 +399,12 @@ def load_scenario(path: Path | str) -> Scenario:
         vehicles[vtype] = known[vtype]
     _check_references(path, spec, layout, vehicles)
     release_times = {
-        name: _read_release_csv(path, f"part_types.{name}.release.file", base / pt.release.file)
+        name: read_release_csv(path, f"part_types.{name}.release.file", base / pt.release.file)
         for name, pt in spec.part_types.items()
         if pt.release.kind == "csv" and pt.release.file is not None
     }
-    _check_dispatching(path, spec.dispatching)
-    _check_route_settings(path, spec.route_settings)
+    check_dispatching(path, spec.dispatching)
+    check_route_settings(path, spec.route_settings)
     name = spec.name or path.stem
     try:
         check_name(name, "the scenario's name (the file's stem)")
@@ -414,17 +419,8 @@ def load_scenario(path: Path | str) -> Scenario:
         layout=layout,
         vehicles=vehicles,
         release_times=release_times,
-        sources=tuple((str(f.resolve()), _file_digest(path, f)) for f in files),
+        sources=tuple((str(f.resolve()), file_digest(path, f)) for f in files),
     )
-
-
-def _file_digest(yaml_path: Path, path: Path) -> str:
-    import hashlib
-
-    try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError as exc:
-        raise InputFileError(yaml_path, "", f"cannot read {path} ({exc.strerror})") from None
 
 
 def _check_references(
@@ -481,93 +477,6 @@ def _check_references(
                     f"{pt.mass_kg:g} kg exceeds the maximum payload of vehicle type "
                     f"{vtype!r} ({vehicle.max_payload_kg:g} kg)",
                 )
-
-
-def _check_route_settings(path: Path, overrides: dict[str, float | int | bool]) -> None:
-    """The ``route_settings`` keys must be scalar fields of planner.search.route.RouteSettings."""
-    import dataclasses
-
-    from planner.search.route import RouteSettings
-
-    known = {f.name for f in dataclasses.fields(RouteSettings) if f.name != "planner"}
-    for name, value in overrides.items():
-        if name not in known:
-            raise InputFileError(
-                path, f"route_settings.{name}", f"unknown key (known: {', '.join(sorted(known))})"
-            )
-        default = getattr(RouteSettings(), name)
-        key = f"route_settings.{name}"
-        if isinstance(value, bool) != isinstance(default, bool):
-            raise InputFileError(path, key, f"wrong type ({value!r})")
-        if isinstance(default, int) and not isinstance(value, int):
-            raise InputFileError(path, key, f"must be a whole number, got {value!r}")
-        if isinstance(value, bool):
-            continue
-        low, high = _ROUTE_SETTING_RANGES.get(name, (0.0, 1e6))
-        if not low <= value <= high:
-            raise InputFileError(path, key, f"must lie in [{low:g}, {high:g}], got {value!r}")
-
-
-#: route_settings ranges: budgets and lengths that let a search end (the rest: [0, 1e6]).
-_ROUTE_SETTING_RANGES: dict[str, tuple[float, float]] = {
-    "time_limit_s": (0.001, 3600.0),  # per route; an hour is far beyond any route found
-    "max_expansions": (1, 1_000_000),
-    "lattice_expansions": (1, 10_000_000),
-    "spacing_m": (0.001, 0.5),  # the dense check's sample spacing
-    "step_m": (0.01, 100.0),
-    "max_leg_m": (0.1, 1000.0),
-    "min_spacing_m": (0.0, 100.0),
-    "split_length_m": (0.1, 1000.0),
-}
-
-
-def _check_dispatching(path: Path, rule: str) -> None:
-    from scheduler import DISPATCH_RULES, UnknownRuleError, canonical_rule_name
-
-    try:
-        canonical_rule_name(rule)
-    except UnknownRuleError:
-        raise InputFileError(
-            path, "dispatching", f"unknown rule {rule!r} (known: {', '.join(DISPATCH_RULES)})"
-        ) from None
-
-
-def _read_release_csv(yaml_path: Path, key: str, csv_path: Path) -> npt.NDArray[np.float64]:
-    """Release times (s) from a CSV with a ``time_s`` column (or a single unnamed column)."""
-    try:
-        with csv_path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise InputFileError(yaml_path, key, f"cannot read {csv_path} ({exc.strerror})") from None
-    if rows and rows[0] and rows[0][0].strip() == "time_s":
-        rows = rows[1:]
-    times: list[float] = []
-    for i, row in enumerate(rows):
-        if not row or not row[0].strip():
-            continue
-        try:
-            t = float(row[0])
-        except ValueError:
-            raise InputFileError(
-                yaml_path, key, f"{csv_path} row {i + 1}: {row[0]!r} is not a time in seconds"
-            ) from None
-        if t < 0:
-            raise InputFileError(yaml_path, key, f"{csv_path} row {i + 1}: negative time {t}")
-        if not t <= MAX_HORIZON_S:  # also nan and inf
-            raise InputFileError(
-                yaml_path,
-                key,
-                f"{csv_path} row {i + 1}: time {t} is not a finite time of at most "
-                f"{MAX_HORIZON_S:g} s (a year)",
-            )
-        times.append(t)
-    if not times:
-        raise InputFileError(yaml_path, key, f"{csv_path} holds no release times")
-    if len(times) > MAX_RELEASES:
-        raise InputFileError(
-            yaml_path, key, f"{csv_path} holds {len(times)} releases; at most {MAX_RELEASES:,}"
-        )
-    return np.sort(np.asarray(times, dtype=float))
 
 
 def _input_error(path: Path, exc: ValidationError) -> InputFileError:
