@@ -3,7 +3,9 @@
 Loading checks everything a user can get wrong and raises
 :class:`~fleet.errors.InputFileError` naming the file, the key path (for example
 ``part_types.housing.routing[2].station``) and the reason: unknown keys, unknown stations,
-machines or vehicle types, a part heavier than a vehicle's maximum payload, a negative rate.
+machines or vehicle types, a part heavier than a vehicle's maximum payload, a negative rate, a
+repeated key, a number given as true/false or as a string, a value that is not finite or beyond
+its bound (:mod:`fleet.limits`).
 
 Example::
 

@@ -25,7 +25,8 @@ def file_digest(yaml_path: Path, path: Path) -> str:
 
 
 def check_route_settings(path: Path, overrides: dict[str, float | int | bool]) -> None:
-    """The ``route_settings`` keys must be scalar fields of planner.search.route.RouteSettings."""
+    """The ``route_settings`` keys must be scalar fields of planner.search.route.RouteSettings,
+    of its field's type and within :data:`_ROUTE_SETTING_RANGES`."""
     import dataclasses
 
     from planner.search.route import RouteSettings
@@ -63,6 +64,7 @@ _ROUTE_SETTING_RANGES: dict[str, tuple[float, float]] = {
 
 
 def check_dispatching(path: Path, rule: str) -> None:
+    """The dispatching rule must be a rule name or alias of :mod:`scheduler`."""
     from scheduler import DISPATCH_RULES, UnknownRuleError, canonical_rule_name
 
     try:
