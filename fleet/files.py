@@ -86,25 +86,74 @@ def claim_folder(folder: Path, kind: Kind, option: str) -> None:
                     f"{option} {folder}: holds the results of a {found}, not of a {kind}; "
                     "nothing written: choose another folder"
                 )
+            foreign = _foreign_entries(folder, kind)
+            if foreign:
+                shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+                raise OutputError(
+                    f"{option} {folder}: holds files fleet did not write ({shown}); nothing "
+                    "written: move them out or choose another folder"
+                )
         probe_in = folder
     else:
         probe_in = _existing_parent(folder, option)
     check_writable_folder(probe_in, option, folder)
 
 
-def folder_kind(folder: Path) -> str | None:
-    """The kind its :data:`MARKER` names (``run`` or ``study``), None without a marker."""
+#: What a study writes into its ``runs/`` and ``configs/`` (the folders a new go clears).
+_STUDY_PARTS = {
+    "runs": re.compile(r"^c\d{3,}-r\d{3,}\.json$"),
+    "configs": re.compile(r"^c\d{3,}\.yaml$"),
+}
+#: Written into a run's folder later, by ``fleet dashboard``.
+_LATER = ("dashboard", "routes")
+
+
+def _marker_lines(folder: Path) -> list[str]:
     marker = Path(folder) / MARKER
     try:
-        return marker.read_text(encoding="utf-8").strip() if marker.is_file() else None
+        text = marker.read_text(encoding="utf-8") if marker.is_file() else ""
     except OSError:
-        return None
+        return []
+    return [line.strip() for line in text.splitlines() if line.strip()]
 
 
-def mark_folder(folder: Path, kind: Kind) -> None:
-    """Write the marker of ``kind`` into ``folder`` (created if missing)."""
+def folder_kind(folder: Path) -> str | None:
+    """The kind its :data:`MARKER` names (``run`` or ``study``), None without a marker."""
+    lines = _marker_lines(folder)
+    return lines[0] if lines else None
+
+
+def _foreign_entries(folder: Path, kind: str) -> list[str]:
+    """Entries of a marked folder that a new run or go would remove but fleet did not write.
+
+    A run's marker lists the files the run wrote (the folder is replaced whole); a study clears
+    only its ``runs/`` and ``configs/`` and the tables, so only those two folders are looked into.
+    """
+    if kind == "run":
+        listed = set(_marker_lines(folder)[1:])
+        return sorted(
+            name
+            for p in Path(folder).iterdir()
+            if (name := p.name) != MARKER and name not in listed and not name.startswith(_LATER)
+        )
+    foreign = []
+    for part, pattern in _STUDY_PARTS.items():
+        sub = Path(folder) / part
+        if sub.is_dir():
+            foreign += [
+                f"{part}/{p.name}"
+                for p in sorted(sub.iterdir())
+                if not pattern.match(p.name) and not _LEFTOVER.match(p.name)
+            ]
+    return foreign
+
+
+def mark_folder(folder: Path, kind: Kind, files: list[str] | None = None) -> None:
+    """Write the marker of ``kind`` into ``folder`` (created if missing), listing ``files`` (the
+    entries a run wrote: a later run replaces only a folder that holds no others)."""
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / MARKER).write_text(f"{kind}\n", encoding="utf-8")
+    text = "\n".join([kind, *sorted(files or [])]) + "\n"
+    (folder / MARKER).write_text(text, encoding="utf-8")
 
 
 def check_writable_folder(folder: Path, option: str, target: Path | None = None) -> None:

@@ -110,7 +110,7 @@ def write_results(
     import os
     import shutil
 
-    from fleet.files import claim_folder, mark_folder, remove_leftovers
+    from fleet.files import MARKER, claim_folder, mark_folder, remove_leftovers
 
     out = Path(out).absolute()
     claim_folder(out, "run", "results folder")
@@ -166,6 +166,7 @@ def write_results(
                 horizon_s=scenario.spec.horizon_s,
                 title=f"Run: {scenario.name}",
             )
+        mark_folder(tmp, "run", [p.name for p in tmp.iterdir() if p.name != MARKER])
         old = out.with_name(f".{out.name}.old-{os.getpid()}")
         if out.exists():
             out.rename(old)

@@ -54,7 +54,7 @@ def test_a_run_replaces_only_its_own_folder(tmp_path: Path, capsys) -> None:
     path = _case(tmp_path / "in")
     out = tmp_path / "results" / "pair"
     assert _run(path, out) == 0
-    assert (out / MARKER).read_text().strip() == "run"
+    assert (out / MARKER).read_text().splitlines()[0] == "run"
     first = (out / "kpis.csv").read_bytes()
     assert _run(path, out) == 0  # a results folder of a run is replaced by the next run
     assert (out / "kpis.csv").read_bytes() == first
@@ -68,6 +68,25 @@ def test_a_run_replaces_only_its_own_folder(tmp_path: Path, capsys) -> None:
         [MARKER, "agv_intervals.parquet", "events.parquet", "kpis.csv", "route_table.csv",
          "routes.json", "run.json"]
     )  # fmt: skip
+
+
+def test_files_a_user_added_to_a_results_folder_are_never_removed(tmp_path: Path, capsys) -> None:
+    path = _case(tmp_path / "in")
+    out = tmp_path / "results" / "pair"
+    assert _run(path, out) == 0
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    assert _run(path, out) == 2
+    assert "pair: holds files fleet did not write (notes.txt)" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "mine"
+    # a study clears its runs/ on a new go: a user's file there stops it
+    study = _study_files(tmp_path / "st")
+    root = tmp_path / "st-results"
+    run_study(load_experiment(study), Backend("serial"), root, cache_path=root / "c.db")
+    (root / "pair-study" / "runs" / "my-run.json").write_text("{}")
+    with pytest.raises(OutputError, match=r"holds files fleet did not write \(runs/my-run.json\)"):
+        run_study(load_experiment(study), Backend("serial"), root, cache_path=root / "c.db")
+    assert (root / "pair-study" / "runs" / "my-run.json").read_text() == "{}"
 
 
 def test_the_python_api_refuses_a_folder_it_did_not_write(tmp_path: Path) -> None:
