@@ -262,10 +262,9 @@ def run_study(
     remove_leftovers(Path(results_root))
     for folder in (out_dir, out_dir / "runs"):
         remove_leftovers(folder, ours=True)
+    created = not out_dir.exists()
     mark_folder(out_dir, "study")
-    forget_finished(out_dir)  # until this go's tables are written, the folder is not finished
-    shutil.rmtree(out_dir / "configs", ignore_errors=True)  # a smaller grid leaves none stale
-    scenarios = load_scenarios(experiment, out_dir)
+    scenarios = _replace_configs(experiment, out_dir, created)
     with contextlib.nullcontext(engine) if engine is not None else Engine(backend) as engine:
         route_start = time.perf_counter()
         tables, table_of = plan_route_tables(scenarios, engine, cache_path, progress=progress)
@@ -297,6 +296,28 @@ def run_study(
         route_wall,
         files,
     )
+
+
+def _replace_configs(experiment: Experiment, out_dir: Path, created: bool) -> list[Any]:
+    """Validate every configuration (staged beside ``configs/``), then start the go: forget the
+    previous go's tables and put the new ``configs/`` in place of the old.
+
+    A configuration the scenario rules reject leaves the folder as it was (a folder made for
+    this go is removed again), so a finished study stays finished.
+    """
+    import dataclasses
+
+    staging = out_dir / f".configs.{os.getpid()}.tmp"
+    try:
+        scenarios = load_scenarios(experiment, staging)
+    except BaseException:
+        shutil.rmtree(out_dir if created else staging, ignore_errors=True)
+        raise
+    forget_finished(out_dir)  # until this go's tables are written, the folder is not finished
+    shutil.rmtree(out_dir / "configs", ignore_errors=True)  # a smaller grid leaves none stale
+    (staging / "configs").rename(out_dir / "configs")
+    staging.rmdir()
+    return [dataclasses.replace(s, path=out_dir / "configs" / s.path.name) for s in scenarios]
 
 
 def write_analytic(experiment: Experiment, context: RunContext, out_dir: Path) -> Path:

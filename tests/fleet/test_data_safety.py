@@ -189,6 +189,30 @@ def test_a_changed_study_killed_after_one_run_is_not_finished(tmp_path: Path, ca
         )
 
 
+def test_a_rejected_configuration_leaves_a_finished_study_finished(tmp_path: Path) -> None:
+    from fleet.errors import InputFileError
+
+    path = _study_files(tmp_path / "in")
+    root = tmp_path / "results"
+    run_study(load_experiment(path), Backend("serial"), root, cache_path=root / "c.db")
+    folder = root / "pair-study"
+    before = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+    study = yaml.safe_load(path.read_text())
+    study["study"]["sweep"]["fleet.agvs.rbk"] = [1, 2, 5000]  # 5000 AGVs: beyond the bound
+    path.write_text(yaml.safe_dump(study))
+    with pytest.raises(InputFileError, match=r"fleet.agvs.rbk=5000.*less than or equal to 1000"):
+        run_study(load_experiment(path), Backend("serial"), root, cache_path=root / "c.db")
+    after = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+    assert after == before
+    assert main(["compare", str(folder)]) == 0
+    # a bad first go leaves no folder behind
+    study["study"]["name"] = "other"
+    path.write_text(yaml.safe_dump(study))
+    with pytest.raises(InputFileError):
+        run_study(load_experiment(path), Backend("serial"), root, cache_path=root / "c.db")
+    assert not (root / "other").exists()
+
+
 def test_compare_refuses_tables_that_do_not_match_their_runs(tmp_path: Path, capsys) -> None:
     path = _study_files(tmp_path / "in")
     root = tmp_path / "results"
