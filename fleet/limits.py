@@ -20,6 +20,8 @@ MAX_DURATION_S = MAX_HORIZON_S
 MAX_RATE_PER_H = 3600.0
 #: Shortest release interval (s).
 MIN_INTERVAL_S = 1.0
+#: Mean time between a machine's failures (s).
+MIN_MEAN_UPTIME_S = 1.0
 #: Parts that the horizon and the release rates ask for in one run, over all part types.
 MAX_RELEASES = 1_000_000
 #: Replications of a study, and runs of a study (configurations times replications).

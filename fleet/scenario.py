@@ -59,6 +59,7 @@ from fleet.limits import (
     MAX_RATE_PER_H,
     MAX_RELEASES,
     MIN_INTERVAL_S,
+    MIN_MEAN_UPTIME_S,
     Seconds,
     Seed,
 )
@@ -157,6 +158,12 @@ class BreakdownSpec(_Model):
     def _uptime_positive(self) -> BreakdownSpec:
         if not self.uptime.mean() > 0.0:
             raise ValueError("uptime must have a positive mean (s): a machine never up never works")
+        if self.uptime.mean() < MIN_MEAN_UPTIME_S:
+            raise ValueError(
+                f"uptime must have a mean of at least {MIN_MEAN_UPTIME_S:g} s (got "
+                f"{self.uptime.mean():g} s): a machine failing more often would keep the run "
+                "from ending"
+            )
         return self
 
 

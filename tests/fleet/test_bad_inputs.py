@@ -228,6 +228,11 @@ CASES = [
          r"traffic.step_s: input should be greater than or equal to 0.01"),
     Case("time-limit-negative", _run(route_settings={"time_limit_s": -1}),
          r"route_settings.time_limit_s: must lie in \[0.001, 3600\], got -1"),
+    Case("uptime-1e-6",
+         _run(machines={"M1": {"input_station": "B", "breakdowns": {
+             "uptime": {"dist": "exponential", "mean_s": 1e-6},
+             "repair": {"dist": "exponential", "mean_s": 60}}}}),
+         r"machines.M1.breakdowns: uptime must have a mean of at least 1 s \(got 1e-06 s\)"),
     Case("study-replications-1e9", _study(replications=10**9),
          r"study.replications: input should be less than or equal to 10000"),
     Case("study-replications-float", _study(replications=2.0),
