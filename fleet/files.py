@@ -73,7 +73,7 @@ def claim_folder(folder: Path, kind: Kind, option: str) -> None:
             raise OutputError(f"{option} {folder}: exists and is not a folder; nothing written")
         entries = sorted(p.name for p in folder.iterdir())
         if entries:
-            found = folder_kind(folder)
+            found = folder_kind(folder) or _unmarked_kind(folder, entries)
             if found is None:
                 shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
                 raise OutputError(
@@ -123,6 +123,31 @@ def folder_kind(folder: Path) -> str | None:
     return lines[0] if lines else None
 
 
+#: What results folders written before the marker existed hold (all of it written by fleet).
+_UNMARKED = {
+    "run": (
+        "run.json",
+        {"events.parquet", "agv_intervals.parquet", "kpis.csv", "route_table.csv", "routes.json",
+         "run.json", "traffic_waits.csv", "battery.parquet", "dashboard.html", "routes"},
+    ),
+    "study": (
+        "runs",
+        {"configs", "runs", "runs.parquet", "runs.csv", "summary.parquet", "summary.csv",
+         "analytic.csv", "dashboard.html", "comparison.csv", "fleet_curve.csv",
+         "traffic_factor.csv", "study.json"},
+    ),
+}  # fmt: skip
+
+
+def _unmarked_kind(folder: Path, entries: list[str]) -> str | None:
+    """The kind of an unmarked folder that holds only what a run (or a study) writes, with its
+    signature file (``run.json``, ``runs/``); None for any other folder."""
+    for kind, (signature, names) in _UNMARKED.items():
+        if signature in entries and set(entries) <= names and not _foreign_entries(folder, kind):
+            return kind
+    return None
+
+
 def _foreign_entries(folder: Path, kind: str) -> list[str]:
     """Entries of a marked folder that a new run or go would remove but fleet did not write.
 
@@ -130,7 +155,7 @@ def _foreign_entries(folder: Path, kind: str) -> list[str]:
     only its ``runs/`` and ``configs/`` and the tables, so only those two folders are looked into.
     """
     if kind == "run":
-        listed = set(_marker_lines(folder)[1:])
+        listed = set(_marker_lines(folder)[1:]) or _UNMARKED["run"][1]
         return sorted(
             name
             for p in Path(folder).iterdir()

@@ -89,6 +89,23 @@ def test_files_a_user_added_to_a_results_folder_are_never_removed(tmp_path: Path
     assert (root / "pair-study" / "runs" / "my-run.json").read_text() == "{}"
 
 
+def test_folders_written_before_the_marker_are_still_ours(tmp_path: Path) -> None:
+    path = _case(tmp_path / "in")
+    out = tmp_path / "results" / "pair"
+    assert _run(path, out) == 0
+    (out / MARKER).unlink()  # as an older version wrote it: only its own files
+    assert _run(path, out) == 0 and (out / MARKER).is_file()
+    (out / MARKER).unlink()
+    (out / "notes.txt").write_text("mine")
+    assert _run(path, out) == 2 and (out / "notes.txt").read_text() == "mine"
+    study = _study_files(tmp_path / "st")
+    root = tmp_path / "st-results"
+    run_study(load_experiment(study), Backend("serial"), root, cache_path=root / "c.db")
+    (root / "pair-study" / MARKER).unlink()
+    again = run_study(load_experiment(study), Backend("serial"), root, cache_path=root / "c.db")
+    assert again.executed == 4 and (root / "pair-study" / MARKER).is_file()
+
+
 def test_the_python_api_refuses_a_folder_it_did_not_write(tmp_path: Path) -> None:
     from fleet.commands.run import write_results
 
