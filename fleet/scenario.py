@@ -3,7 +3,9 @@
 Loading checks everything a user can get wrong and raises
 :class:`~fleet.errors.InputFileError` naming the file, the key path (for example
 ``part_types.housing.routing[2].station``) and the reason: unknown keys, unknown stations,
-machines or vehicle types, a part heavier than a vehicle's maximum payload, a negative rate.
+machines or vehicle types, a part heavier than a vehicle's maximum payload, a negative rate, a
+repeated key, a number given as true/false or as a string, a value that is not finite or beyond
+its bound (:mod:`fleet.limits`).
 
 Example::
 
@@ -40,7 +42,6 @@ Example::
 
 from __future__ import annotations
 
-import csv
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,10 +49,26 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from fleet.distributions import Distribution
 from fleet.errors import InputFileError
+from fleet.files import check_name
+from fleet.limits import (
+    MAX_HORIZON_S,
+    MAX_RATE_PER_H,
+    MAX_RELEASES,
+    MIN_INTERVAL_S,
+    MIN_MEAN_UPTIME_S,
+    Seconds,
+    Seed,
+)
+from fleet.scenario_checks import (
+    check_dispatching,
+    check_route_settings,
+    file_digest,
+    read_release_csv,
+)
 from fleet.traffic.spec import TrafficSpec
 from fleet.vehicles import DEFAULT_VEHICLE_FILE, load_vehicles, read_yaml
 from planner.vehicle.parameters import Vehicle
@@ -61,7 +78,8 @@ if TYPE_CHECKING:
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: no bool or string taken for a number; finite: no .inf or .nan anywhere
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class BatterySpec(_Model):
@@ -74,12 +92,12 @@ class BatterySpec(_Model):
     charging station taken it works on and tries again after its next job.
     """
 
-    capacity_kwh: float = Field(gt=0)
+    capacity_kwh: float = Field(gt=0, le=10_000)
     initial_soc: float = Field(1.0, ge=0, le=1)
     charge_below_soc: float = Field(ge=0, le=1)
     charge_to_soc: float = Field(1.0, gt=0, le=1)
-    charge_power_kw: float = Field(gt=0)
-    base_power_kw: float = Field(0.0, ge=0)
+    charge_power_kw: float = Field(gt=0, le=10_000)
+    base_power_kw: float = Field(0.0, ge=0, le=10_000)
     charging_stations: list[str] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -105,13 +123,13 @@ class FleetSpec(_Model):
     free input slot (reserved for it); with ``false`` AGVs may wait, blocked, at full inputs.
     """
 
-    agvs: dict[str, Annotated[int, Field(ge=0)]] = Field(min_length=1)
+    agvs: dict[str, Annotated[int, Field(ge=0, le=1000)]] = Field(min_length=1)
     vehicles_file: str | None = None
     home_stations: list[str] = Field(min_length=1)
     parking_stations: list[str] = Field(default_factory=list)
-    load_time_s: float = Field(ge=0)
-    unload_time_s: float = Field(ge=0)
-    idle_delay_s: float = Field(60.0, ge=0)
+    load_time_s: Seconds
+    unload_time_s: Seconds
+    idle_delay_s: Seconds = 60.0
     reserve_dropoff: bool = True
     battery: BatterySpec | None = None
 
@@ -140,6 +158,12 @@ class BreakdownSpec(_Model):
     def _uptime_positive(self) -> BreakdownSpec:
         if not self.uptime.mean() > 0.0:
             raise ValueError("uptime must have a positive mean (s): a machine never up never works")
+        if self.uptime.mean() < MIN_MEAN_UPTIME_S:
+            raise ValueError(
+                f"uptime must have a mean of at least {MIN_MEAN_UPTIME_S:g} s (got "
+                f"{self.uptime.mean():g} s): a machine failing more often would keep the run "
+                "from ending"
+            )
         return self
 
 
@@ -148,8 +172,8 @@ class MachineSpec(_Model):
 
     input_station: str
     output_station: str | None = None
-    input_buffer: int = Field(2, ge=1)
-    output_buffer: int = Field(2, ge=1)
+    input_buffer: int = Field(2, ge=1, le=10_000)
+    output_buffer: int = Field(2, ge=1, le=10_000)
     breakdowns: BreakdownSpec | None = None
 
     @property
@@ -168,9 +192,9 @@ class ReleaseSpec(_Model):
     """How parts enter: ``poisson`` (rate_per_h), ``interval`` (interval_s) or ``csv`` (file)."""
 
     kind: Literal["poisson", "interval", "csv"]
-    rate_per_h: float | None = Field(None, gt=0)
-    interval_s: float | None = Field(None, gt=0)
-    offset_s: float = Field(0.0, ge=0)
+    rate_per_h: float | None = Field(None, gt=0, le=MAX_RATE_PER_H)
+    interval_s: float | None = Field(None, ge=MIN_INTERVAL_S, le=MAX_HORIZON_S)
+    offset_s: Seconds = 0.0
     file: str | None = None
 
     @model_validator(mode="after")
@@ -187,7 +211,7 @@ class ReleaseSpec(_Model):
 class PartTypeSpec(_Model):
     """A part type: mass (kg), where it enters and leaves, its routing and its release process."""
 
-    mass_kg: float = Field(ge=0)
+    mass_kg: float = Field(ge=0, le=100_000)
     source: str
     sink: str
     release: ReleaseSpec
@@ -197,8 +221,8 @@ class PartTypeSpec(_Model):
 class ConstantSpeedSpec(_Model):
     """The naive travel model: a trapezoidal speed profile (m/s, m/s²)."""
 
-    speed_mps: float = Field(default=1.5, gt=0)
-    acceleration_mps2: float = Field(default=0.5, gt=0)
+    speed_mps: float = Field(default=1.5, ge=0.01, le=50)
+    acceleration_mps2: float = Field(default=0.5, ge=0.01, le=50)
 
 
 class ScenarioSpec(_Model):
@@ -210,14 +234,36 @@ class ScenarioSpec(_Model):
     machines: dict[str, MachineSpec] = Field(default_factory=dict)
     part_types: dict[str, PartTypeSpec] = Field(min_length=1)
     dispatching: str = "nearest_vehicle"
-    horizon_s: float = Field(gt=0)
-    warmup_s: float = Field(0.0, ge=0)
-    seed: int = 0
+    horizon_s: float = Field(gt=0, le=MAX_HORIZON_S)
+    warmup_s: Seconds = 0.0
+    seed: Seed = 0
     travel_model: Literal["dynamic", "constant_speed"] = "dynamic"
     constant_speed: ConstantSpeedSpec = ConstantSpeedSpec()
     route_method: Literal["graph", "seed"] = "graph"
     route_settings: dict[str, float | int | bool] = Field(default_factory=dict)
     traffic: TrafficSpec = TrafficSpec()
+
+    @field_validator("name")
+    @classmethod
+    def _folder_name(cls, name: str | None) -> str | None:
+        return None if name is None else check_name(name, "name")
+
+    @model_validator(mode="after")
+    def _releases(self) -> ScenarioSpec:
+        # The parts the horizon asks for bound the run's events (and its memory).
+        expected = 0.0
+        for pt in self.part_types.values():
+            r = pt.release
+            if r.rate_per_h is not None:
+                expected += r.rate_per_h * self.horizon_s / 3600.0
+            elif r.interval_s is not None:
+                expected += max(self.horizon_s - r.offset_s, 0.0) / r.interval_s
+        if expected > MAX_RELEASES:
+            raise ValueError(
+                f"horizon_s ({self.horizon_s:g}) and the release rates ask for about "
+                f"{expected:.3g} parts; at most {MAX_RELEASES:,} per run"
+            )
+        return self
 
     @model_validator(mode="after")
     def _warmup(self) -> ScenarioSpec:
@@ -266,6 +312,9 @@ class Scenario:
         The vehicle types the fleet uses, empty (no payload), by name.
     release_times : dict[str, ndarray]
         For part types released from a CSV: the release times (s), sorted, shape (n,).
+    sources : tuple of (str, str)
+        Every file the scenario refers to (layout, vehicle types, release CSVs) as (resolved
+        path, SHA-256 of its bytes), read when loaded.
     """
 
     name: str
@@ -274,6 +323,18 @@ class Scenario:
     layout: Layout
     vehicles: dict[str, Vehicle]
     release_times: dict[str, npt.NDArray[np.float64]]
+    sources: tuple[tuple[str, str], ...] = ()
+
+    def sources_digest(self) -> str:
+        """A hash of the contents of every file the scenario refers to (see ``sources``).
+
+        With the scenario's own content it identifies a run's inputs: editing a release CSV or
+        moving a station in the layout changes it, whatever the file names.
+        """
+        import hashlib
+
+        text = "\n".join(f"{p}\t{h}" for p, h in self.sources)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def agvs(self) -> list[AgvSpec]:
         """The AGVs in a fixed order (``AGV1`` …), homes assigned round-robin."""
@@ -347,19 +408,27 @@ def load_scenario(path: Path | str) -> Scenario:
         vehicles[vtype] = known[vtype]
     _check_references(path, spec, layout, vehicles)
     release_times = {
-        name: _read_release_csv(path, f"part_types.{name}.release.file", base / pt.release.file)
+        name: read_release_csv(path, f"part_types.{name}.release.file", base / pt.release.file)
         for name, pt in spec.part_types.items()
         if pt.release.kind == "csv" and pt.release.file is not None
     }
-    _check_dispatching(path, spec.dispatching)
-    _check_route_settings(path, spec.route_settings)
+    check_dispatching(path, spec.dispatching)
+    check_route_settings(path, spec.route_settings)
+    name = spec.name or path.stem
+    try:
+        check_name(name, "the scenario's name (the file's stem)")
+    except ValueError as exc:
+        raise InputFileError(path, "name", str(exc)) from None
+    files = [base / spec.layout, vehicle_file]
+    files += [base / pt.release.file for pt in spec.part_types.values() if pt.release.file]
     return Scenario(
-        name=spec.name or path.stem,
+        name=name,
         path=path,
         spec=spec,
         layout=layout,
         vehicles=vehicles,
         release_times=release_times,
+        sources=tuple((str(f.resolve()), file_digest(path, f)) for f in files),
     )
 
 
@@ -419,73 +488,12 @@ def _check_references(
                 )
 
 
-def _check_route_settings(path: Path, overrides: dict[str, float | int | bool]) -> None:
-    """The ``route_settings`` keys must be scalar fields of planner.search.route.RouteSettings."""
-    import dataclasses
-
-    from planner.search.route import RouteSettings
-
-    known = {f.name for f in dataclasses.fields(RouteSettings) if f.name != "planner"}
-    for name, value in overrides.items():
-        if name not in known:
-            raise InputFileError(
-                path, f"route_settings.{name}", f"unknown key (known: {', '.join(sorted(known))})"
-            )
-        if isinstance(value, bool) != isinstance(getattr(RouteSettings(), name), bool):
-            raise InputFileError(path, f"route_settings.{name}", f"wrong type ({value!r})")
-
-
-def _check_dispatching(path: Path, rule: str) -> None:
-    from scheduler import DISPATCH_RULES, UnknownRuleError, canonical_rule_name
-
-    try:
-        canonical_rule_name(rule)
-    except UnknownRuleError:
-        raise InputFileError(
-            path, "dispatching", f"unknown rule {rule!r} (known: {', '.join(DISPATCH_RULES)})"
-        ) from None
-
-
-def _read_release_csv(yaml_path: Path, key: str, csv_path: Path) -> npt.NDArray[np.float64]:
-    """Release times (s) from a CSV with a ``time_s`` column (or a single unnamed column)."""
-    try:
-        with csv_path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise InputFileError(yaml_path, key, f"cannot read {csv_path} ({exc.strerror})") from None
-    if rows and rows[0] and rows[0][0].strip() == "time_s":
-        rows = rows[1:]
-    times: list[float] = []
-    for i, row in enumerate(rows):
-        if not row or not row[0].strip():
-            continue
-        try:
-            t = float(row[0])
-        except ValueError:
-            raise InputFileError(
-                yaml_path, key, f"{csv_path} row {i + 1}: {row[0]!r} is not a time in seconds"
-            ) from None
-        if not t >= 0:
-            raise InputFileError(yaml_path, key, f"{csv_path} row {i + 1}: negative time {t}")
-        times.append(t)
-    return np.sort(np.asarray(times, dtype=float))
-
-
 def _input_error(path: Path, exc: ValidationError) -> InputFileError:
     """The first pydantic error as an InputFileError with a dotted key path."""
+    from fleet.limits import error_reason
+
     err = exc.errors()[0]
-    key = _key_path(err["loc"])
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        reason = "unknown key"
-    elif kind == "missing":
-        reason = "required key missing"
-    else:
-        msg = str(err["msg"]).removeprefix("Value error, ")
-        value = err.get("input")
-        shown = "" if isinstance(value, dict | list) or value is None else f" (got {value!r})"
-        reason = f"{msg[:1].lower()}{msg[1:]}{shown}"
-    return InputFileError(path, key, reason)
+    return InputFileError(path, _key_path(err["loc"]), error_reason(err))
 
 
 def _key_path(loc: tuple[Any, ...]) -> str:

@@ -5,7 +5,8 @@ The results folder (default ``results/<scenario name>/``) holds ``events.parquet
 ``battery.parquet`` (with batteries),
 ``traffic_waits.csv`` (with traffic management) and
 ``dashboard.html``. It is written to a temporary folder beside it and renamed at the end, so a
-failed run leaves nothing that looks complete.
+failed run leaves nothing that looks complete. The folder must be absent, empty or a run's results
+folder (:mod:`fleet.files`), and the cache writable: both are checked before any planning.
 """
 
 from __future__ import annotations
@@ -51,12 +52,19 @@ def run_command(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from fleet.analytic import estimate_fleet
+    from fleet.files import check_output_file, claim_folder
+    from fleet.limits import check_seed
     from fleet.routes import build_route_table
     from fleet.scenario import load_scenario
     from fleet.sim import run_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
     out = Path(args.out) if args.out is not None else Path("results") / scenario.name
+    # Every output checked before planning and simulating: nothing computed is lost at the end.
+    claim_folder(out, "run", "--out" if args.out is not None else "results folder")
+    check_output_file(Path(args.cache), "--cache")
     with tqdm(total=0, desc="routes", unit="route", disable=args.quiet, leave=False) as bar:
 
         def route_progress(done: int, total: int) -> None:
@@ -93,18 +101,27 @@ def write_results(
     *,
     dashboard: bool = True,
 ) -> Path:
-    """Write the results folder ``out`` atomically (a temporary folder renamed at the end)."""
+    """Write the results folder ``out`` atomically (a temporary folder renamed at the end).
+
+    ``out`` must be absent, empty or the results folder of a run (:func:`fleet.files.claim_folder`,
+    checked here too); temporary folders that killed runs left beside it are removed.
+    """
     import json
     import os
     import shutil
 
-    out = Path(out)
+    from fleet.files import MARKER, claim_folder, mark_folder, remove_leftovers
+
+    out = Path(out).absolute()
+    claim_folder(out, "run", "results folder")
     out.parent.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(out.parent)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
+        mark_folder(tmp, "run")
         result.events.to_parquet(tmp / "events.parquet", index=False)
         result.agv_intervals.to_parquet(tmp / "agv_intervals.parquet", index=False)
         result.kpi_table().to_csv(tmp / "kpis.csv", index=False)
@@ -149,6 +166,7 @@ def write_results(
                 horizon_s=scenario.spec.horizon_s,
                 title=f"Run: {scenario.name}",
             )
+        mark_folder(tmp, "run", [p.name for p in tmp.iterdir() if p.name != MARKER])
         old = out.with_name(f".{out.name}.old-{os.getpid()}")
         if out.exists():
             out.rename(old)

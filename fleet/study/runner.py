@@ -5,12 +5,17 @@ Layout of ``results/<study name>/``:
 - ``configs/cNNN.yaml``: the full scenario of each configuration (paths absolute), as simulated;
 - ``runs/cNNN-rRRR.json``: one file per finished run (its task, the configuration's content hash
   and every KPI), written atomically the moment the run finishes;
-- ``runs.parquet``, ``runs.csv``, ``summary.parquet``, ``summary.csv``: assembled from the per-run
-  files at the end (:mod:`fleet.study.results`).
+- ``runs.parquet``, ``runs.csv``, ``summary.parquet``, ``summary.csv``, ``analytic.csv``:
+  assembled from the per-run files at the end (:mod:`fleet.study.results`);
+- ``study.json``: written last, the record that the tables belong to a finished go.
+
+The folder must be absent, empty or a study's (:func:`fleet.files.claim_folder`), checked before
+any work; a go starts by removing the tables and the record of the previous one.
 
 With ``resume=True`` a run whose file exists and matches the current study (same configuration
-content, replication and seed) is not run again; a file that does not match (the study file changed)
-is run again and reported. Without ``resume`` the ``runs/`` folder is cleared first.
+content, same contents of the files it refers to, replication and seed) is not run again; a file
+that does not match (the study or one of its files changed) is run again. Without ``resume`` the
+``runs/`` folder is cleared first.
 """
 
 from __future__ import annotations
@@ -31,7 +36,14 @@ import yaml
 from fleet.errors import InputFileError
 from fleet.study.engine import Backend, Engine
 from fleet.study.experiment import Experiment
-from fleet.study.results import runs_table, summary_table, write_tables
+from fleet.study.results import (
+    forget_finished,
+    runs_table,
+    summary_table,
+    write_finished,
+    write_tables,
+)
+from fleet.study.routing import DEFAULT_CACHE
 from fleet.study.tasks import RunContext, RunRecord, RunTask, run_replication
 
 ProgressFactory = Callable[[int, int, str], Any]
@@ -129,6 +141,15 @@ def read_run(path: Path, digest: str, seed: int) -> RunRecord | None:
         return None
 
 
+def run_digest(config: Any, scenario: Any) -> str:
+    """What a run file must match to be kept: the configuration's scenario and the contents of
+    every file it refers to (layout, vehicle types, release CSVs)."""
+    import hashlib
+
+    text = f"{config.digest()}:{scenario.sources_digest()}"
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def all_tasks(experiment: Experiment) -> list[RunTask]:
     """Every run, replication-major (all configurations of replication 0 first)."""
     seeds = experiment.seeds()
@@ -167,7 +188,7 @@ def execute_runs(
     if not resume and runs_dir.exists():
         shutil.rmtree(runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
-    digests = [c.digest() for c in experiment.configurations]
+    digests = [run_digest(c, context.scenarios[c.index]) for c in experiment.configurations]
     done: list[RunRecord] = []
     todo: list[RunTask] = []
     for task in all_tasks(experiment):
@@ -230,11 +251,20 @@ def run_study(
     engine : Engine, optional
         An already open engine for ``backend`` (kept open); by default one is opened and closed.
     """
+    from fleet.files import check_output_file, claim_folder, mark_folder, remove_leftovers
     from fleet.study.routing import plan_route_tables
 
     start = time.perf_counter()
     out_dir = study_dir(experiment, results_root)
-    scenarios = load_scenarios(experiment, out_dir)
+    # Checked before any work: the folder is ours to write, and every output can be written.
+    claim_folder(out_dir, "study", "study folder")
+    check_output_file(Path(cache_path) if cache_path is not None else DEFAULT_CACHE, "--cache")
+    remove_leftovers(Path(results_root))
+    for folder in (out_dir, out_dir / "runs"):
+        remove_leftovers(folder, ours=True)
+    created = not out_dir.exists()
+    mark_folder(out_dir, "study")
+    scenarios = _replace_configs(experiment, out_dir, created)
     with contextlib.nullcontext(engine) if engine is not None else Engine(backend) as engine:
         route_start = time.perf_counter()
         tables, table_of = plan_route_tables(scenarios, engine, cache_path, progress=progress)
@@ -253,6 +283,8 @@ def run_study(
     summary = summary_table(runs, experiment.sweep_keys)
     files = write_tables(out_dir, runs, summary)
     files.append(write_analytic(experiment, context, out_dir))
+    run_files = [run_file(out_dir, r.configuration, r.replication) for r in records]
+    files.append(write_finished(out_dir, files, run_files))
     return StudyResult(
         experiment,
         out_dir,
@@ -264,6 +296,28 @@ def run_study(
         route_wall,
         files,
     )
+
+
+def _replace_configs(experiment: Experiment, out_dir: Path, created: bool) -> list[Any]:
+    """Validate every configuration (staged beside ``configs/``), then start the go: forget the
+    previous go's tables and put the new ``configs/`` in place of the old.
+
+    A configuration the scenario rules reject leaves the folder as it was (a folder made for
+    this go is removed again), so a finished study stays finished.
+    """
+    import dataclasses
+
+    staging = out_dir / f".configs.{os.getpid()}.tmp"
+    try:
+        scenarios = load_scenarios(experiment, staging)
+    except BaseException:
+        shutil.rmtree(out_dir if created else staging, ignore_errors=True)
+        raise
+    forget_finished(out_dir)  # until this go's tables are written, the folder is not finished
+    shutil.rmtree(out_dir / "configs", ignore_errors=True)  # a smaller grid leaves none stale
+    (staging / "configs").rename(out_dir / "configs")
+    staging.rmdir()
+    return [dataclasses.replace(s, path=out_dir / "configs" / s.path.name) for s in scenarios]
 
 
 def write_analytic(experiment: Experiment, context: RunContext, out_dir: Path) -> Path:
