@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
@@ -79,7 +80,8 @@ class PipelineSettings:
     max_expansions : int
         Expansion budget of each lattice search (it decides the outcome).
     time_limit_s : float
-        Wall-time safety net of each lattice search (s); far above what the budget takes.
+        Wall-time safety net (s) of each lattice search and of the route's solves; far above
+        what the budgets take.
     heuristic_weight : float
         Weight of the lattice search's heuristic (weighted A*: the path is at most this many
         times the shortest, in practice a few per cent longer; the timing makes up for it).
@@ -276,6 +278,7 @@ def _solve(
     start_heading: float,
     goal_heading: float | None,
     settings: PlannerSettings,
+    deadline: float | None = None,
 ) -> MinTimeResult | str:
     try:
         return solve_min_time(
@@ -285,7 +288,10 @@ def _solve(
             goal_heading=goal_heading,
             settings=settings,
             initial_durations=durations,
+            deadline=deadline,
         )
+    except SearchLimitError:
+        raise
     except (np.linalg.LinAlgError, FloatingPointError, OverflowError, PlannerError) as exc:
         return f"the solver diverged ({type(exc).__name__}: {exc})"
 
@@ -447,8 +453,12 @@ def route_through_lattice(
     PlannerError
         From the lattice search: a pose that is not free, an unreachable goal, no forward path or
         the expansion budget (all found before any solve).
+    SearchLimitError
+        Also when ``settings.time_limit_s`` of wall time runs out (checked between the solves
+        and inside them, between SQP runs: a safety net that no route finished in time meets).
     """
     cfg = settings if settings is not None else PipelineSettings()
+    deadline = time.perf_counter() + cfg.time_limit_s
     solves = repairs = 0
     last = "no try"
     path: LatticePath | None = None
@@ -457,7 +467,9 @@ def route_through_lattice(
     own = planner.world == world
     pose_test = planner.body_collisions if own else None
     for path in lattice_paths(planner, start, goal, cfg):
-        route = _time_path(path, world, vehicle, start, goal, planner_settings, cfg, pose_test)
+        route = _time_path(
+            path, world, vehicle, start, goal, planner_settings, cfg, pose_test, deadline
+        )
         solves += route.solves
         repairs += route.repairs
         if route.ok:
@@ -508,6 +520,7 @@ def _time_path(
     planner_settings: PlannerSettings,
     cfg: PipelineSettings,
     pose_test: PoseTest | None = None,
+    deadline: float | None = None,
 ) -> PipelineRoute:
     """Stages 2-6 on one lattice path: sparse positions first, then dense ones."""
     lead = lead_length(path, cfg)
@@ -529,7 +542,7 @@ def _time_path(
             if not _heads_forward(fixed, durations, th0, lead_th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"
                 break
-            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings)
+            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline)
             solves += 1
             if isinstance(res, str) or not feasible(res):
                 last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"

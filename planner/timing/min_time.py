@@ -47,6 +47,7 @@ from planner.timing.sqp import (
     MET,
     STALL,
     STALLED,
+    check_deadline,
     feasible_start,
     run_sqp,
     scaled_to_feasible,
@@ -298,6 +299,7 @@ def solve_min_time(
     goal_heading: float | None = None,
     settings: PlannerSettings | None = None,
     initial_durations: npt.ArrayLike | None = None,
+    deadline: float | None = None,
 ) -> MinTimeResult:
     """Minimum-time interval times through ``points`` for ``vehicle``.
 
@@ -315,6 +317,9 @@ def solve_min_time(
         Solver options (defaults if None).
     initial_durations : array_like, shape (m,), optional
         Starting interval times (s); default: a trapezoidal speed profile on the chords.
+    deadline : float, optional
+        A ``time.perf_counter()`` value: past it, :class:`SearchLimitError` is raised between SQP
+        runs and refinements (a wall-time safety net).
 
     Returns
     -------
@@ -353,7 +358,7 @@ def solve_min_time(
         if why:
             outcome = _Outcome(status="infeasible", durations=t0, message=why)
     if not outcome.message:
-        outcome = _solve_and_refine(p, vehicle, theta0, theta1, cfg, t0, v_lim)
+        outcome = _solve_and_refine(p, vehicle, theta0, theta1, cfg, t0, v_lim, deadline)
     traj = outcome.trajectory
     return MinTimeResult(
         status=outcome.status,
@@ -394,6 +399,7 @@ def _solve_and_refine(
     cfg: PlannerSettings,
     t0: NDArray[np.float64],
     v_lim: float,
+    deadline: float | None = None,
 ) -> _Outcome:
     """Solve, check densely, refine where the check fails, solve again from the optimum.
 
@@ -409,6 +415,7 @@ def _solve_and_refine(
     out = _Outcome(status="failed", durations=t0, message="")
     points, durations = p, t0
     for refinement in range(cfg.max_refinements + 1):
+        check_deadline(deadline)
         out.refinements = refinement
         points, durations = padded_to(points, durations, bucket_size(points.shape[0] - 1))
         m = points.shape[0] - 1
@@ -423,14 +430,14 @@ def _solve_and_refine(
                 return out
         else:  # from the last optimum: only the refined stretches break the sampled rows
             start = durations
-        t, g, success, status, iters = run_sqp(built, par, start, cfg)
+        t, g, success, status, iters = run_sqp(built, par, start, cfg, deadline)
         if refinement > 0 and violation(g, built) > MET:
             # The SQP could not restore the refined rows from there: start slowed down instead.
             start, why = scaled_to_feasible(built, par, durations, cfg)
             if why:
                 out.status, out.message = "infeasible", why
                 return out
-            t, g, success, status, more = run_sqp(built, par, start, cfg)
+            t, g, success, status, more = run_sqp(built, par, start, cfg, deadline)
             iters += more
         out.iterations += iters
         out.converged = success

@@ -8,11 +8,13 @@ crude trust region in log-times, restarts and an iteration budget.
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.errors import SearchLimitError
 from planner.timing.min_time_model import LOG_TIME_UNIT, BuiltSolver
 
 if TYPE_CHECKING:
@@ -34,7 +36,11 @@ STALLED = "Solved_To_Acceptable_Level"
 
 
 def run_sqp(
-    built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
+    built: BuiltSolver,
+    par: NDArray[np.float64],
+    t: NDArray[np.float64],
+    cfg: PlannerSettings,
+    deadline: float | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, str, int]:
     """Run the SQP from ``t``: (times, constraint values, converged, status, iterations).
 
@@ -52,6 +58,7 @@ def run_sqp(
     for bound in _STEP_BOUNDS:
         t = start
         for _ in range(_RESTARTS):
+            check_deadline(deadline)
             if iterations >= cfg.iteration_budget:
                 return (*best, iterations)  # the best feasible iterate so far
             scale = t
@@ -99,6 +106,17 @@ def run_sqp(
         if result[2]:
             return (*result, iterations)
     return (*best, iterations)
+
+
+def check_deadline(deadline: float | None) -> None:
+    """Raise :class:`SearchLimitError` once ``time.perf_counter()`` is past ``deadline``.
+
+    The wall-time safety net of a route: checked between SQP runs, refinements and pipeline
+    stages, so a route that runs long stops within one solve of its limit. It never decides a
+    route that finishes in time.
+    """
+    if deadline is not None and time.perf_counter() > deadline:
+        raise SearchLimitError("the route's wall-time limit (route_settings.time_limit_s) ran out")
 
 
 def feasible_start(

@@ -347,3 +347,17 @@ def test_settings_are_checked():
         PlannerSettings(samples_per_interval=3)
     with pytest.raises(PlannerError, match="hessian"):
         PlannerSettings(hessian="newton")
+
+
+def test_a_deadline_that_has_passed_stops_the_solve_with_a_search_limit_error():
+    """The wall-time safety net is checked inside the solve (between SQP runs): a deadline
+    already in the past stops it before the first run, whatever the machine's speed."""
+    import time
+
+    from planner.errors import SearchLimitError
+
+    points = np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]])
+    with pytest.raises(SearchLimitError, match="time_limit_s"):
+        solve_min_time(points, rbk(), start_heading=0.0, deadline=time.perf_counter() - 1.0)
+    # and no deadline is no limit: the same problem solves
+    assert solve_min_time(points, rbk(), start_heading=0.0).trajectory is not None
