@@ -458,6 +458,8 @@ class Playback:
         CG position (m) and body heading (rad).
     states : ndarray of str, shape (f, a)
         The AGV's state at the frame time.
+    notes : ndarray of str, shape (f, a)
+        For an AGV ``blocked`` by traffic: where it waits and the AGVs it yields to ("" else).
     footprints : ndarray, shape (f, a, 4, 2)
         Footprint corners (m).
     straight_line_trips : int
@@ -471,6 +473,7 @@ class Playback:
     y: NDArray[np.float64]
     heading: NDArray[np.float64]
     states: NDArray[Any]
+    notes: NDArray[Any]
     footprints: NDArray[np.float64]
     straight_line_trips: int
 
@@ -510,6 +513,8 @@ def playback(
     y = np.full((f, a), np.nan)
     heading = np.full((f, a), np.nan)
     states = np.full((f, a), "", dtype=object)
+    notes = np.full((f, a), "", dtype=object)
+    has_waits = "waits_on" in frame
     straight = 0
     # (route key) -> list of (frame index, agv index, local time)
     wanted: dict[RouteKey, list[tuple[int, int, float]]] = {}
@@ -522,6 +527,9 @@ def playback(
                 continue
             row = rows.iloc[k]
             states[i, j] = row["state"]
+            waits = row["waits_on"] if has_waits else ""
+            if row["state"] == "blocked" and isinstance(waits, str) and waits:
+                notes[i, j] = f"at {row['from_station']}, yields to {waits}"
             if row["state"] in TRAVEL_STATES:
                 key = route_key(row["from_station"], row["to_station"], row["payload_kg"])
                 route = routes.get(key)
@@ -561,6 +569,7 @@ def playback(
         y=y,
         heading=heading,
         states=states,
+        notes=notes,
         footprints=corners.reshape(f, a, 4, 2),
         straight_line_trips=straight,
     )

@@ -47,7 +47,8 @@ def gantt_figure(
     ----------
     intervals : DataFrame
         ``agv_intervals``: ``agv, state, start_s, end_s, request_id, part_id, from_station,
-        to_station, payload_kg``. Time is drawn in hours.
+        to_station, payload_kg`` and (optional) ``waits_on``. Time is drawn in hours; a
+        ``blocked`` bar's hover names where the AGV waits and the AGVs it yields to.
     warmup_s : float, optional
         End of the warm-up (s), shaded.
     initial_range_s : (start, end), optional
@@ -59,6 +60,7 @@ def gantt_figure(
     fig.update_layout(**base_layout("AGV timeline", height=max(260, 80 + 46 * len(agvs))))
     for state in _states_in(intervals):
         rows = intervals[intervals["state"] == state]
+        waits_on = rows["waits_on"] if "waits_on" in rows else pd.Series("", index=rows.index)
         custom = np.column_stack(
             [
                 rows["start_s"].to_numpy(float),
@@ -68,8 +70,16 @@ def gantt_figure(
                 rows["from_station"].astype(str).to_numpy(),
                 rows["to_station"].astype(str).to_numpy(),
                 rows["payload_kg"].to_numpy(float),
+                waits_on.fillna("").astype(str).to_numpy(),
             ]
         )
+        if state == "blocked":
+            where = (
+                "<br>waits at %{customdata[4]} to drive to %{customdata[5]}"
+                "<br>yields to %{customdata[7]}"
+            )
+        else:
+            where = "<br>from %{customdata[4]} to %{customdata[5]}"
         fig.add_trace(
             go.Bar(
                 name=state,
@@ -81,8 +91,8 @@ def gantt_figure(
                 customdata=custom,
                 hovertemplate="%{y} " + state + "<br>%{customdata[0]:.0f} s to "
                 "%{customdata[1]:.0f} s<br>request %{customdata[2]}, part %{customdata[3]}"
-                "<br>from %{customdata[4]} to %{customdata[5]}<br>payload %{customdata[6]} kg"
-                "<extra></extra>",
+                + where
+                + "<br>payload %{customdata[6]} kg<extra></extra>",
             )
         )
     fig.update_layout(barmode="overlay", bargap=0.25)
@@ -475,7 +485,8 @@ def floor_figure(
         return [state_color(str(s)) for s in playback.states[k]]
 
     def hover(k: int) -> list[str]:
-        return [f"{a}: {s}" for a, s in zip(playback.agvs, playback.states[k], strict=True)]
+        rows = zip(playback.agvs, playback.states[k], playback.notes[k], strict=True)
+        return [f"{a}: {s} {n}".rstrip() for a, s, n in rows]
 
     fx, fy = footprint_xy(0)
     fig.add_trace(

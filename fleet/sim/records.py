@@ -63,10 +63,13 @@ INTERVAL_COLUMNS = (
     "from_station",
     "to_station",
     "payload_kg",
+    "waits_on",
 )
+"""Columns of ``agv_intervals``; ``waits_on`` (``blocked`` intervals of traffic waits only) joins
+with commas the AGVs the waiting one yielded to, as in ``traffic_waits.csv``."""
 
 EventRow = tuple[float, str, str, str, str, str, str, str, str, str, float, str]
-IntervalRow = tuple[str, str, float, float, str, str, str, str, float]
+IntervalRow = tuple[str, str, float, float, str, str, str, str, float, str]
 
 
 class Recorder:
@@ -77,8 +80,8 @@ class Recorder:
     def __init__(self) -> None:
         self.events: list[EventRow] = []
         self.intervals: list[IntervalRow] = []
-        # agv -> (state, start_s, request_id, part_id, from, to, payload_kg)
-        self._open: dict[str, tuple[str, float, str, str, str, str, float]] = {}
+        # agv -> (state, start_s, request_id, part_id, from, to, payload_kg, waits_on)
+        self._open: dict[str, tuple[str, float, str, str, str, str, float, str]] = {}
         self.battery: list[tuple[float, str, float]] = []  # (time_s, agv, soc)
 
     def agv_state(
@@ -99,7 +102,16 @@ class Recorder:
         prev = self._open.get(agv)
         if prev is not None:
             self.intervals.append((agv, prev[0], prev[1], time_s, *prev[2:]))
-        self._open[agv] = (state, time_s, request_id, part_id, from_station, to_station, payload_kg)
+        self._open[agv] = (
+            state,
+            time_s,
+            request_id,
+            part_id,
+            from_station,
+            to_station,
+            payload_kg,
+            "",
+        )
         self.events.append(
             (
                 time_s,
@@ -116,6 +128,13 @@ class Recorder:
                 "state",
             )
         )
+
+    def note_waits(self, agv: str, waits_on: str) -> None:
+        """The open ``blocked`` interval of ``agv`` waits on the AGVs ``waits_on`` (names joined
+        with commas); other states are left as they are."""
+        prev = self._open.get(agv)
+        if prev is not None and prev[0] == "blocked":
+            self._open[agv] = (*prev[:7], waits_on)
 
     def part_event(
         self,

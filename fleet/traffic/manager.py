@@ -428,6 +428,7 @@ class TrafficManager:
         trip: int,
     ) -> None:
         origin, destination = self._trips[agv]
+        self.model.rec.note_waits(agv, ",".join(waits_on))
         self._waits.append(
             (
                 agv,

@@ -99,7 +99,7 @@ def write_results(folder: Path, *, with_meta: bool = True) -> Path:
     for agv, plan in PLAN.items():
         for state, start, end, a, b, payload, station, part in plan:
             request = f"R-{part}-{start:.0f}" if part else ""
-            intervals.append((agv, state, start, end, request, part, a, b, payload))
+            intervals.append((agv, state, start, end, request, part, a, b, payload, ""))
             events.append(
                 (start, "agv", agv, state, part, "", station, request, a, b, payload, "state")
             )

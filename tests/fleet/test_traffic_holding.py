@@ -25,6 +25,7 @@ from holding_cases import (
 )
 from shapely.geometry import Polygon
 
+from fleet.figures.run import gantt_figure
 from fleet.routes import RouteTable
 from fleet.scenario import Scenario
 from fleet.sim import run_scenario
@@ -146,6 +147,17 @@ def test_crossing_waits_at_the_holding_point_exactly_until_the_crossing_is_clear
     waits = record.waits
     assert list(waits["place"]) == ["H"] and list(waits["waits_on"]) == ["AGV1"]
     assert waits["delay_s"].iloc[0] == pytest.approx(reference - arrival, abs=1e-6)
+    # The blocked interval says where AGV2 waits and for whom, as the wait record does.
+    iv = result.agv_intervals
+    blocked = iv[iv["state"] == "blocked"]
+    assert list(zip(blocked["agv"], blocked["from_station"], blocked["waits_on"], strict=True)) == [
+        ("AGV2", "H", "AGV1")
+    ]
+    assert (iv.loc[iv["state"] != "blocked", "waits_on"] == "").all()
+    timeline = gantt_figure(iv)
+    (bar,) = [t for t in timeline.data if t.name == "blocked"]
+    assert "yields to %{customdata[7]}" in bar.hovertemplate
+    assert list(bar.customdata[:, 7]) == ["AGV1"] and list(bar.customdata[:, 4]) == ["H"]
     report = check_no_overlap(result.agv_intervals, table, scenario, clearance_m=CLEARANCE_M)
     assert report.ok, report.summary()
 
@@ -159,6 +171,13 @@ def test_three_loaded_agvs_waiting_round_a_cycle_all_deliver(tmp_path: Path, cac
     # its three legs are reserved at once.
     assert record.n_deadlocks == 1
     assert sorted(record.waits["resolution"]) == ["cycle"] * 3
+    # Each blocked interval names the AGV it yields to: together they close the cycle.
+    iv = result.agv_intervals
+    blocked = iv[iv["state"] == "blocked"]
+    yields = dict(zip(blocked["agv"], blocked["waits_on"], strict=True))
+    assert len(yields) == 3 and set(yields.values()) == set(yields)
+    start = next(iter(yields))
+    assert yields[yields[yields[start]]] == start
     assert len(record.messages) == 1 and "a cycle of waits" in record.messages[0]
     events = result.events
     exits = events[(events["kind"] == "part") & (events["event"] == "exit")]
