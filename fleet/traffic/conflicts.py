@@ -37,10 +37,25 @@ _EMPTY = np.zeros(0)
 
 
 # --- exact tests -----------------------------------------------------------------------------
+#: Every how many samples the quick pass of an existence test looks (see _windows_conflict).
+_STRIDE = 16
+
+
 def _windows_conflict(
-    a: Motion, sa: float, b: Motion, sb: float, windows: NDArray[np.float64], spacing_m: float
+    a: Motion,
+    sa: float,
+    b: Motion,
+    sb: float,
+    windows: NDArray[np.float64],
+    spacing_m: float,
+    earliest: bool = True,
 ) -> float | None:
-    """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect."""
+    """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect.
+
+    With ``earliest=False`` any time at which they do (None when they never do, as with ``first``):
+    every ``_STRIDE``-th sample is tested before the others, and a conflict that lasts longer
+    than a few samples is found there.
+    """
     rate = max(a.max_rate_mps, b.max_rate_mps, 1e-9)
     h = spacing_m / rate
     w0, w1 = windows[:, 0], windows[:, 1]
@@ -48,6 +63,18 @@ def _windows_conflict(
     idx = np.repeat(np.arange(counts.size), counts)
     j = np.arange(idx.size) - np.repeat(np.cumsum(counts) - counts, counts)
     tt = w0[idx] + (w1 - w0)[idx] * (j / (counts[idx] - 1))
+    if earliest or tt.size <= 2 * _STRIDE:
+        return _samples_conflict(a, sa, b, sb, tt)
+    quick = np.zeros(tt.size, dtype=bool)
+    quick[::_STRIDE] = True
+    hit = _samples_conflict(a, sa, b, sb, tt[quick])
+    return hit if hit is not None else _samples_conflict(a, sa, b, sb, tt[~quick])
+
+
+def _samples_conflict(
+    a: Motion, sa: float, b: Motion, sb: float, tt: NDArray[np.float64]
+) -> float | None:
+    """The first of the absolute times ``tt`` (increasing) at which the footprints intersect."""
     fa, fb = a.footprint, b.footprint
     ta, tb = tt - sa, tt - sb
     xa, ya, qa = np.interp(ta, a.t, a.x), np.interp(ta, a.t, a.y), np.interp(ta, a.t, a.psi)
@@ -141,8 +168,11 @@ def _pairs(cand: Motion, other: Placed, hold_goal: bool) -> _Pairs:
     return _Pairs(other, hit[1], hit[2] + other.start_s, hit[3])
 
 
-def _moving_conflict(cand: Motion, dep: float, pairs: _Pairs, spacing_m: float) -> float | None:
-    """Exact check of the candidate departing at ``dep`` against one committed motion."""
+def _moving_conflict(
+    cand: Motion, dep: float, pairs: _Pairs, spacing_m: float, earliest: bool = True
+) -> float | None:
+    """Exact check of the candidate departing at ``dep`` against one committed motion: the time
+    of the first conflict (with ``earliest=False``: of any conflict), None when there is none."""
     c0 = pairs.cand_chunk[:, 0] + dep
     c1 = pairs.cand_chunk[:, 1] + dep
     w0 = np.maximum(c0, pairs.other_t[:, 0])
@@ -155,7 +185,11 @@ def _moving_conflict(cand: Motion, dep: float, pairs: _Pairs, spacing_m: float) 
     moving = live & ~pairs.goal
     if moving.any():
         windows = _merge(w0[moving], w1[moving])
-        first = _windows_conflict(cand, dep, other.motion, other.start_s, windows, spacing_m)
+        first = _windows_conflict(
+            cand, dep, other.motion, other.start_s, windows, spacing_m, earliest
+        )
+        if first is not None and not earliest:
+            return first
     held = live & pairs.goal
     if held.any():
         # The candidate stands at its goal: the other's samples against that fixed rectangle.
@@ -305,6 +339,27 @@ def first_conflict(
     return min(found, key=lambda c: c.time_s) if found else None
 
 
+def conflict_free(
+    candidate: Placed,
+    committed: Sequence[Placed],
+    standing: Sequence[Standing] = (),
+    *,
+    hold_goal: bool = True,
+    spacing_m: float = 0.02,
+) -> bool:
+    """Whether :func:`first_conflict` finds no conflict (cheaper: it stops at the first one
+    found, and does not look for the earliest)."""
+    return not _first_conflicts(
+        candidate.motion,
+        candidate.start_s,
+        committed,
+        standing,
+        hold_goal,
+        spacing_m,
+        stop_first=True,
+    )
+
+
 def _first_conflicts(
     cand: Motion,
     dep: float,
@@ -325,7 +380,7 @@ def _first_conflicts(
             pr = _pairs(cand, other, hold_goal)
             if pairs is not None:
                 pairs[k] = pr
-        t = _moving_conflict(cand, dep, pr, spacing_m)
+        t = _moving_conflict(cand, dep, pr, spacing_m, earliest=not stop_first)
         if t is not None:
             out.append(Conflict(t, other.owner, "moving"))
             if stop_first:

@@ -3,7 +3,7 @@
 The checks go from cheap to exact: the held poses a leg meets at all (cached per route and pose);
 an AGV held at the leg's goal, or arriving there to stay, blocks without a search; committed
 motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
-(:func:`fleet.traffic.conflicts.first_conflict`) of leaving at the time asked; the search for the
+(:func:`fleet.traffic.conflicts.conflict_free`) of leaving at the time asked; the search for the
 earliest conflict-free departure (:func:`fleet.traffic.conflicts.earliest_conflict_free_departure`)
 only when that fails. Motions and their cached pair tests are shared by every run of a route
 table (pure functions of the routes).
@@ -18,6 +18,7 @@ import numpy as np
 
 from fleet.errors import FleetError
 from fleet.traffic.conflicts import (
+    conflict_free,
     earliest_conflict_free_departure,
     first_conflict,
 )
@@ -129,9 +130,8 @@ class LegTests:
             prepared.append((goal, motion, mine, near, held))
             if held:
                 continue
-            if not (near or mine) or (
-                first_conflict(Placed(motion, t0, name), near, mine, spacing_m=spec.spacing_m)
-                is None
+            if not (near or mine) or conflict_free(
+                Placed(motion, t0, name), near, mine, spacing_m=spec.spacing_m
             ):
                 return (goal, motion, t0), ()  # most legs: at most one exact test
         if not search:

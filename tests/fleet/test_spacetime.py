@@ -9,6 +9,7 @@ import pytest
 import shapely
 
 from fleet.traffic.conflicts import (
+    conflict_free,
     earliest_conflict_free_departure,
     first_conflict,
 )
@@ -71,6 +72,18 @@ def test_crossing_straight_lines_earliest_departure() -> None:
         a, [Placed(b, 3.0, "B")], [], 0.0, 30.0, 0.05, hold_goal=False
     )
     assert dep2.departure_s == 0.0 and dep2.conflicts == ()
+
+
+@pytest.mark.parametrize("late_s", [0.03, 0.05, 0.08, 0.12, -0.01, -0.05])
+def test_a_brief_contact_is_found_by_the_existence_test(late_s: float) -> None:
+    # As above, A is conflict-free iff it departs at least (length + width) / 2 after B. Departing
+    # late_s earlier than that, A's front corner clips B's rear for about late_s seconds: a few
+    # samples (one every 0.01 s at 2 m/s), fewer than the quick pass's stride.
+    a = straight((-20.0, 0.0), 0.0, 0.0)
+    b = straight((0.0, -20.0), math.pi / 2, 0.0)
+    dep = (VEH.length_m + VEH.width_m) / 2.0 - late_s
+    free = conflict_free(Placed(a, dep, "A"), [Placed(b, 0.0, "B")], hold_goal=False)
+    assert free == (late_s < 0.0)
 
 
 def test_standing_window_and_open_ended() -> None:
@@ -203,6 +216,8 @@ def test_first_conflict_agrees_with_independent_check(seed: int) -> None:
         b = Motion.from_trajectory(tb, VEH, 0.0)
         c = first_conflict(Placed(a, 0.0, "A"), [Placed(b, shift, "B")], hold_goal=False)
         assert (c is not None) == (gap == 0.0), (shift, gap, c)
+        free = conflict_free(Placed(a, 0.0, "A"), [Placed(b, shift, "B")], hold_goal=False)
+        assert free == (gap > 0.0), (shift, gap)
         agree += 1
     assert agree >= 4
 
