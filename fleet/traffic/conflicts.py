@@ -60,9 +60,12 @@ def _windows_conflict(
     h = spacing_m / rate
     w0, w1 = windows[:, 0], windows[:, 1]
     counts = np.maximum(2, np.ceil((w1 - w0) / h).astype(np.intp) + 1)
-    idx = np.repeat(np.arange(counts.size), counts)
-    j = np.arange(idx.size) - np.repeat(np.cumsum(counts) - counts, counts)
-    tt = w0[idx] + (w1 - w0)[idx] * (j / (counts[idx] - 1))
+    if counts.size == 1:  # the usual case, the same times as below
+        tt = w0[0] + (w1 - w0)[0] * (np.arange(counts[0]) / (counts[0] - 1))
+    else:
+        idx = np.repeat(np.arange(counts.size), counts)
+        j = np.arange(idx.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        tt = w0[idx] + (w1 - w0)[idx] * (j / (counts[idx] - 1))
     if earliest or tt.size <= 2 * _STRIDE:
         return _samples_conflict(a, sa, b, sb, tt)
     quick = np.zeros(tt.size, dtype=bool)

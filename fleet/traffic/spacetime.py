@@ -15,6 +15,7 @@ motions and standing footprints are in :mod:`fleet.traffic.conflicts`.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -326,9 +327,9 @@ class Standing:
 
     def until(self, end_s: float) -> Standing:
         """The same footprint held only until ``end_s`` (s, not before the start)."""
-        return Standing(
-            self.footprint, self.pose, self.start_s, max(end_s, self.start_s), self.owner
-        )
+        out = copy.copy(self)  # the pose's box, centre and polygon stay as they are
+        object.__setattr__(out, "end_s", max(end_s, self.start_s))
+        return out
 
     @cached_property
     def corners(self) -> NDArray[np.float64]:
