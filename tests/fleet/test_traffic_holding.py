@@ -25,6 +25,7 @@ from holding_cases import (
 )
 from shapely.geometry import Polygon
 
+from fleet.dashboard.run_data import playback
 from fleet.figures.run import gantt_figure
 from fleet.routes import RouteTable
 from fleet.scenario import Scenario
@@ -158,6 +159,12 @@ def test_crossing_waits_at_the_holding_point_exactly_until_the_crossing_is_clear
     (bar,) = [t for t in timeline.data if t.name == "blocked"]
     assert "yields to %{customdata[7]}" in bar.hovertemplate
     assert list(bar.customdata[:, 7]) == ["AGV1"] and list(bar.customdata[:, 4]) == ["H"]
+    poses = {n: st.pose for n, st in scenario.layout.stations.items()}
+    mid = np.array([0.5 * (arrival + h_dep)])
+    frames = playback(iv, result.events, {}, poses, scenario.vehicles["rbk"], mid)
+    k = frames.agvs.index("AGV2")
+    assert frames.states[0, k] == "blocked" and frames.notes[0, k] == "at H, yields to AGV1"
+    assert (frames.x[0, k], frames.y[0, k]) == pytest.approx(poses["H"][:2])
     report = check_no_overlap(result.agv_intervals, table, scenario, clearance_m=CLEARANCE_M)
     assert report.ok, report.summary()
 
