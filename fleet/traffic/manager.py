@@ -29,7 +29,10 @@ itself, or after ``retry_s``. What could keep a wait from ending is handled at o
   its start drives to a free parking station and continues from there (so does an empty AGV that
   has waited ``max_wait_s``); otherwise the legs of the whole cycle are reserved at once in an
   order that lets each AGV leave its place before the one waiting on it arrives there
-  (:func:`fleet.traffic.deadlock.rotation`). Each resolution is counted and described.
+  (:func:`fleet.traffic.deadlock.rotation`); a cycle closed by the order at a destination
+  (an AGV stopped at a holding point waits for one queued before it for the same station, whose
+  way that AGV blocks) is broken by letting the AGV at the holding point go first. Each
+  resolution is counted and described.
 
 Which leg is free is decided by :class:`fleet.traffic.legs.LegTests`, from cheap to exact tests.
 
@@ -258,6 +261,7 @@ class TrafficManager:
             claims[origin] = agv
         granted = False
         leg: Leg | None = None
+        jumped: set[tuple[str, str]] = set()  # (this AGV, the one it went before)
         while True:
             now = env.now
             t0 = max(now, ready)
@@ -293,6 +297,21 @@ class TrafficManager:
                 blocked = True
             waited = now - ready
             cycle = find_cycle(self.waiting, name)
+            if cycle and not at_start and ahead is not None and blockers == (ahead,):
+                if (name, ahead) not in jumped:
+                    # The cycle closes through the order at the destination: this AGV, stopped
+                    # at a holding point on the way in, is in the way of the one ahead of it
+                    # (it cannot go back): it goes first.
+                    jumped.add((name, ahead))
+                    queue.remove(name)
+                    queue.insert(0, name)
+                    resolution = "cycle"
+                    self.n_deadlocks += 1
+                    self.messages.append(
+                        f"t={now:.1f} s: a cycle of waits ({' -> '.join((*cycle, name))}): "
+                        f"{name} (at {here}) drives to {destination} before {ahead}"
+                    )
+                    continue
             if (
                 detour
                 and at_start
