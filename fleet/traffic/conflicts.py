@@ -52,7 +52,7 @@ def _windows_conflict(
 ) -> float | None:
     """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect.
 
-    With ``earliest=False`` any time at which they do (None when they never do, as with ``first``):
+    With ``earliest=False`` any time at which they do (None when they never do, as without it):
     every ``_STRIDE``-th sample is tested before the others, and a conflict that lasts longer
     than a few samples is found there.
     """
