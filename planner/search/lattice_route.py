@@ -1,4 +1,5 @@
-"""Lattice paths for the route pipeline: straight leads at the docks, repair positions.
+"""Lattice paths for the route pipeline: the docking check, the searches of the radii in
+turn, straight leads at the docks, repair positions.
 
 :func:`plan_with_straight_leads` gives the lattice path that leaves and arrives along short
 straights (a rest-to-rest cubic starts and stops with zero curvature). Where the spline cuts a
@@ -9,19 +10,24 @@ only candidate).
 
 from __future__ import annotations
 
+import copy
 import math
+from collections.abc import Iterator
+from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import PlannerError, UnreachableGoalError
+from planner.errors import PlannerError, SearchLimitError, UnreachableGoalError
 from planner.geometry.dubins import Pose3
-from planner.search.lattice import (
-    LatticePath,
-    LatticePlanner,
-    arc_positions,
-    insert_nearest,
-)
+from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
+from planner.search.lattice_seed import arc_positions, insert_nearest
+
+if TYPE_CHECKING:
+    from planner.search.pipeline import PipelineSettings
+
+Goal = tuple[float, float, float | None]
 
 
 def plan_with_straight_leads(
@@ -99,10 +105,10 @@ def repair_points(
 ) -> NDArray[np.float64] | None:
     """``points`` with lattice path positions added where the spline hit an obstacle near ``xy``.
 
-    The path position nearest ``xy`` (:func:`planner.search.lattice.insert_nearest`); when that is
-    already a passing position, the path positions halfway along the two intervals next to it
-    (the spline then follows the collision-free path more closely there). None when no interval
-    there is longer than ``2 min_gap_m`` (m).
+    The path position nearest ``xy`` (:func:`planner.search.lattice_seed.insert_nearest`); when
+    that is already a passing position, the path positions halfway along the two intervals next
+    to it (the spline then follows the collision-free path more closely there). None when no
+    interval there is longer than ``2 min_gap_m`` (m).
     """
     more = insert_nearest(path, points, xy, min_gap_m)
     if more is not None:
@@ -123,3 +129,102 @@ def repair_points(
     )
     order = np.argsort(np.concatenate([arcs, halves]), kind="stable")
     return np.asarray(np.vstack([points, added])[order], dtype=float)
+
+
+def straight_lead_path(
+    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+) -> LatticePath:
+    """The lattice path leaving and arriving along a straight of ``straight_m``, where it is free.
+
+    A rest-to-rest cubic leaves and arrives with zero curvature at best (the lead fix makes it
+    so), so the path should not turn within its first and last metres. Where those straights
+    are not free (or the stations are closer than two of them), straights of half the length;
+    where neither fits, or the middle search between them finds no way within its smaller
+    budget, the direct pose-to-pose path.
+    """
+    direct: LatticePath | None = None
+    if goal[2] is None:
+        # A free arrival heading: the direct path's own, approached along a straight if one
+        # fits (else the direct path, which may arrive turning).
+        direct = planner.plan(start, goal)
+        goal = (goal[0], goal[1], float(direct.poses[-1, 2]))
+    middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
+    narrowed = copy.copy(planner)
+    narrowed.settings = middle
+    for straight in (settings.straight_m, 0.5 * settings.straight_m):
+        try:
+            path, _ = plan_with_straight_leads(
+                narrowed, start, goal, 0.5 * straight, fallback=False
+            )
+        except (NoLatticePathError, SearchLimitError):
+            break  # the middle search failed: a shorter straight will not help it
+        if path is not None:
+            return path
+    return direct if direct is not None else planner.plan(start, goal)
+
+
+def _ways_out(planner: LatticePlanner, pose: Pose3, sign: float, length_m: float = 1.0) -> bool:
+    """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
+    ``pose`` on a straight or on an arc of the tightest radius, either way, without a hit."""
+    s = np.linspace(0.0, length_m, 9)[1:]
+    radius = planner.min_radius_m
+    for turn in (0.0, 1.0, -1.0):
+        th = pose[2] + sign * turn * s / radius
+        if turn == 0.0:
+            x = pose[0] + sign * s * math.cos(pose[2])
+            y = pose[1] + sign * s * math.sin(pose[2])
+        else:
+            x = pose[0] + turn * radius * (np.sin(th) - math.sin(pose[2]))
+            y = pose[1] - turn * radius * (np.cos(th) - math.cos(pose[2]))
+        poses = np.column_stack([x, y, th])
+        kappa = np.full(s.size, turn / radius)
+        if not planner.collides(poses, kappa, planner.world.clearance_m).any():
+            return True
+    return False
+
+
+def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
+    """Raise :class:`NoLatticePathError` if the start cannot be left, or the goal pose entered,
+    driving forward: every straight and tightest arc of 1 m from there hits something.
+
+    A forward-only vehicle leaves a pose ahead of it and reaches one from behind it; this is the
+    quick proof that a dock faces the wrong way, before any search.
+    """
+    if not _ways_out(planner, start, 1.0):
+        raise NoLatticePathError(
+            "the start pose cannot be left driving forward: every way out of its first metre "
+            "ahead hits an obstacle"
+        )
+    if goal[2] is not None and not _ways_out(planner, (goal[0], goal[1], float(goal[2])), -1.0):
+        raise NoLatticePathError(
+            "the goal pose cannot be entered driving forward: every way into it over its last "
+            "metre hits an obstacle"
+        )
+
+
+def lattice_paths(
+    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+) -> Iterator[LatticePath]:
+    """The lattice paths of the radii in turn, widest first, each searched only when asked for
+    (raises the last search's error if none is found)."""
+    check_docking(planner, start, goal)
+    error: PlannerError | None = None
+    found = False
+    for factor in settings.radius_factors:
+        search = planner.with_radius_factor(factor)
+        search.settings = replace(
+            search.settings,
+            max_expansions=settings.max_expansions,
+            time_limit_s=settings.time_limit_s,
+            heuristic_weight=settings.heuristic_weight,
+        )
+        try:
+            path = straight_lead_path(search, start, goal, settings)
+        except (NoLatticePathError, SearchLimitError) as exc:
+            error = exc
+            continue
+        found = True
+        yield path
+    if not found:
+        assert error is not None, "radius_factors must not be empty"
+        raise error

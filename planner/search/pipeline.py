@@ -5,7 +5,7 @@ Each stage does one thing, in the order of the data:
 1. **Path.** The heading-aware lattice search (:mod:`planner.search.lattice`) from the start
    pose to the goal pose, with wide arcs first (the spline then stays inside the steering limit)
    and a tighter radius only if the wide one finds no way; bounded by expansions.
-2. **Passing positions** along the path (:func:`planner.search.lattice.seed_points`): denser in
+2. **Passing positions** along the path (:func:`planner.search.lattice_seed.seed_points`): denser in
    turns, with a lead position after the start and before the goal.
 3. **Time guess**: the forward-backward speed profile along the path under the vehicle's limits
    (:mod:`planner.timing.profile`), read at the arc positions of the passing positions.
@@ -28,10 +28,8 @@ solved before, so the same inputs give the same route in any process and any ord
 
 from __future__ import annotations
 
-import copy
 import math
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -41,21 +39,15 @@ from planner.errors import PlannerError, SearchLimitError
 from planner.geometry.collision import PoseTest, check_trajectory
 from planner.geometry.dubins import Pose3
 from planner.geometry.world import World
-from planner.search.lattice import (
-    LatticePath,
-    LatticePlanner,
-    NoLatticePathError,
-    seed_arcs,
-)
-from planner.search.lattice_route import plan_with_straight_leads
+from planner.search.lattice import LatticePath, LatticePlanner
+from planner.search.lattice_route import Goal, lattice_paths
+from planner.search.lattice_seed import seed_arcs
 from planner.timing.leads import end_directions, meet_headings
 from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
 from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import Vehicle
-
-Goal = tuple[float, float, float | None]
 
 
 @dataclass(frozen=True)
@@ -301,105 +293,6 @@ def feasible(r: MinTimeResult) -> bool:
     if r.trajectory is None or not math.isfinite(r.total_time):
         return False
     return r.ok or (r.feasibility is not None and r.feasibility.feasible)
-
-
-def straight_lead_path(
-    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
-) -> LatticePath:
-    """The lattice path leaving and arriving along a straight of ``straight_m``, where it is free.
-
-    A rest-to-rest cubic leaves and arrives with zero curvature at best (the lead fix makes it
-    so), so the path should not turn within its first and last metres. Where those straights
-    are not free (or the stations are closer than two of them), straights of half the length;
-    where neither fits, or the middle search between them finds no way within its smaller
-    budget, the direct pose-to-pose path.
-    """
-    direct: LatticePath | None = None
-    if goal[2] is None:
-        # A free arrival heading: the direct path's own, approached along a straight if one
-        # fits (else the direct path, which may arrive turning).
-        direct = planner.plan(start, goal)
-        goal = (goal[0], goal[1], float(direct.poses[-1, 2]))
-    middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
-    narrowed = copy.copy(planner)
-    narrowed.settings = middle
-    for straight in (settings.straight_m, 0.5 * settings.straight_m):
-        try:
-            path, _ = plan_with_straight_leads(
-                narrowed, start, goal, 0.5 * straight, fallback=False
-            )
-        except (NoLatticePathError, SearchLimitError):
-            break  # the middle search failed: a shorter straight will not help it
-        if path is not None:
-            return path
-    return direct if direct is not None else planner.plan(start, goal)
-
-
-def _ways_out(planner: LatticePlanner, pose: Pose3, sign: float, length_m: float = 1.0) -> bool:
-    """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
-    ``pose`` on a straight or on an arc of the tightest radius, either way, without a hit."""
-    s = np.linspace(0.0, length_m, 9)[1:]
-    radius = planner.min_radius_m
-    for turn in (0.0, 1.0, -1.0):
-        th = pose[2] + sign * turn * s / radius
-        if turn == 0.0:
-            x = pose[0] + sign * s * math.cos(pose[2])
-            y = pose[1] + sign * s * math.sin(pose[2])
-        else:
-            x = pose[0] + turn * radius * (np.sin(th) - math.sin(pose[2]))
-            y = pose[1] - turn * radius * (np.cos(th) - math.cos(pose[2]))
-        poses = np.column_stack([x, y, th])
-        kappa = np.full(s.size, turn / radius)
-        if not planner.collides(poses, kappa, planner.world.clearance_m).any():
-            return True
-    return False
-
-
-def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
-    """Raise :class:`NoLatticePathError` if the start cannot be left, or the goal pose entered,
-    driving forward: every straight and tightest arc of 1 m from there hits something.
-
-    A forward-only vehicle leaves a pose ahead of it and reaches one from behind it; this is the
-    quick proof that a dock faces the wrong way, before any search.
-    """
-    if not _ways_out(planner, start, 1.0):
-        raise NoLatticePathError(
-            "the start pose cannot be left driving forward: every way out of its first metre "
-            "ahead hits an obstacle"
-        )
-    if goal[2] is not None and not _ways_out(planner, (goal[0], goal[1], float(goal[2])), -1.0):
-        raise NoLatticePathError(
-            "the goal pose cannot be entered driving forward: every way into it over its last "
-            "metre hits an obstacle"
-        )
-
-
-def lattice_paths(
-    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
-) -> Iterator[LatticePath]:
-    """The lattice paths of the radii in turn, widest first, each searched only when asked for
-    (raises the last search's error if none is found)."""
-    check_docking(planner, start, goal)
-    error: PlannerError | None = None
-    found = False
-    for factor in settings.radius_factors:
-        search = planner.with_radius_factor(factor)
-        search.settings = replace(
-            search.settings,
-            max_expansions=settings.max_expansions,
-            time_limit_s=settings.time_limit_s,
-            heuristic_weight=settings.heuristic_weight,
-        )
-        try:
-            path = straight_lead_path(search, start, goal, settings)
-        except (NoLatticePathError, SearchLimitError) as exc:
-            error = exc
-            continue
-        found = True
-        yield path
-    if not found:
-        assert error is not None, "radius_factors must not be empty"
-        raise error
 
 
 def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:

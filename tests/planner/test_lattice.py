@@ -16,7 +16,8 @@ from planner.errors import UnreachableGoalError
 from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import dubins_paths, shortest_dubins
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
-from planner.search.lattice import LatticePlanner, LatticeSettings, insert_nearest, seed_points
+from planner.search.lattice import LatticePlanner, LatticeSettings
+from planner.search.lattice_seed import insert_nearest, seed_points
 from planner.search.lower_bound import lower_bound
 from planner.search.pipeline import route_through_lattice
 from planner.timing.feasibility import check_feasibility

@@ -13,8 +13,8 @@ distance
 carry
   rounding-error arcs.
 - :func:`planner.search.lattice_route.plan_with_straight_leads` leaves and meets the headings along
-  straights of ``2 lead_m``, and :func:`planner.search.lattice.seed_points` puts the lead points
-  there.
+  straights of ``2 lead_m``, and :func:`planner.search.lattice_seed.seed_points` puts the lead
+  points there.
 """
 
 from __future__ import annotations
@@ -31,9 +31,10 @@ from shapely.geometry import Polygon, box
 from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import DubinsPath, dubins_paths
 from planner.geometry.world import PolygonObstacle, World
-from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings, seed_points
+from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings
 from planner.search.lattice_heuristic import HeadingField
 from planner.search.lattice_route import plan_with_straight_leads
+from planner.search.lattice_seed import seed_points
 from planner.search.route import plan_route
 from planner.timing.feasibility import check_feasibility
 from planner.vehicle.parameters import Vehicle
