@@ -68,13 +68,13 @@ def test_search_limit_is_a_clear_failure() -> None:
 @pytest.fixture
 def no_solves(monkeypatch: pytest.MonkeyPatch) -> None:
     """Fail the test if any minimum-time problem is solved (the error must come first)."""
+    import planner.search.insertion
     import planner.search.pipeline
-    import planner.search.route
 
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("a minimum-time solve ran before the error")
 
-    for module in (planner.search.route, planner.search.pipeline):
+    for module in (planner.search.insertion, planner.search.pipeline):
         monkeypatch.setattr(module, "solve_min_time", refuse)
 
 
