@@ -1,8 +1,8 @@
 """KPIs of a run, computed from its event log and AGV intervals over the window after warm-up.
 
-Every KPI is a float in a flat ``dict`` (``nan`` when there is nothing to measure); names and
-units are listed in :data:`KPI_UNITS` (names with a ``.NAME`` suffix exist once per machine,
-part type or AGV state).
+Every KPI is a float in a flat ``dict`` (``nan`` when there is nothing to measure); names,
+units, labels and formats are in :mod:`fleet.kpi_registry` (names with a ``.NAME`` suffix exist
+once per machine, part type or AGV state).
 
 - ``throughput_per_h``: parts leaving the cell per hour after warm-up (and per part type).
 - ``lead_time_mean_s`` / ``_p95_s``: release to exit, parts that exit after warm-up.
@@ -14,7 +14,9 @@ part type or AGV state).
 - ``machine_utilisation.M`` / ``machine_blocked.M`` / ``machine_down.M``: share of time processing
   / holding a finished part because the output buffer is full / broken down (time down counts as
   down only, not as processing or blocked); ``input_queue_mean.M`` / ``output_queue_mean.M``: time
-  averages of the buffer contents; ``requests_waiting_mean``: time average of waiting requests.
+  averages of the buffer contents; ``requests_waiting_mean``: time average of waiting requests;
+  ``requests_waiting_growth_per_h``: its trend (second half's mean minus the first half's, over
+  half the window, in requests per hour; near 0 in steady state, positive when the queues grow).
 - ``battery_charges``: charges begun in the window (all AGVs); ``battery_soc_min``: the lowest
   state of charge of any AGV over the whole run (nan without batteries; from the simulator).
 - ``traction_power_mean_kw``: traction energy of the trips started after warm-up (each trip's
@@ -31,7 +33,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from fleet.kpi_registry import REGISTRY, kpi_label, kpi_unit
 from fleet.sim.records import AGV_STATES
+
+__all__ = ["KPI_UNITS", "compute_kpis", "energy_kpis", "kpi_frame", "kpi_unit"]
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -39,45 +44,10 @@ if TYPE_CHECKING:
     from fleet.routes import RouteTable
     from fleet.scenario import Scenario
 
-KPI_UNITS: dict[str, str] = {
-    "throughput_per_h": "parts/h",
-    "parts_exited": "parts",
-    "parts_released": "parts",
-    "lead_time_mean_s": "s",
-    "lead_time_p95_s": "s",
-    "requests": "requests",
-    "requests_unserved": "requests",
-    "wait_mean_s": "s",
-    "wait_p95_s": "s",
-    "wait_max_s": "s",
-    "agv_utilisation": "share",
-    "agv_state_share": "share",
-    "empty_travel_share": "share",
-    "machine_utilisation": "share",
-    "machine_blocked": "share",
-    "machine_down": "share",
-    "battery_soc_min": "share",
-    "battery_charges": "charges",
-    "input_queue_mean": "parts",
-    "output_queue_mean": "parts",
-    "requests_waiting_mean": "requests",
-    # traffic management (fleet.traffic.kpis; only when it is on)
-    "traffic_trips": "trips",
-    "traffic_delayed_share": "share",
-    "traffic_delay_mean_s": "s",
-    "traffic_blocked_s": "s",
-    "traffic_blocked_share": "share",
-    "traffic_holds": "stops",
-    "traffic_cycles": "trips",
-    "traffic_forced": "trips",
-}
+KPI_UNITS: dict[str, str] = {name: info.unit for name, info in REGISTRY.items()}
+"""Unit of each KPI (base name), from :mod:`fleet.kpi_registry`."""
 
 BUSY_STATES = ("travel_empty", "loading", "travel_loaded", "unloading", "blocked")
-
-
-def kpi_unit(name: str) -> str:
-    """The unit of a KPI name (its part before a ``.`` suffix); empty when unknown."""
-    return KPI_UNITS.get(name.split(".", 1)[0], "")
 
 
 def _overlap(
@@ -192,6 +162,12 @@ def compute_kpis(
     k["wait_p95_s"] = float(np.percentile(wait, 95)) if len(wait) else math.nan
     k["wait_max_s"] = float(np.max(wait)) if len(wait) else math.nan
     k["requests_waiting_mean"] = _overlap(r_start, r_end, lo, hi) / span
+    # A backlog that grows without bound has no steady state: the slope of the waiting requests,
+    # estimated as (mean over the second half - mean over the first half) / half the window
+    # (exact for a linear trend), is what the study and compare warnings test.
+    mid = 0.5 * (lo + hi)
+    first, second = _overlap(r_start, r_end, lo, mid), _overlap(r_start, r_end, mid, hi)
+    k["requests_waiting_growth_per_h"] = (second - first) / (0.5 * span) / (0.5 * span / 3600.0)
 
     # AGV states
     n_agv = max(1, len(scenario.agvs()))
@@ -270,7 +246,7 @@ def energy_kpis(
 
 
 def kpi_frame(kpis: dict[str, float]) -> pd.DataFrame:
-    """KPIs as a table: columns ``kpi, value, unit``."""
+    """KPIs as a table: columns ``kpi, value, unit, label`` (:mod:`fleet.kpi_registry`)."""
     import pandas as pd
 
     return pd.DataFrame(
@@ -278,5 +254,6 @@ def kpi_frame(kpis: dict[str, float]) -> pd.DataFrame:
             "kpi": list(kpis),
             "value": [float(v) for v in kpis.values()],
             "unit": [kpi_unit(n) for n in kpis],
+            "label": [kpi_label(n) for n in kpis],
         }
     )

@@ -27,10 +27,10 @@ def register(subparsers: Any) -> None:
         help="start of the floor playback (simulated s; default: the middle of the run)",
     )
     parser.add_argument(
-        "--playback-window", type=float, default=600.0, help="playback length (simulated s)"
+        "--playback-window", type=float, default=1800.0, help="playback length (simulated s)"
     )
     parser.add_argument(
-        "--playback-step", type=float, default=2.0, help="simulated s between playback frames"
+        "--playback-step", type=float, default=3.0, help="simulated s between playback frames"
     )
     parser.add_argument(
         "--route-pages",

@@ -198,7 +198,7 @@ def summary_text(
     scenario: Scenario, table: RouteTable, result: RunResult, estimate: FleetEstimate
 ) -> str:
     """The terminal report: main KPIs, AGV states, machines, and the analytic fleet estimate."""
-    from fleet.metrics import kpi_unit
+    from fleet.kpi_registry import display_unit, format_kpi, format_number, kpi_label
     from fleet.sim.records import AGV_STATES
 
     k = result.kpis
@@ -209,34 +209,42 @@ def summary_text(
         f"(warm-up {spec.warmup_s / 3600:g} h), seed {result.seed}",
         f"routes: {len(table.routes)} ({table.cache_hits} from cache, {table.planned} planned)",
         "",
-        f"{'KPI':<28}{'value':>12}  unit",
+        f"{'KPI':<34}{'value':>10}  {'unit':<9}name",
     ]
-    for name in MAIN_KPIS:
-        lines.append(f"{name:<28}{k[name]:>12.3f}  {kpi_unit(name)}")
-    for ptype in sorted(spec.part_types):
-        name = f"throughput_per_h.{ptype}"
-        lines.append(f"{name:<28}{k[name]:>12.3f}  parts/h")
+    names = [*MAIN_KPIS, *(f"throughput_per_h.{p}" for p in sorted(spec.part_types))]
+    for name in names:
+        value = k[name]
+        lines.append(
+            f"{kpi_label(name):<34}{format_number(name, value):>10}  "
+            f"{display_unit(name, value):<9}{name}"
+        )
     lines.append("")
     lines.append(
-        "AGV time share: " + ", ".join(f"{s} {k[f'agv_state_share.{s}']:.3f}" for s in AGV_STATES)
+        "AGV time share: "
+        + ", ".join(
+            f"{s} {format_kpi(f'agv_state_share.{s}', k[f'agv_state_share.{s}'])}"
+            for s in AGV_STATES
+        )
     )
     lines.append("")
     lines.append(
-        f"{'machine':<10}{'utilisation':>12}{'blocked':>10}{'down':>8}{'input q':>10}"
+        f"{'machine':<10}{'processing':>12}{'blocked':>10}{'down':>8}{'input q':>10}"
         f"{'output q':>10}"
     )
     for m in sorted(spec.machines):
+        shares = (f"machine_utilisation.{m}", f"machine_blocked.{m}", f"machine_down.{m}")
+        cells = [format_kpi(n, k[n]) for n in shares]
         lines.append(
-            f"{m:<10}{k[f'machine_utilisation.{m}']:>12.3f}{k[f'machine_blocked.{m}']:>10.3f}"
-            f"{k[f'machine_down.{m}']:>8.3f}"
+            f"{m:<10}{cells[0]:>12}{cells[1]:>10}{cells[2]:>8}"
             f"{k[f'input_queue_mean.{m}']:>10.2f}{k[f'output_queue_mean.{m}']:>10.2f}"
         )
     lines.append("")
     lines.append(
-        f"fleet size: simulated AGV utilisation {k['agv_utilisation']:.3f} with "
+        "fleet size: simulated AGV utilisation "
+        f"{format_kpi('agv_utilisation', k['agv_utilisation'])} with "
         f"{estimate.fleet_size} AGVs; analytic estimate {estimate.vehicles_min:.2f} "
         f"(minimal empty travel) to {estimate.vehicles_random:.2f} (random empty travel) AGVs "
-        f"needed, utilisation {estimate.utilisation_min:.3f} to {estimate.utilisation_random:.3f}"
+        f"needed, utilisation {estimate.utilisation_min:.1%} to {estimate.utilisation_random:.1%}"
     )
     lines.append(
         f"  workload per hour: loaded travel {estimate.loaded_travel_s_per_h:.0f} s, handling "

@@ -6,10 +6,14 @@ Reads ``events.parquet``, ``agv_intervals.parquet``, ``kpis.csv``, ``route_table
 driven, a traffic heat map and a playback of the AGVs (footprints to scale); time per state per
 AGV; throughput and work in progress; queue lengths per station; the route table.
 
-Size: plotly.js (about 4.8 MB) is inlined once; the AGV timeline holds one bar per state interval;
-the playback is thinned by :class:`fleet.dashboard.run_data.PlaybackSettings` (by default ten
-minutes from the middle of the run, a frame every 2 s, at most 300 frames), so the file stays
-near 6-8 MB for 24 simulated hours of the shipped cell.
+Size and speed: plotly.js (about 4.8 MB) is not inlined but written once beside the page
+(``plotly.min.js``, shared with the route pages in ``routes/``): keep the two files together when
+moving a dashboard. The AGV timeline draws state shares per time bucket and holds the exact
+intervals as compact columns that its script draws when zoomed in (:mod:`fleet.dashboard.timeline`);
+the queues are a heat map of bucket means; the playback is thinned by
+:class:`fleet.dashboard.run_data.PlaybackSettings` (by default half an hour from the middle of the
+run, a frame every 3 s). For 24 simulated hours of the shipped cell the page is about 3 MB and
+draws within a few seconds (``fleet bench dashboard``).
 
 The layout comes from the ``layout`` argument, or else from ``run.json`` in the results folder
 (key ``layout``: path of the layout YAML, relative to the folder or absolute), which may also give
@@ -28,10 +32,14 @@ import numpy as np
 import pandas as pd
 
 from fleet.dashboard import run_data as rd
+from fleet.dashboard.timeline import timeline_data
 from fleet.errors import InputFileError
 from fleet.figures import run as run_figs
-from fleet.figures.html import PageSection, html_table, render_page
+from fleet.figures import timeline as timeline_figs
+from fleet.figures.html import PageSection, html_table, render_page, write_plotlyjs
 from fleet.figures.layout_map import MapPath
+from fleet.figures.style import STATE_ORDER
+from fleet.kpi_registry import display_unit, format_number, kpi_label
 
 if TYPE_CHECKING:
     from fleet.layout import Layout
@@ -47,6 +55,15 @@ RESULT_FILES = (
 META_FILE = "run.json"
 DASHBOARD_FILE = "dashboard.html"
 ROUTE_PAGES_DIR = "routes"
+INTERRUPTED_ANIMATION_JS = """
+window.addEventListener('unhandledrejection', function (event) {
+  // Plotly.animate rejects, without a reason, the animation that a pause, a play at another
+  // speed or a slider step interrupts; the playback's buttons do not catch it.
+  if (event.reason === undefined) event.preventDefault();
+});
+"""
+PLOTLYJS_FILE = "plotly.min.js"
+"""plotly.js, written beside the dashboards that load it."""
 
 
 @dataclass(frozen=True)
@@ -183,20 +200,19 @@ def write_route_pages(
 ) -> dict[rd.RouteKey, str]:
     """Write the route page of every planned route of the run into ``out_dir``.
 
-    The pages (the figures of ``fleet plan --html``, with the layout map) share one copy of
-    plotly.js in ``out_dir`` and are sampled every ``spacing_m`` of travel.
+    The pages (the figures of ``fleet plan --html``, with the layout map) load the dashboard's
+    plotly.js from ``out_dir``'s parent and are sampled every ``spacing_m`` of travel.
 
     Returns
     -------
     dict
         Route key -> page path relative to the folder holding ``out_dir``.
     """
-    from fleet.figures.html import write_plotlyjs
     from fleet.figures.trajectory import trajectory_page
     from planner.vehicle.dynamics import evaluate_dynamics
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    write_plotlyjs(out_dir)
+    write_plotlyjs(out_dir.parent, PLOTLYJS_FILE)
     links: dict[rd.RouteKey, str] = {}
     for key, route in sorted(folder.routes.items()):
         vehicle = route.vehicle
@@ -212,7 +228,7 @@ def write_route_pages(
             vehicle,
             title=f"Route {key[0]} → {key[1]}, {key[2]:g} kg",
             layout=layout,
-            plotlyjs_src="plotly.min.js",
+            plotlyjs_src=f"../{PLOTLYJS_FILE}",
         )
         name = route_page_name(key)
         (out_dir / name).write_text(page, encoding="utf-8")
@@ -221,11 +237,53 @@ def write_route_pages(
 
 
 def _kpi_rows(kpis: pd.DataFrame) -> list[list[str]]:
+    """Label, value and unit as written by :mod:`fleet.kpi_registry`, and the KPI's name."""
     rows = []
-    for kpi, value, unit in zip(kpis["kpi"], kpis["value"], kpis["unit"].fillna(""), strict=True):
-        text = "–" if pd.isna(value) else f"{value:.4g}"
-        rows.append([str(kpi), text, str(unit)])
+    for kpi, value in zip(kpis["kpi"], kpis["value"], strict=True):
+        name, number = str(kpi), float(value)
+        unit = display_unit(name, number) if math.isfinite(number) else ""
+        rows.append([kpi_label(name), format_number(name, number), unit, name])
     return rows
+
+
+def _route_lines(
+    driven: pd.DataFrame,
+    routes: dict[rd.RouteKey, rd.PlannedRoute],
+    paths: dict[rd.RouteKey, Any],
+    *,
+    classes: int = 4,
+) -> list[MapPath]:
+    """The routes driven as a few paths (empty and loaded, times ``classes`` line widths by trip
+    count; one trace per route made the floor slow to draw), each point hovering its route."""
+    top = driven.sort_values("count", ascending=False, kind="stable")
+    max_count = float(top["count"].max()) if len(top) else 1.0
+    merged: dict[tuple[bool, int], tuple[list[Any], list[str]]] = {}
+    for key, count in zip(top["key"], top["count"], strict=True):
+        route = routes.get(key)
+        if route is not None:
+            xy = route.trajectory.evaluate(np.linspace(0.0, route.trajectory.total_time, 80))
+        elif key in paths:
+            xy = np.asarray(paths[key], dtype=float)
+        else:
+            continue
+        level = min(classes - 1, int(classes * float(count) / max_count))
+        xys, texts = merged.setdefault((key[2] > 0, level), ([], []))
+        xys.extend([xy, np.full((1, 2), np.nan)])
+        texts.extend([f"{key[0]} → {key[1]} ({key[2]:g} kg) ×{count}"] * (len(xy) + 1))
+    lines = []
+    for (loaded, level), (xys, texts) in sorted(merged.items()):
+        group = "routes driven loaded" if loaded else "routes driven empty"
+        lines.append(
+            MapPath(
+                name=group,
+                xy=np.concatenate(xys),
+                width=0.6 + 2.4 * (level + 1) / classes,
+                color="rgba(0, 114, 178, 0.4)" if loaded else "rgba(86, 180, 233, 0.4)",
+                legend_group=group,
+                hover=texts,
+            )
+        )
+    return lines
 
 
 def _with_mean(times: pd.DataFrame) -> pd.DataFrame:
@@ -280,34 +338,46 @@ def run_dashboard_html(
     sections: list[PageSection] = []
 
     rows = _kpi_rows(folder.kpis)
-    main_rows = [r for r in rows if "." not in r[0]]
-    detail_rows = [r for r in rows if "." in r[0]]
-    kpi_html = html_table(main_rows, ["KPI", "value", "unit"])
+    header = ["KPI", "value", "unit", "name in kpis.csv"]
+    main_rows = [r for r in rows if "." not in r[3]]
+    detail_rows = [r for r in rows if "." in r[3]]
+    kpi_html = html_table(main_rows, header).replace('class="kv"', 'class="kv" id="kpi-table"', 1)
     if detail_rows:
         kpi_html += (
             "<details><summary>per machine, part type and state</summary>"
-            + html_table(detail_rows, ["KPI", "value", "unit"])
+            + html_table(detail_rows, header)
             + "</details>"
         )
     sections.append(
         PageSection(
             "kpis",
             "Key figures",
-            note=f"Measured from {warmup:g} s (end of warm-up) to {horizon:g} s (kpis.csv).",
+            note=f"Measured from {run_figs.clock(warmup)} (end of warm-up) to "
+            f"{run_figs.clock(horizon)} (kpis.csv; the table writes shares in %, durations in "
+            "s, min or h:mm:ss).",
             html=kpi_html,
         )
     )
     times = playback.frame_times(run_end)
-    shown = (float(times[0]), min(float(times[0]) + 3600.0, run_end))
+    present = set(intervals["state"].astype(str))
+    states = tuple(x for x in STATE_ORDER if x in present) + tuple(
+        sorted(present - set(STATE_ORDER))
+    )
+    timeline = timeline_data(intervals, states, cuts=(warmup, horizon))
+    data_block, script = timeline_figs.timeline_script(timeline, "fig-timeline")
+    bucket_s = float(np.max(np.diff(timeline.edges))) if len(timeline.edges) > 1 else 0.0
     sections.append(
         PageSection(
             "timeline",
             "AGV timeline",
-            run_figs.gantt_figure(intervals, warmup_s=warmup, initial_range_s=shown),
-            note=f"A row per AGV, a bar per state; hover for request, part, stations and payload. "
-            f"Showing {run_figs.clock(shown[0])} to {run_figs.clock(shown[1])}: drag to pan, "
-            "double-click for the whole run (bars narrower than a pixel are drawn one pixel "
-            "wide).",
+            timeline_figs.timeline_figure(timeline, warmup_s=warmup),
+            note=f"A row per AGV over the whole run; zoomed out, each {bucket_s / 60:g}-minute "
+            "column is stacked by state in proportion to the time spent in it (the true shares "
+            "at every zoom). Zoom into 3 hours or less (drag across the axis) for a bar per "
+            "state interval, with request, part, stations and payload on hover; double-click "
+            "for the whole run. Times read h:mm:ss.",
+            html=data_block,
+            script=script,
         )
     )
     stations = {
@@ -317,27 +387,7 @@ def run_dashboard_html(
     driven = rd.driven_routes(intervals)
     missing = [k for k in driven["key"] if k not in folder.routes]
     paths = rd.shortest_paths(missing, layout.world(), vehicle, stations)
-    route_lines = []
-    top = driven.sort_values("count", ascending=False, kind="stable")
-    max_count = float(top["count"].max()) if len(top) else 1.0
-    for key, count in zip(top["key"], top["count"], strict=True):
-        route = folder.routes.get(key)
-        if route is not None:
-            xy = route.trajectory.evaluate(np.linspace(0.0, route.trajectory.total_time, 80))
-        elif key in paths:
-            xy = paths[key]
-        else:
-            continue
-        loaded = key[2] > 0
-        route_lines.append(
-            MapPath(
-                name=f"{key[0]} → {key[1]} ({key[2]:g} kg) ×{count}",
-                xy=xy,
-                width=0.6 + 2.4 * float(count) / max_count,
-                color="rgba(0, 114, 178, 0.4)" if loaded else "rgba(86, 180, 233, 0.4)",
-                legend_group="routes driven loaded" if loaded else "routes driven empty",
-            )
-        )
+    route_lines = _route_lines(driven, folder.routes, paths)
     x0, y0, x1, y1 = (float(v) for v in layout.bounds)
     traffic = rd.traffic_grid(intervals, folder.routes, (x0, y0, x1, y1), paths=paths)
     motion = rd.playback(intervals, events, folder.routes, stations, vehicle, times, paths)
@@ -345,8 +395,10 @@ def run_dashboard_html(
         f"Routes driven (line width by trips), traffic as AGV-minutes per {traffic.cell_m:g} m "
         f"cell over the whole run, and a playback of {len(times)} frames from "
         f"{run_figs.clock(times[0])} to {run_figs.clock(times[-1])} (one frame every "
-        f"{(times[1] - times[0]) if len(times) > 1 else 0:g} s); footprints "
-        f"{vehicle.length_m} m × {vehicle.width_m} m to scale, markers coloured by state."
+        f"{(times[1] - times[0]) if len(times) > 1 else 0:g} s; the play buttons run it at "
+        "that many simulated seconds per second, the slider jumps); footprints "
+        f"{vehicle.length_m} m × {vehicle.width_m} m to scale, markers coloured by state (legend "
+        "'AGV state')."
     )
     if paths:
         floor_note += (
@@ -360,15 +412,17 @@ def run_dashboard_html(
             "trajectory (constant-speed model) and are drawn on the straight line between stations."
         )
     floor = run_figs.floor_figure(layout, traffic=traffic, routes=route_lines, playback=motion)
-    sections.append(PageSection("floor", "The floor", floor, note=floor_note))
+    sections.append(
+        PageSection("floor", "The floor", floor, note=floor_note, script=INTERRUPTED_ANIMATION_JS)
+    )
     state_times = _with_mean(rd.state_times(intervals, (warmup, horizon)))
     sections.append(
         PageSection(
             "utilisation",
             "Time per state",
             run_figs.utilisation_figure(state_times),
-            note=f"Share of {warmup:g} s to {horizon:g} s per AGV; 'mean' is the fleet mean "
-            "(the agv_state_share KPIs).",
+            note=f"Share of {run_figs.clock(warmup)} to {run_figs.clock(horizon)} per AGV; "
+            "'mean' is the fleet mean (the agv_state_share KPIs).",
         )
     )
     if folder.battery is not None and len(folder.battery):
@@ -388,9 +442,10 @@ def run_dashboard_html(
                 "machines",
                 "Machine states",
                 run_figs.machine_states_figure(machine_shares),
-                note=f"Share of {warmup:g} s to {horizon:g} s per machine: processing, blocked "
-                "(a finished part waits for room in the output buffer), down (breakdowns) and "
-                "idle (the rest: no part to work on); the machine_* KPIs.",
+                note=f"Share of {run_figs.clock(warmup)} to {run_figs.clock(horizon)} per "
+                "machine: processing, blocked (a finished part waits for room in the output "
+                "buffer), down (breakdowns) and idle (the rest: no part to work on); the "
+                "machine_* KPIs.",
             )
         )
     sections.append(
@@ -406,12 +461,17 @@ def run_dashboard_html(
             "cell (released, not yet left) as a step line.",
         )
     )
+    queue_edges = timeline.edges
     sections.append(
         PageSection(
             "queues",
             "Queue lengths",
-            run_figs.queue_figure(rd.queue_series(events)),
-            note="Parts waiting at each station: machine input and output buffers, sources.",
+            run_figs.queue_heatmap_figure(
+                rd.queue_buckets(rd.queue_series(events), queue_edges), warmup_s=warmup
+            ),
+            note=f"Parts waiting at each station (machine input and output buffers, sources), "
+            f"as the mean over each {bucket_s / 60:g}-minute bucket: a row that darkens along the "
+            "run is a queue that grows.",
         )
     )
     pairs = rd.route_pairs(folder.route_table)
@@ -426,8 +486,11 @@ def run_dashboard_html(
         PageSection(
             "routes",
             "Route table",
-            html=run_figs.route_table_html(pairs, route_links),
-            note=f"Travel model: {folder.travel_model or 'unknown'}; {len(pairs)} station pairs.",
+            html=run_figs.route_table_html(folder.route_table, route_links),
+            note=f"Travel model: {folder.travel_model or 'unknown'}; {len(folder.route_table)} "
+            "routes, a row each (empty trips and each part's loaded leg). The constant-speed "
+            "estimate drives the shortest free path of the vehicle's disc, which is shorter than "
+            "the planned route; the ratio is what the dynamics and the real path cost.",
         )
     )
     return render_page(
@@ -435,6 +498,7 @@ def run_dashboard_html(
         sections,
         subtitle=f"{intervals['agv'].nunique()} AGVs, {run_end / 3600:.1f} simulated hours, "
         f"layout {layout.name}",
+        plotlyjs_src=PLOTLYJS_FILE,
     )
 
 
@@ -485,5 +549,6 @@ def write_run_dashboard(
         route_links=links,
     )
     path.parent.mkdir(parents=True, exist_ok=True)
+    write_plotlyjs(path.parent, PLOTLYJS_FILE)
     path.write_text(html, encoding="utf-8")
     return path

@@ -243,6 +243,47 @@ def queue_series(events: pd.DataFrame) -> pd.DataFrame:
     return frame.loc[waiting, ["station", "time_s", "length"]].reset_index(drop=True)
 
 
+def queue_buckets(queues: pd.DataFrame, edges: NDArray[np.float64]) -> pd.DataFrame:
+    """Time-mean queue length of each station in each time bucket.
+
+    Parameters
+    ----------
+    queues : DataFrame
+        ``station, time_s, length`` step functions (:func:`queue_series`; 0 before the first row).
+    edges : ndarray, shape (b + 1,)
+        Bucket edges (s), increasing.
+
+    Returns
+    -------
+    DataFrame
+        ``station, start_s, end_s, mean_length``, a row per station and bucket.
+    """
+    rows = []
+    for station, group in queues.groupby("station", sort=True):
+        t = group["time_s"].to_numpy(float)
+        n = group["length"].to_numpy(float)
+        # integral of the step function from t[0] to each t[k], then to each edge
+        cum = np.concatenate([[0.0], np.cumsum(n[:-1] * np.diff(t))])
+        k = np.searchsorted(t, edges, side="right") - 1
+        inside = k >= 0
+        kk = np.clip(k, 0, len(t) - 1)
+        integral = np.where(inside, cum[kk] + n[kk] * (edges - t[kk]), 0.0)
+        width = np.diff(edges)
+        rows.append(
+            pd.DataFrame(
+                {
+                    "station": station,
+                    "start_s": edges[:-1],
+                    "end_s": edges[1:],
+                    "mean_length": np.diff(integral) / np.where(width > 0, width, 1.0),
+                }
+            )
+        )
+    if not rows:
+        return pd.DataFrame(columns=["station", "start_s", "end_s", "mean_length"])
+    return pd.concat(rows, ignore_index=True)
+
+
 def route_pairs(route_table: pd.DataFrame) -> pd.DataFrame:
     """The route table by station pair: empty beside loaded, planned beside constant-speed.
 
@@ -416,14 +457,14 @@ class PlaybackSettings:
     default the middle of the run, rounded down to a whole minute, so that it shows the cell in
     steady state; the window ends at the end of the run at the latest), with one frame every
     ``step_s`` (frames at start + k·step, k = 0, 1, …, the window's end excluded); if that would
-    exceed ``max_frames`` frames the step grows to ``window_s / max_frames``. The defaults (600 s,
-    2 s, 300 frames) give 300 frames over ten minutes, each holding every AGV's pose, footprint
-    and state, whatever the run's length.
+    exceed ``max_frames`` frames the step grows to ``window_s / max_frames``. The defaults
+    (1800 s, 3 s, 600 frames) give 600 frames over half an hour, each holding every AGV's pose,
+    footprint and state, whatever the run's length.
     """
 
-    window_s: float = 600.0
-    step_s: float = 2.0
-    max_frames: int = 300
+    window_s: float = 1800.0
+    step_s: float = 3.0
+    max_frames: int = 600
     start_s: float | None = None
 
     def __post_init__(self) -> None:
@@ -438,7 +479,7 @@ class PlaybackSettings:
         start = min(max(0.0, start), run_end_s)
         span = min(self.window_s, run_end_s - start)
         step = self.step_s
-        n = max(1, math.floor(span / step + 1e-9))
+        n = max(1, math.ceil(span / step - 1e-9))  # k * step < span
         if n > self.max_frames:
             n, step = self.max_frames, span / self.max_frames
         return np.asarray(start + step * np.arange(n), dtype=np.float64)

@@ -8,8 +8,7 @@ from fleet.figures.html import PageSection, html_table, render_page, write_page,
 from fleet.figures.layout_map import MapPath, add_floor, add_paths, layout_map_figure
 from fleet.figures.run import (
     floor_figure,
-    gantt_figure,
-    queue_figure,
+    queue_heatmap_figure,
     route_table_html,
     route_times_figure,
     throughput_wip_figure,
@@ -21,6 +20,7 @@ from fleet.figures.study import (
     kpi_ci_figure,
     traffic_factor_figure,
 )
+from fleet.figures.timeline import timeline_figure
 from fleet.figures.trajectory import trajectory_figures, trajectory_page
 
 __all__ = [
@@ -31,15 +31,15 @@ __all__ = [
     "comparison_figure",
     "fleet_size_figure",
     "floor_figure",
-    "gantt_figure",
     "html_table",
     "kpi_ci_figure",
     "layout_map_figure",
-    "queue_figure",
+    "queue_heatmap_figure",
     "render_page",
     "route_table_html",
     "route_times_figure",
     "throughput_wip_figure",
+    "timeline_figure",
     "traffic_factor_figure",
     "trajectory_figures",
     "trajectory_page",

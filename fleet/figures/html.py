@@ -53,6 +53,10 @@ class PageSection:
         Trusted HTML inserted after the figure (for example a table built with :func:`html_table`).
     auto_play : bool
         Whether an animated figure starts playing on load.
+    config : dict
+        Plotly config of the figure (merged over :data:`DEFAULT_CONFIG`).
+    script : str
+        Trusted JavaScript run after the section's figure and HTML (without ``<script>`` tags).
     """
 
     key: str
@@ -62,6 +66,7 @@ class PageSection:
     html: str = ""
     auto_play: bool = False
     config: dict[str, Any] = field(default_factory=dict)
+    script: str = ""
 
     @property
     def div_id(self) -> str:
@@ -139,6 +144,8 @@ def render_page(
             )
         if section.html:
             parts.append(section.html)
+        if section.script:
+            parts.append(f'<script type="text/javascript">{section.script}</script>')
         parts.append("</section>")
     parts.append("</body></html>")
     return "\n".join(parts)

@@ -70,6 +70,10 @@ class MapPath:
         Line width (px).
     color : str, optional
         Line colour; by default taken from the palette in order.
+    legend_group : str, optional
+        Paths of a group share one legend entry.
+    hover : sequence of str, optional
+        A hover text per point of ``xy`` (several routes drawn as one path, split by NaN rows).
     """
 
     name: str
@@ -78,6 +82,7 @@ class MapPath:
     width: float = 2.0
     color: str | None = None
     legend_group: str | None = None
+    hover: Sequence[str] | None = None
 
 
 def _rings_trace_xy(
@@ -226,7 +231,7 @@ def add_floor(
                 name=f"station: {kind}",
                 legendgroup=f"kind-{kind}",
                 text=[s.name for s in group],
-                textposition="bottom center",
+                textposition=label_positions(group, stations),
                 textfont={"size": 10, "color": "#333"},
                 marker={"size": 9, "color": color, "line": {"color": "white", "width": 1}},
                 customdata=np.column_stack([heading]),
@@ -235,6 +240,25 @@ def add_floor(
             ),
             **subplot,
         )
+
+
+def label_positions(
+    group: Sequence[Any], stations: Sequence[Any], *, crowd_m: float = 3.0
+) -> list[str]:
+    """Where each station's label goes: below its marker, or alternately above and below along a
+    row of stations closer than ``crowd_m`` (m) to a neighbour (so ``park-1 park-2`` do not run
+    into each other)."""
+    out = []
+    for station in group:
+        x, y = float(station.pose[0]), float(station.pose[1])
+        row = sorted(float(o.pose[0]) for o in stations if abs(float(o.pose[1]) - y) < 0.5)
+        crowded = any(0 < abs(other - x) < crowd_m for other in row)
+        if not crowded:
+            out.append("bottom center")
+            continue
+        rank = sum(1 for other in row if other < x - 1e-9)
+        out.append("top center" if rank % 2 else "bottom center")
+    return out
 
 
 def add_paths(fig: go.Figure, paths: Sequence[MapPath], **subplot: Any) -> None:
@@ -259,7 +283,9 @@ def add_paths(fig: go.Figure, paths: Sequence[MapPath], **subplot: Any) -> None:
                 legendgroup=group,
                 showlegend=first,
                 line={"color": color, "width": path.width},
-                hovertemplate=f"{path.name}<br>(%{{x:.2f}}, %{{y:.2f}}) m<extra></extra>",
+                text=None if path.hover is None else list(path.hover),
+                hovertemplate=(f"{path.name}" if path.hover is None else "%{text}")
+                + "<br>(%{x:.2f}, %{y:.2f}) m<extra></extra>",
             ),
             **subplot,
         )

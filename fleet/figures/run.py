@@ -1,5 +1,5 @@
-"""Figures of one simulation run: the AGV timeline, the floor with playback, utilisation,
-throughput and WIP, queues and the route table.
+"""Figures of one simulation run: the floor with playback, utilisation, throughput and WIP,
+queues and the route table (the AGV timeline is :mod:`fleet.figures.timeline`).
 
 Each function draws frames prepared by :mod:`fleet.dashboard.run_data`; nothing here simulates,
 plans or aggregates.
@@ -16,6 +16,7 @@ import plotly.graph_objects as go
 
 from fleet.figures.layout_map import MapPath, add_floor, add_paths, equal_aspect
 from fleet.figures.style import PALETTE, STATE_ORDER, base_layout, state_color
+from fleet.figures.timeline import clock
 
 if TYPE_CHECKING:
     from fleet.dashboard.run_data import Playback, TrafficGrid
@@ -24,83 +25,9 @@ if TYPE_CHECKING:
 HOUR_S = 3600.0
 
 
-def clock(seconds: float) -> str:
-    """Simulated time as ``h:mm:ss``."""
-    s = round(float(seconds))
-    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
-
-
 def _states_in(frame: pd.DataFrame) -> list[str]:
     present = set(frame["state"].unique())
     return [s for s in STATE_ORDER if s in present] + sorted(present - set(STATE_ORDER))
-
-
-def gantt_figure(
-    intervals: pd.DataFrame,
-    *,
-    warmup_s: float | None = None,
-    initial_range_s: tuple[float, float] | None = None,
-) -> go.Figure:
-    """AGV timeline: a row per AGV, a bar per state interval, coloured by state.
-
-    Parameters
-    ----------
-    intervals : DataFrame
-        ``agv_intervals``: ``agv, state, start_s, end_s, request_id, part_id, from_station,
-        to_station, payload_kg``. Time is drawn in hours.
-    warmup_s : float, optional
-        End of the warm-up (s), shaded.
-    initial_range_s : (start, end), optional
-        Time range shown at first (s); a bar narrower than a pixel is still drawn one pixel
-        wide, so a whole day at once shows colours out of proportion. Double-click zooms out.
-    """
-    fig = go.Figure()
-    agvs = sorted(intervals["agv"].unique())
-    fig.update_layout(**base_layout("AGV timeline", height=max(260, 80 + 46 * len(agvs))))
-    for state in _states_in(intervals):
-        rows = intervals[intervals["state"] == state]
-        custom = np.column_stack(
-            [
-                rows["start_s"].to_numpy(float),
-                rows["end_s"].to_numpy(float),
-                rows["request_id"].astype(str).to_numpy(),
-                rows["part_id"].astype(str).to_numpy(),
-                rows["from_station"].astype(str).to_numpy(),
-                rows["to_station"].astype(str).to_numpy(),
-                rows["payload_kg"].to_numpy(float),
-            ]
-        )
-        fig.add_trace(
-            go.Bar(
-                name=state,
-                y=rows["agv"].to_numpy(),
-                base=rows["start_s"].to_numpy(float) / HOUR_S,
-                x=(rows["end_s"] - rows["start_s"]).to_numpy(float) / HOUR_S,
-                orientation="h",
-                marker={"color": state_color(state), "line": {"width": 0}},
-                customdata=custom,
-                hovertemplate="%{y} " + state + "<br>%{customdata[0]:.0f} s to "
-                "%{customdata[1]:.0f} s<br>request %{customdata[2]}, part %{customdata[3]}"
-                "<br>from %{customdata[4]} to %{customdata[5]}<br>payload %{customdata[6]} kg"
-                "<extra></extra>",
-            )
-        )
-    fig.update_layout(barmode="overlay", bargap=0.25)
-    fig.update_xaxes(title_text="simulated time (h)")
-    fig.update_yaxes(categoryorder="array", categoryarray=agvs[::-1], title_text="")
-    if initial_range_s is not None:
-        fig.update_xaxes(range=[initial_range_s[0] / HOUR_S, initial_range_s[1] / HOUR_S])
-    if warmup_s:
-        fig.add_vrect(
-            x0=0,
-            x1=warmup_s / HOUR_S,
-            fillcolor="#888",
-            opacity=0.12,
-            line_width=0,
-            annotation_text="warm-up",
-            annotation_position="top left",
-        )
-    return fig
 
 
 def utilisation_figure(times: pd.DataFrame, *, title: str = "Time per state") -> go.Figure:
@@ -253,45 +180,50 @@ def throughput_wip_figure(
     return fig
 
 
-def queue_figure(queues: pd.DataFrame) -> go.Figure:
-    """Parts waiting per station over time: one small step chart per station, shared time axis.
+def queue_heatmap_figure(queues: pd.DataFrame, *, warmup_s: float | None = None) -> go.Figure:
+    """Parts waiting per station over time as a heat map: a row per station, a column per time
+    bucket, the colour the bucket's time-mean queue length.
 
     Parameters
     ----------
     queues : DataFrame
-        ``station, time_s, length``.
+        ``station, start_s, end_s, mean_length`` per station and bucket (as from
+        :func:`fleet.dashboard.run_data.queue_buckets`).
+    warmup_s : float, optional
+        End of the warm-up (s), marked by a line.
     """
-    from plotly.subplots import make_subplots
-
-    stations = sorted(queues["station"].unique()) or [""]
-    fig = make_subplots(rows=len(stations), cols=1, shared_xaxes=True, vertical_spacing=0.012)
-    fig.update_layout(**base_layout("Queue lengths per station", height=120 + 62 * len(stations)))
-    fig.update_layout(showlegend=False)
-    for index, station in enumerate(stations, start=1):
-        rows = queues[queues["station"] == station]
-        color = PALETTE[(index - 1) % len(PALETTE)]
+    stations = sorted(queues["station"].unique())
+    fig = go.Figure()
+    fig.update_layout(**base_layout("Queue lengths per station", height=140 + 26 * len(stations)))
+    if stations:
+        grid = queues.pivot(index="station", columns="start_s", values="mean_length")
+        grid = grid.reindex(stations)
+        starts = grid.columns.to_numpy(float)
+        ends = queues.groupby("start_s")["end_s"].first().reindex(starts).to_numpy(float)
+        labels = [f"{clock(a)}–{clock(b)}" for a, b in zip(starts, ends, strict=True)]
         fig.add_trace(
-            go.Scatter(
-                x=rows["time_s"].to_numpy(float) / HOUR_S,
-                y=rows["length"].to_numpy(),
-                mode="lines",
-                name=str(station),
-                line={"shape": "hv", "width": 1, "color": color},
-                fill="tozeroy",
-                hovertemplate=f"{station}: %{{y}} parts at %{{x:.3f}} h<extra></extra>",
-            ),
-            row=index,
-            col=1,
+            go.Heatmap(
+                x=0.5 * (starts + ends) / HOUR_S,
+                y=stations,
+                z=grid.to_numpy(float),
+                customdata=np.tile(np.array(labels, dtype=object), (len(stations), 1)),
+                colorscale="Blues",
+                zmin=0.0,
+                colorbar={"title": {"text": "parts<br>(mean)"}},
+                hovertemplate="%{y}, %{customdata}: %{z:.2f} parts waiting on average"
+                "<extra></extra>",
+                xgap=0,
+                ygap=1,
+            )
         )
-        fig.update_yaxes(
-            title_text=str(station),
-            title_font={"size": 10},
-            rangemode="tozero",
-            nticks=3,
-            row=index,
-            col=1,
+        ticks = [t for t in range(0, int(ends[-1] // HOUR_S) + 1, 2)] if len(ends) else []
+        fig.update_xaxes(
+            tickmode="array", tickvals=ticks, ticktext=[clock(t * HOUR_S)[:-3] for t in ticks]
         )
-    fig.update_xaxes(title_text="simulated time (h)", row=len(stations), col=1)
+    if warmup_s:
+        fig.add_vline(x=warmup_s / HOUR_S, line={"color": "#444", "dash": "dot", "width": 1})
+    fig.update_xaxes(title_text="simulated time (h:mm)")
+    fig.update_yaxes(autorange="reversed", title_text="")
     return fig
 
 
@@ -300,72 +232,74 @@ def _fmt(values: pd.Series, digits: int) -> list[str]:
 
 
 def route_table_html(
-    pairs: pd.DataFrame, links: Mapping[tuple[str, str, float], str] | None = None
+    route_table: pd.DataFrame, links: Mapping[tuple[str, str, float], str] | None = None
 ) -> str:
-    """The route table as an HTML table (scrollable): time and energy empty and loaded per station
-    pair, the constant-speed estimate beside each time.
+    """The route table as an HTML table (scrollable): a row per route (from, to, load), the planned
+    route (its time, length and traction energy) beside the constant-speed estimate (its time
+    over the shortest free path, which is shorter than the planned one) and their ratio.
 
     An HTML table rather than a Plotly table so that its links to route pages work in a file
     opened from disk (Plotly drops ``file:`` links).
 
     Parameters
     ----------
-    pairs : DataFrame
-        As from :func:`fleet.dashboard.run_data.route_pairs`.
+    route_table : DataFrame
+        ``route_table.csv``: ``from_station, to_station, payload_kg, time_s, distance_m,
+        energy_j, constant_speed_time_s`` (one row per route; several vehicle types give
+        several rows).
     links : mapping (from, to, payload kg) -> URL, optional
-        Route pages (``fleet plan``'s figures) linked from each row, empty and loaded.
+        Route pages (``fleet plan``'s figures) linked from each row.
     """
     import html as _html
 
-    header = [
-        "from",
-        "to",
-        "distance (m)",
-        "empty: time (s)",
-        "constant-speed (s)",
-        "energy (kJ)",
-        "payload (kg)",
-        "loaded: time (s)",
-        "constant-speed (s)",
-        "energy (kJ)",
-    ]
+    table = route_table.sort_values(["from_station", "to_station", "payload_kg"], kind="stable")
+    ratio = table["time_s"] / table["constant_speed_time_s"]
+    load = ["empty" if p == 0 else f"{p:g} kg" for p in table["payload_kg"]]
     columns = [
-        pairs["from_station"].astype(str).tolist(),
-        pairs["to_station"].astype(str).tolist(),
-        _fmt(pairs["distance_m"], 1),
-        _fmt(pairs["time_empty_s"], 2),
-        _fmt(pairs["const_empty_s"], 2),
-        _fmt(pairs["energy_empty_j"] / 1000.0, 2),
-        _fmt(pairs["payload_kg"], 0),
-        _fmt(pairs["time_loaded_s"], 2),
-        _fmt(pairs["const_loaded_s"], 2),
-        _fmt(pairs["energy_loaded_j"] / 1000.0, 2),
+        table["from_station"].astype(str).tolist(),
+        table["to_station"].astype(str).tolist(),
+        load,
+        _fmt(table["time_s"], 1),
+        _fmt(table["distance_m"], 1),
+        _fmt(table["energy_j"] / 1000.0, 2),
+        _fmt(table["constant_speed_time_s"], 1),
+        _fmt(ratio, 2),
     ]
     cells = [[_html.escape(v) for v in col] for col in columns]
+    header = [
+        ("from", 1),
+        ("to", 1),
+        ("load", 1),
+        ("time (s)", 1),
+        ("path length (m)", 1),
+        ("traction energy (kJ)", 1),
+        ("time (s)", 1),
+        ("planned ÷ estimate", 1),
+    ]
     if links:
-        header.append("route pages")
-        column = []
-        rows = zip(pairs["from_station"], pairs["to_station"], pairs["payload_kg"], strict=True)
-        for a, b, p in rows:
-            wanted = [((a, b, 0.0), "empty")]
-            if p > 0:
-                wanted.append(((a, b, round(float(p), 3)), "loaded"))
-            column.append(
-                " ".join(
-                    f'<a href="{_html.escape(links[key])}">{label}</a>'
-                    for key, label in wanted
-                    if key in links
-                )
-            )
-        cells.append(column)
-    head = "".join(f"<th>{_html.escape(h)}</th>" for h in header)
+        header.append(("route page", 1))
+        rows = zip(table["from_station"], table["to_station"], table["payload_kg"], strict=True)
+        cells.append(
+            [
+                f'<a href="{_html.escape(links[key])}">open</a>' if key in links else ""
+                for key in ((str(a), str(b), round(float(p), 3)) for a, b, p in rows)
+            ]
+        )
+    n_extra = len(header) - 8
+    group = (
+        '<tr><th colspan="3">route</th><th colspan="3">planned minimum-time route</th>'
+        '<th colspan="1">constant-speed estimate (shortest free path)</th><th></th>'
+        + ("<th></th>" * n_extra)
+        + "</tr>"
+    )
+    head = "".join(f"<th>{_html.escape(h)}</th>" for h, _ in header)
     body = "".join(
         "<tr>" + "".join(f"<td>{row[i]}</td>" for i in range(len(cells))) + "</tr>"
         for row in zip(*cells, strict=True)
     )
     return (
         '<div style="max-height: 640px; overflow-y: auto;">'
-        f'<table class="kv" id="route-table"><thead><tr>{head}</tr></thead>'
+        f'<table class="kv" id="route-table"><thead>{group}<tr>{head}</tr></thead>'
         f"<tbody>{body}</tbody></table></div>"
     )
 
@@ -524,13 +458,47 @@ def floor_figure(
             )
         )
     fig.frames = frames
-    step_ms = 200
-    play: dict[str, Any] = {
-        "frame": {"duration": step_ms, "redraw": True},
-        "transition": {"duration": 0},
-        "fromcurrent": True,
-        "mode": "immediate",
+    for state in sorted(set(playback.states.ravel()) - {""}, key=_state_rank):
+        fig.add_trace(  # legend entries for the marker colours (no data)
+            go.Scatter(
+                x=[None],
+                y=[None],
+                mode="markers",
+                name=f"AGV {state}",
+                legendgroup="agv-states",
+                legendgrouptitle={"text": "AGV state (playback)"},
+                marker={"size": 9, "color": state_color(str(state)), "line": {"color": "#111"}},
+                hoverinfo="skip",
+            )
+        )
+    step_s = float(playback.times[1] - playback.times[0]) if len(playback.times) > 1 else 1.0
+
+    def play(frame_ms: int) -> dict[str, Any]:
+        return {
+            "frame": {"duration": frame_ms, "redraw": True},
+            "transition": {"duration": 0},
+            "fromcurrent": True,
+            "mode": "immediate",
+        }
+
+    speeds = [
+        {"label": f"▶ {speed:g}×", "method": "animate", "args": [None, play(ms)]}
+        for speed, ms in ((s_, round(1000.0 * step_s / s_)) for s_ in playback_speeds(step_s))
+    ]
+    pause = {
+        "label": "❚❚ pause",
+        "method": "animate",
+        "args": [
+            [None],
+            {
+                "frame": {"duration": 0, "redraw": False},
+                "mode": "immediate",
+                "transition": {"duration": 0},
+            },
+        ],
     }
+    # a slider step per frame drew hundreds of labelled ticks (seconds of drawing): at most 60
+    slider_every = max(1, -(-len(playback.times) // 60))
     fig.update_layout(
         updatemenus=[
             {
@@ -541,21 +509,14 @@ def floor_figure(
                 "xanchor": "left",
                 "yanchor": "top",
                 "showactive": False,
-                "buttons": [
-                    {"label": "▶ play", "method": "animate", "args": [None, play]},
-                    {
-                        "label": "❚❚ pause",
-                        "method": "animate",
-                        "args": [[None], {**play, "mode": "immediate", "frame": {"duration": 0}}],
-                    },
-                ],
+                "buttons": [*speeds, pause],
             }
         ],
         sliders=[
             {
                 "active": 0,
-                "x": 0.2,
-                "len": 0.8,
+                "x": 0.38,
+                "len": 0.62,
                 "y": -0.05,
                 "yanchor": "top",
                 "currentvalue": {"prefix": "simulated time "},
@@ -563,15 +524,23 @@ def floor_figure(
                     {
                         "label": clock(t),
                         "method": "animate",
-                        "args": [
-                            [f"frame-{k}"],
-                            {**play, "frame": {"duration": 0, "redraw": True}},
-                        ],
+                        "args": [[f"frame-{k}"], play(0)],
                     }
                     for k, t in enumerate(playback.times)
+                    if k % slider_every == 0
                 ],
             }
         ],
         margin={"b": 130},
     )
     return fig
+
+
+def _state_rank(state: str) -> int:
+    return STATE_ORDER.index(state) if state in STATE_ORDER else len(STATE_ORDER)
+
+
+def playback_speeds(step_s: float) -> tuple[float, ...]:
+    """Playback speeds offered (simulated seconds per real second): a frame every 400 ms, 100 ms
+    and 40 ms, rounded to whole multiples."""
+    return tuple(float(max(1, round(step_s * 1000.0 / ms))) for ms in (400, 100, 40))

@@ -72,13 +72,13 @@ def test_route_pairs_put_empty_beside_loaded(folder: Path) -> None:
 def test_playback_frames_follow_the_thinning_rule() -> None:
     settings = rd.PlaybackSettings()
     times = settings.frame_times(86400.0)
-    assert times[0] == 43200.0 and len(times) == 300
-    assert np.allclose(np.diff(times), 2.0)
+    assert times[0] == 43200.0 and len(times) == 600  # half an hour, a frame every 3 s
+    assert np.allclose(np.diff(times), 3.0)
     long = rd.PlaybackSettings(window_s=3600.0, step_s=1.0, max_frames=300).frame_times(86400.0)
     assert len(long) == 300 and long[-1] < 43200.0 + 3600.0
     assert np.allclose(np.diff(long), 12.0)
     short = rd.PlaybackSettings(start_s=0.0).frame_times(100.0)
-    assert short[-1] == 98.0 and len(short) == 50
+    assert short[-1] == 99.0 and len(short) == 34
 
 
 def test_playback_poses_follow_the_trajectory_closed_form(folder: Path) -> None:
@@ -130,7 +130,8 @@ def test_fleet_dashboard_writes_every_figure_of_the_run(folder: Path, tmp_path: 
         assert f'id="fig-{key}"' in html
     assert 'id="route-table"' in html
     assert out.stat().st_size < 15e6
-    assert "playback of 200 frames from 0:00:00 to 0:06:38" in html
+    assert "playback of 134 frames from 0:00:00 to 0:06:39" in html  # 400 s every 3 s
+    assert (tmp_path / "plotly.min.js").is_file()  # loaded by the page, written beside it
 
 
 def test_missing_results_are_clear_errors(folder: Path, tmp_path: Path) -> None:

@@ -151,7 +151,7 @@ def test_public_api_of_figures_and_dashboards() -> None:
     import fleet.figures
 
     assert fleet.figures.__all__ == sorted(fleet.figures.__all__)
-    assert {"trajectory_page", "layout_map_figure", "gantt_figure", "floor_figure"} <= set(
+    assert {"trajectory_page", "layout_map_figure", "timeline_figure", "floor_figure"} <= set(
         fleet.figures.__all__
     )
     assert fleet.dashboard.__all__ == [
