@@ -181,21 +181,46 @@ def format_kpi(name: str, value: float) -> str:
     return f"{text} {unit}" if unit != "%" else f"{text} %"
 
 
-def format_interval(name: str, mean: float, half_width: float, *, unit: bool = True) -> str:
+_DURATION_FACTORS = {"s": 1.0, "min": 1.0 / 60.0, "h:mm:ss": 1.0}
+
+
+def format_interval(
+    name: str,
+    mean: float,
+    half_width: float,
+    *,
+    unit: bool = True,
+    written_in: str | None = None,
+) -> str:
     """``mean ± half-width`` in one written unit (``17.2 ± 2.8 min``); the mean alone when the
-    half-width is not finite."""
+    half-width is not finite.
+
+    Parameters
+    ----------
+    name : str
+        The KPI.
+    mean, half_width : float
+        In the stored unit.
+    unit : bool
+        Append the written unit.
+    written_in : str, optional
+        The written unit to use (a table column shares one: ``s``, ``min`` or ``h:mm:ss`` for
+        durations); by default :func:`display_unit` of the mean.
+    """
     if mean is None or not math.isfinite(float(mean)):
         return "–"
-    if half_width is None or not math.isfinite(float(half_width)):
-        return format_kpi(name, mean) if unit else format_number(name, mean)
     info = kpi_info(name)
     factor, shown_unit = _scale(info, float(mean))
+    if written_in is not None and info.kind == "duration" and written_in in _DURATION_FACTORS:
+        factor, shown_unit = _DURATION_FACTORS[written_in], written_in
+    finite_half = half_width is not None and math.isfinite(float(half_width))
     if shown_unit == "h:mm:ss":
-        text = f"{_clock(mean)} ± {_clock(half_width)}"
+        text = _clock(mean) + (f" ± {_clock(half_width)}" if finite_half else "")
     else:
-        m, h = float(mean) * factor, float(half_width) * factor
+        m = float(mean) * factor
+        h = float(half_width) * factor if finite_half else 0.0
         digits = _decimals(h, 2) if h > 0 else _decimals(m, 3)
-        if info.kind == "count" and h >= 1:
+        if info.kind == "count" and (h >= 1 or not finite_half):
             digits = 0
-        text = f"{_fixed(m, digits)} ± {_fixed(h, digits)}"
+        text = _fixed(m, digits) + (f" ± {_fixed(h, digits)}" if finite_half else "")
     return f"{text} {shown_unit}" if unit and shown_unit else text

@@ -149,16 +149,21 @@ def _traffic_factor(runs: Any, sweep_keys: list[str], folder: Path) -> None:
 
 def _print_means(summary: Any, kpis: list[str]) -> None:
     from fleet.commands.study import label_width
+    from fleet.kpi_registry import format_interval
+    from fleet.study.stability import unstable_configurations
 
     width = label_width(summary)
-    print(f"\n{'configuration':<{width}}" + "".join(f"{k:>24}" for k in kpis))
+    print(f"\n{'configuration':<{width}}" + "".join(f"{k:>28}" for k in kpis))
     for _, group in summary.groupby("configuration", sort=True):
         rows = group.set_index("kpi")
         cells = "".join(
-            f"{rows.loc[k, 'mean']:>13.4g} ± {rows.loc[k, 'half_width']:<8.2g}" for k in kpis
+            f"{format_interval(k, rows.loc[k, 'mean'], rows.loc[k, 'half_width']):>28}"
+            for k in kpis
         )
         label = str(group["label"].iloc[0])
         print(f"{label:<{width}}{cells}")
+    for unstable in unstable_configurations(summary):
+        print(f"warning: {unstable.message()}")
 
 
 def _print_curve(curve: Any, key: str) -> None:

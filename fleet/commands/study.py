@@ -127,10 +127,16 @@ def _print_summary(summary: Any, sweep_keys: tuple[str, ...]) -> None:
         rows = group.set_index("kpi")
         label = str(group["label"].iloc[0])
         cells = "".join(
-            f"{_cell(rows.loc[k, 'mean'], rows.loc[k, 'half_width']):>26}" for k in shown
+            f"{_cell(k, rows.loc[k, 'mean'], rows.loc[k, 'half_width']):>26}" for k in shown
         )
         print(f"{label:<{width}}{cells}")
+    from fleet.study.stability import unstable_configurations
+
+    for unstable in unstable_configurations(summary):
+        print(f"warning: {unstable.message()}")
 
 
-def _cell(mean: float, half: float) -> str:
-    return f"{mean:.4g} ± {half:.2g}"
+def _cell(kpi: str, mean: float, half: float) -> str:
+    from fleet.kpi_registry import format_interval
+
+    return format_interval(kpi, mean, half)

@@ -7,20 +7,25 @@ KPI per configuration with its 95% confidence interval and the replications; fle
 (when a ``fleet.agvs.*`` key is swept) with the analytic estimate beside them; the traffic factor
 against the fleet size (when ``traffic.enabled`` is swept, true and false, with a fleet-size key;
 :mod:`fleet.study.traffic_factor`); and comparisons along every other swept key (layouts,
-dispatching rules).
+dispatching rules). Configurations whose queues grow without bound are named in a warning at the
+top and marked in the table (:mod:`fleet.study.stability`). Values are written by
+:mod:`fleet.kpi_registry` (shares in %, durations in s or min); plotly.js is loaded from
+``plotly.min.js`` beside the page (written with it).
 """
 
 from __future__ import annotations
 
+import html
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from fleet.errors import InputFileError
 from fleet.figures import study as study_figs
-from fleet.figures.html import PageSection, html_table, render_page
+from fleet.figures.html import PageSection, html_table, render_page, write_plotlyjs
+from fleet.kpi_registry import display_unit, format_interval, kpi_info, kpi_label
+from fleet.study.stability import Unstable, unstable_configurations
 
 MAIN_KPIS = (
     "throughput_per_h",
@@ -35,6 +40,7 @@ MAIN_KPIS = (
 ANALYTIC_OF = {"throughput_per_h": "throughput_analytic_per_h", "wait_mean_s": "wait_analytic_s"}
 FLEET_KEY_PREFIX = "fleet.agvs."
 DASHBOARD_FILE = "dashboard.html"
+PLOTLYJS_FILE = "plotly.min.js"
 
 
 def _table(folder: Path, stem: str, required: bool = True) -> pd.DataFrame | None:
@@ -60,21 +66,48 @@ def sweep_keys(summary: pd.DataFrame) -> list[str]:
 
 
 def _unit(kpi: str) -> str:
-    from fleet.metrics import kpi_unit
+    """The unit the figures draw a KPI in (shares in %, everything else as stored)."""
+    return "%" if kpi_info(kpi).kind == "share" else kpi_info(kpi).unit
 
-    return kpi_unit(kpi)
+
+def _drawn(table: pd.DataFrame | None, kpis: Sequence[str]) -> pd.DataFrame | None:
+    """A copy of a summary or runs table with the share KPIs in percent (as drawn)."""
+    if table is None:
+        return None
+    out = table.copy()
+    shares = [k for k in kpis if kpi_info(k).kind == "share"]
+    if "kpi" in out.columns:  # summary: one row per configuration and KPI
+        rows = out["kpi"].isin(shares)
+        for column in ("mean", "std", "ci_low", "ci_high", "half_width"):
+            if column in out.columns:
+                out.loc[rows, column] = out.loc[rows, column].astype(float) * 100.0
+    else:  # runs: a column per KPI
+        for kpi in shares:
+            if kpi in out.columns:
+                out[kpi] = out[kpi].astype(float) * 100.0
+    return out
 
 
-def _overview(summary: pd.DataFrame, keys: Sequence[str], kpis: Sequence[str]) -> str:
-    header = ["configuration", *keys, *(f"{k} ({_unit(k)})" for k in kpis)]
+def _overview(
+    summary: pd.DataFrame, keys: Sequence[str], kpis: Sequence[str], unstable: Sequence[Unstable]
+) -> str:
+    flagged = {u.configuration for u in unstable}
+    means = summary.set_index(["configuration", "kpi"])["mean"].astype(float)
+    header = ["configuration", *keys]
+    for kpi in kpis:
+        unit = display_unit(kpi, float(means.xs(kpi, level="kpi").median()))
+        header.append(f"{kpi_label(kpi)} ({unit})")
+    header.append("steady state")
     rows = []
     for config, group in summary.groupby("configuration", sort=True):
         by_kpi = group.set_index("kpi")[["mean", "ci_low", "ci_high"]].astype(float)
-        cells: list[object] = [config, *(group[k].iloc[0] for k in keys)]
-        for kpi in kpis:
+        cells: list[object] = [group["label"].iloc[0], *(group[k].iloc[0] for k in keys)]
+        for kpi, title in zip(kpis, header[1 + len(keys) :], strict=False):
             mean, low, high = by_kpi.loc[kpi].to_numpy(dtype=float)
+            unit = title.rsplit("(", 1)[1].rstrip(")")
             half = (high - low) / 2.0
-            cells.append(f"{mean:.4g} ± {half:.2g}" if np.isfinite(half) else f"{mean:.4g}")
+            cells.append(format_interval(kpi, mean, half, unit=False, written_in=unit))
+        cells.append("no: queues grow" if int(str(config)) in flagged else "yes")
         rows.append(cells)
     return html_table(rows, header)
 
@@ -109,20 +142,36 @@ def study_dashboard_html(
     present = set(summary["kpi"])
     shown = [k for k in kpis if k in present]
     n_configs = summary["configuration"].nunique()
-    sections = [
+    unstable = unstable_configurations(summary)
+    sections = []
+    if unstable:
+        items = "".join(f"<li>{html.escape(u.message())}</li>" for u in unstable)
+        sections.append(
+            PageSection(
+                "warnings",
+                "Warning: configurations without a steady state",
+                note="Their waiting requests grow along every run (requests_waiting_growth_per_h "
+                "above zero at 95%): the cell cannot keep up, and a longer run gives longer waits.",
+                html=f'<ul class="warning" id="unstable">{items}</ul>',
+            )
+        )
+    sections.append(
         PageSection(
             "configurations",
             "Configurations",
             note="Mean ± half-width of the 95% confidence interval (Student t over replications).",
-            html=_overview(summary, keys, shown),
+            html=_overview(summary, keys, shown, unstable),
         )
-    ]
+    )
+    drawn_summary = _drawn(summary, shown)
+    drawn_runs = _drawn(runs, shown)
+    assert drawn_summary is not None
     for kpi in shown:
         sections.append(
             PageSection(
                 f"kpi-{kpi.replace('.', '-').replace('_', '-')}",
-                f"{kpi} per configuration",
-                study_figs.kpi_ci_figure(summary, kpi, runs=runs, unit=_unit(kpi)),
+                f"{kpi_label(kpi)} per configuration ({kpi})",
+                study_figs.kpi_ci_figure(drawn_summary, kpi, runs=drawn_runs, unit=_unit(kpi)),
             )
         )
     fleet_keys = [k for k in keys if k.startswith(FLEET_KEY_PREFIX)]
@@ -130,7 +179,7 @@ def study_dashboard_html(
         curve_kpis = [
             k for k in ("throughput_per_h", "wait_mean_s", "agv_utilisation") if k in present
         ]
-        curve = fleet_size_curve(summary, analytic, key, curve_kpis)
+        curve = fleet_size_curve(drawn_summary, analytic, key, curve_kpis)
         others = [k for k in keys if k != key]
         group_column = None
         if others:
@@ -144,7 +193,7 @@ def study_dashboard_html(
             sections.append(
                 PageSection(
                     f"curve-{kpi.replace('_', '-')}",
-                    f"Fleet size: {kpi}",
+                    f"Fleet size: {kpi_label(kpi)} ({kpi})",
                     study_figs.fleet_size_figure(
                         curve,
                         key,
@@ -168,14 +217,14 @@ def study_dashboard_html(
                 f"compare-{key.replace('.', '-').replace('_', '-')}",
                 f"Compared by {key}",
                 study_figs.comparison_figure(
-                    summary, key, shown, units={k: _unit(k) for k in shown}
+                    drawn_summary, key, shown, units={k: _unit(k) for k in shown}
                 ),
             )
         )
     subtitle = f"{n_configs} configurations, swept: {', '.join(keys) or 'nothing'}"
     if runs is not None:
         subtitle += f", {len(runs)} runs"
-    return render_page(title, sections, subtitle=subtitle)
+    return render_page(title, sections, subtitle=subtitle, plotlyjs_src=PLOTLYJS_FILE)
 
 
 def _traffic_sections(runs: pd.DataFrame, keys: Sequence[str]) -> list[PageSection]:
@@ -219,8 +268,9 @@ def write_study_dashboard(
     analytic = None
     if (folder / "analytic.csv").is_file():
         analytic = pd.read_csv(folder / "analytic.csv")
-    html = study_dashboard_html(summary, runs, analytic, title=title or f"Study: {folder.name}")
+    page = study_dashboard_html(summary, runs, analytic, title=title or f"Study: {folder.name}")
     path = Path(out) if out is not None else folder / DASHBOARD_FILE
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(html, encoding="utf-8")
+    write_plotlyjs(path.parent, PLOTLYJS_FILE)
+    path.write_text(page, encoding="utf-8")
     return path

@@ -32,8 +32,8 @@ def _error_y(rows: pd.DataFrame) -> dict[str, object]:
 
 def _ci_hover(unit: str) -> str:
     return (
-        "%{x}<br>mean %{y:.4g} " + unit + "<br>95% CI %{customdata[0]:.4g} … "
-        "%{customdata[1]:.4g}<br>n = %{customdata[2]}<extra></extra>"
+        "%{x}<br>mean %{y:.4~r} " + unit + "<br>95% CI %{customdata[0]:.4~r} … "
+        "%{customdata[1]:.4~r}<br>n = %{customdata[2]}<extra></extra>"
     )
 
 
@@ -79,7 +79,7 @@ def kpi_ci_figure(
                 name="replications",
                 marker={"color": "#888", "size": 6, "opacity": 0.7},
                 customdata=reps["replication"].to_numpy(),
-                hovertemplate="replication %{customdata}: %{y:.4g}<extra></extra>",
+                hovertemplate="replication %{customdata}: %{y:.4~r}<extra></extra>",
             )
         )
     fig.add_trace(
@@ -159,8 +159,8 @@ def fleet_size_figure(
                 customdata=np.column_stack(
                     [rows[f"{kpi}_low"].to_numpy(float), rows[f"{kpi}_high"].to_numpy(float)]
                 ),
-                hovertemplate="%{x} AGVs: %{y:.4g} " + unit + " (95% CI %{customdata[0]:.4g} … "
-                "%{customdata[1]:.4g})<extra></extra>",
+                hovertemplate="%{x} AGVs: %{y:.4~r} " + unit + " (95% CI %{customdata[0]:.4~r} … "
+                "%{customdata[1]:.4~r})<extra></extra>",
             )
         )
         if analytic_column is not None and analytic_column in rows.columns:
@@ -173,7 +173,7 @@ def fleet_size_figure(
                     name=f"analytic estimate {name}".strip(),
                     line={"color": color, "dash": "dash"},
                     marker={"symbol": "x"},
-                    hovertemplate="%{x} AGVs: analytic %{y:.4g} " + unit + "<extra></extra>",
+                    hovertemplate="%{x} AGVs: analytic %{y:.4~r} " + unit + "<extra></extra>",
                 )
             )
     for column, label in (("vehicles_min", "AGVs needed (min)"), ("vehicles_random", "(random)")):
@@ -247,7 +247,7 @@ def traffic_factor_figure(
                 hovertemplate="%{x} AGVs: factor %{y:.4f} (95% CI %{customdata[0]:.4f} … "
                 "%{customdata[1]:.4f}, %{customdata[2]} paired seeds)<br>"
                 + kpi
-                + " %{customdata[3]:.4g} with traffic, %{customdata[4]:.4g} without"
+                + " %{customdata[3]:.4~r} with traffic, %{customdata[4]:.4~r} without"
                 "<extra></extra>",
             )
         )

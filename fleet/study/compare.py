@@ -117,10 +117,12 @@ def comparison_frame(comparisons: Sequence[Comparison]) -> pd.DataFrame:
 
 
 def verdict(c: Comparison) -> str:
-    """A one-line reading of a comparison, e.g. ``'A > B (paired diff 3.1 ± 1.2)'``."""
+    """A one-line reading of a comparison, e.g. ``'A > B (3.1 ± 1.2 parts/h, paired)'``."""
+    from fleet.kpi_registry import format_interval
+
     d = c.difference
     method = "paired" if c.paired is not None else "Welch"
-    spread = f"{d.mean:.4g} ± {d.half_width:.2g}, {method}"
+    spread = f"{format_interval(c.kpi, d.mean, d.half_width)}, {method}"
     if not c.separated:
         return f"not separated ({spread})"
     sign = ">" if d.mean > 0 else "<"

@@ -169,13 +169,143 @@ def line_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _time_average(times: list[float], values: list[float], lo: float, hi: float) -> float:
-    """Time average over [lo, hi] of a step function (value holds until the next time)."""
-    total = 0.0
-    for k, (t, v) in enumerate(zip(times, values, strict=True)):
-        t_next = times[k + 1] if k + 1 < len(times) else hi
-        total += v * max(0.0, min(t_next, hi) - max(t, lo))
-    return total / (hi - lo)
+def _clock_s(text: str) -> float:
+    """``h:mm:ss`` -> seconds."""
+    h, m, s = (int(p) for p in text.split(":"))
+    return 3600.0 * h + 60.0 * m + s
+
+
+DRAWN_AT_JS = """() => {
+    const all = Array.from(document.querySelectorAll('.js-plotly-plot'));
+    const drawn = d => d._fullLayout !== undefined && d.querySelector('.main-svg');
+    return all.length > 0 && all.every(drawn) ? performance.now() : null;
+}"""
+
+
+def _draw_time_s(browser: Any, html: Path) -> float:
+    """Seconds from navigation to every figure drawn (recorded, never asserted: wall time)."""
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    try:
+        page.goto(html.resolve().as_uri(), wait_until="load")
+        handle = page.wait_for_function(DRAWN_AT_JS, timeout=120_000, polling="raf")
+        return float(handle.json_value()) / 1000.0
+    finally:
+        page.close()
+
+
+def _timeline_shares(page: Any, lo_s: float, hi_s: float) -> dict[str, float]:
+    """Each state's share of [lo_s, hi_s] x the AGVs as drawn: the areas of the bucket rectangles
+    (zoomed out) or the bar lengths clipped to the window (zoomed in)."""
+    from fleet.figures.timeline import ROW_HEIGHT
+
+    drawn = page.evaluate(
+        """() => document.getElementById('fig-timeline').data.map(t => [t.name, t.type,
+            __dec(t.x), t.y ? __dec(t.y) : [], t.base ? __dec(t.base) : []])"""
+    )
+    n_agv = len(
+        page.evaluate("() => document.getElementById('fig-timeline').layout.yaxis.tickvals")
+    )
+    lo, hi = lo_s / 3600.0, hi_s / 3600.0
+    shares: dict[str, float] = {}
+    for state, kind, xs, ys, bases in drawn:
+        area = 0.0
+        if kind == "bar":  # exact: one bar per interval (base = start, x = duration, in h)
+            for start, length in zip(bases, xs, strict=True):
+                area += max(0.0, min(start + length, hi) - max(start, lo)) * ROW_HEIGHT
+        else:  # buckets: closed rectangles of 5 corners and a gap
+            for k in range(0, len(xs), 6):
+                x0, x1, y0, y1 = xs[k], xs[k + 1], ys[k], ys[k + 2]
+                if x0 >= lo - 1e-6 and x1 <= hi + 1e-6:
+                    area += (x1 - x0) * (y1 - y0)
+        shares[state] = area / (ROW_HEIGHT * (hi - lo) * n_agv)
+    return shares
+
+
+def _click_every_control(page: Any) -> int:
+    """Click every play/pause/speed button, the slider, each legend entry (twice) and the
+    zoom-reset buttons of every figure; returns how many controls were clicked."""
+    clicked = 0
+    for button in page.query_selector_all(".updatemenu-button"):
+        button.click()
+        page.wait_for_timeout(300)
+        clicked += 1
+    for rail in page.query_selector_all(".slider-rail-rect"):
+        box = rail.bounding_box()
+        for fraction in (0.3, 0.9):
+            page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
+            page.wait_for_timeout(100)
+            clicked += 1
+    for toggle in page.query_selector_all(".legend .traces .legendtoggle")[:40]:
+        toggle.click()
+        toggle.click()
+        clicked += 1
+    for reset in page.query_selector_all('.modebar-btn[data-title="Reset axes"]'):
+        reset.click()
+        clicked += 1
+    page.wait_for_timeout(300)
+    return clicked
+
+
+def _check_kpi_table(page: Any, kpis: pd.Series) -> None:
+    """The key-figure table writes counts as integers, shares in %, durations in s/min/h:mm:ss,
+    every stored unit kept, and no e-notation."""
+    rows = page.evaluate(
+        """() => Array.from(document.querySelectorAll('#kpi-table tbody tr')).map(
+            r => Array.from(r.cells).map(c => c.textContent))"""
+    )
+    by_name = {name: (label, value, unit) for label, value, unit, name in rows}
+    assert set(by_name) == {k for k in kpis.index if "." not in k}
+    for name, (label, value, unit) in by_name.items():
+        assert "e+" not in value and "e-" not in value, (name, value)
+        assert label and label != name
+        v = float(kpis[name])
+        if not math.isfinite(v):
+            assert value == "–"
+            continue
+        if name in ("requests", "parts_exited", "parts_released", "requests_unserved"):
+            assert value == str(round(v)) and "." not in value
+        elif name in ("agv_utilisation", "empty_travel_share"):
+            assert unit == "%" and float(value) == pytest.approx(100 * v, abs=0.051)
+        elif name.endswith("_s"):
+            scale = {"s": 1.0, "min": 60.0}.get(unit)
+            if scale is None:
+                assert unit == "h:mm:ss"
+                h, m, sec = (int(p) for p in value.split(":"))
+                assert 3600 * h + 60 * m + sec == round(v)
+            else:
+                assert float(value) * scale == pytest.approx(v, rel=5e-3)
+    if "traction_power_mean_kw" in by_name and math.isfinite(kpis["traction_power_mean_kw"]):
+        assert by_name["traction_power_mean_kw"][2] == "kW"
+        assert by_name["traction_energy_per_part_kj"][2] == "kJ/part"
+    assert by_name["throughput_per_h"][2] == "parts/h"
+
+
+def _check_timeline(page: Any, results: Path, kpis: pd.Series) -> None:
+    meta = yaml.safe_load((results / "run.json").read_text(encoding="utf-8"))
+    warmup, horizon = float(meta["warmup_s"]), float(meta["horizon_s"])
+    # the whole run, as opened: the drawn shares of the KPI window are agv_state_share
+    assert page.evaluate("() => document.getElementById('fig-timeline').dataset.mode") == "buckets"
+    shares = _timeline_shares(page, warmup, horizon)
+    for state, share in shares.items():
+        assert share == pytest.approx(kpis[f"agv_state_share.{state}"], abs=2e-5), state
+    # zoomed into an hour: a bar per interval, their clipped lengths the intervals' own
+    intervals = pd.read_parquet(results / "agv_intervals.parquet")
+    lo = warmup + 0.25 * (horizon - warmup)
+    hi = min(lo + 3600.0, horizon)
+    page.evaluate(f"() => document.getElementById('fig-timeline').timelineShow({lo}, {hi})")
+    page.wait_for_function("() => document.getElementById('fig-timeline').dataset.mode === 'exact'")
+    zoomed = _timeline_shares(page, lo, hi)
+    clipped = intervals["end_s"].clip(lo, hi) - intervals["start_s"].clip(lo, hi)
+    expected = clipped.groupby(intervals["state"]).sum() / ((hi - lo) * intervals["agv"].nunique())
+    for state, share in zoomed.items():
+        assert share == pytest.approx(expected.get(state, 0.0), abs=1e-4), state
+    # double-click: back to the whole run and its buckets
+    page.evaluate(
+        "() => Plotly.relayout(document.getElementById('fig-timeline'), {'xaxis.autorange': true})"
+    )
+    page.wait_for_function(
+        "() => document.getElementById('fig-timeline').dataset.mode === 'buckets'"
+    )
 
 
 def _check_run_dashboard(
@@ -186,11 +316,19 @@ def _check_run_dashboard(
     inputs: dict[str, str] | None = None,
     docs_copy: bool = True,
 ) -> None:
+    drawn_s = _draw_time_s(browser, results / "dashboard.html")
+    record = shots / "draw-times.txt"
+    with record.open("a", encoding="utf-8") as out:  # a measurement, not a pass condition
+        out.write(f"{results}: every figure drawn {drawn_s:.2f} s after navigation\n")
+    print(f"run dashboard {results}: every figure drawn after {drawn_s:.2f} s")
     page, errors = _open(browser, results / "dashboard.html")
     try:
         _check_figures(page, RUN_FIGURES)
         assert errors == []
         kpis = pd.read_csv(results / "kpis.csv").set_index("kpi")["value"]
+        _check_kpi_table(page, kpis)
+        _check_timeline(page, results, kpis)
+        assert errors == []
         # the fleet-mean bar of each state, read in the browser, against agv_state_share.STATE
         bars = page.evaluate(
             """() => document.getElementById('fig-utilisation').data.map(
@@ -222,15 +360,26 @@ def _check_run_dashboard(
             exits = sum(n for mid, n in zip(*bins, strict=True) if mid * 3600.0 > warmup)
             rate = exits / (horizon - warmup) * 3600.0
             assert rate == pytest.approx(kpis["throughput_per_h"], rel=1e-12)
-        # queue charts, read in the browser, time-averaged: the input_queue_mean.M KPIs
-        queues = page.evaluate(
-            """() => document.getElementById('fig-queues').data.map(
-                t => [t.name, __dec(t.x), __dec(t.y)])"""
+        # the queue heat map, read in the browser: the bucket means inside the KPI window,
+        # weighted by bucket width, are the input_queue_mean.M KPIs
+        heat = page.evaluate(
+            """() => { const t = document.getElementById('fig-queues').data[0];
+                let z = t.z;
+                if (z.bdata !== undefined) {  // a 2-d typed array: flat values and a shape
+                    const flat = __dec(z), [rows, cols] = String(z.shape).split(',').map(Number);
+                    z = Array.from({length: rows}, (_, r) => flat.slice(r * cols, (r + 1) * cols));
+                } else { z = z.map(r => __dec(r)); }
+                let c = t.customdata;
+                return [t.y, __dec(t.x), z, c]; }"""
         )
-        drawn = {str(n): (x, y) for n, x, y in queues}
+        stations, _, z, labels = heat
+        edges = [[_clock_s(p) for p in str(label).split("–")] for label in labels[0]]
         for station, machine in (inputs or {}).items():
-            hours, lengths = drawn[station]
-            mean = _time_average([h * 3600.0 for h in hours], lengths, warmup, horizon)
+            row = z[stations.index(station)]
+            total = sum(
+                v * (b - a) for v, (a, b) in zip(row, edges, strict=True) if warmup <= a < horizon
+            )
+            mean = total / (horizon - warmup)
             assert mean == pytest.approx(kpis[f"input_queue_mean.{machine}"], rel=1e-9)
         # the playback moves: jump to the last frame and the AGV markers follow its data
         moved = page.evaluate(
@@ -246,8 +395,15 @@ def _check_run_dashboard(
             }"""
         )
         n_frames, shown_x, frame_x = moved
-        assert 2 <= n_frames <= 300
+        assert 2 <= n_frames <= 600
         assert shown_x == pytest.approx(frame_x)
+        # the playback's state legend, then every control of the page, without an error
+        legend = page.evaluate(
+            """() => document.getElementById('fig-floor').data
+                .filter(t => t.legendgroup === 'agv-states').map(t => t.name)"""
+        )
+        assert legend and all(n.startswith("AGV ") for n in legend)
+        assert _click_every_control(page) >= 5
         assert errors == []
         _screenshot(page, shots, name, docs_copy=docs_copy)
     finally:
