@@ -43,6 +43,7 @@ Example::
 from __future__ import annotations
 
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
@@ -336,6 +337,13 @@ class Scenario:
         text = "\n".join(f"{p}\t{h}" for p, h in self.sources)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    def with_changes(self, changes: Mapping[str, Any]) -> Scenario:
+        """A copy with dotted-key changes (``{"fleet.agvs.rbk": 8}``), validated like the file
+        (:func:`fleet.notebook.scenario_with_changes`)."""
+        from fleet.notebook import scenario_with_changes
+
+        return scenario_with_changes(self, changes)
+
     def agvs(self) -> list[AgvSpec]:
         """The AGVs in a fixed order (``AGV1`` …), homes assigned round-robin."""
         homes = self.spec.fleet.home_stations
@@ -377,10 +385,15 @@ class Scenario:
 
 def load_scenario(path: Path | str) -> Scenario:
     """Read and validate a scenario YAML, its layout, vehicle types and release CSVs."""
+    path = Path(path)
+    return scenario_from_data(read_yaml(path), path)
+
+
+def scenario_from_data(data: Any, path: Path) -> Scenario:
+    """Validate a scenario mapping as if read from ``path``: errors name ``path``, and its
+    layout, vehicle and release files are found relative to ``path``'s folder."""
     from fleet.layout import load_layout
 
-    path = Path(path)
-    data = read_yaml(path)
     if not isinstance(data, dict):
         raise InputFileError(path, "", "the file must hold a mapping of scenario keys")
     try:

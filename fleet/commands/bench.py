@@ -16,6 +16,7 @@ BENCHMARKS = {
     "study": "fleet.bench.study",
     "traffic": "fleet.bench.traffic",
     "routes": "fleet.bench.routes",
+    "dashboard": "fleet.bench.dashboard",
 }
 
 

@@ -159,10 +159,15 @@ def replication_seed(study_seed: int, replication: int) -> int:
 
 def load_experiment(path: Path | str) -> Experiment:
     """Read a study file, check its sweep against the base scenario and expand the grid."""
+    path = Path(path)
+    return experiment_from_data(read_yaml(path), path)
+
+
+def experiment_from_data(raw: Any, path: Path) -> Experiment:
+    """Check a study mapping (``{"study": {...}}``) as if read from ``path`` (errors name it;
+    relative files are found from its folder) and expand the grid."""
     from fleet.scenario import ScenarioSpec
 
-    path = Path(path)
-    raw = read_yaml(path)
     if not isinstance(raw, dict) or "study" not in raw:
         raise InputFileError(path, "study", "a study file must hold a 'study:' mapping")
     extra = sorted(set(raw) - {"study"})

@@ -20,6 +20,7 @@ RESULT_FILES = {
     "run.json",
     "dashboard.html",
     ".fleet-results",
+    "plotly.min.js",
 }
 
 
@@ -35,7 +36,7 @@ def test_run_writes_the_results_folder(tmp_path, capsys):
     assert tuple(events.columns) == EVENT_COLUMNS
     assert tuple(intervals.columns) == INTERVAL_COLUMNS
     kpis = pd.read_csv(out / "kpis.csv")
-    assert list(kpis.columns) == ["kpi", "value", "unit"]
+    assert list(kpis.columns) == ["kpi", "value", "unit", "label"]
     table = pd.read_csv(out / "route_table.csv")
     for col in (
         "from_station",
@@ -54,7 +55,15 @@ def test_run_writes_the_results_folder(tmp_path, capsys):
     assert meta["horizon_s"] == 7200.0 and meta["seed"] == LINE_SCENARIO["seed"]
     printed = capsys.readouterr().out
     throughput = kpis.set_index("kpi").loc["throughput_per_h", "value"]
-    assert f"{throughput:.3f}" in printed
+    # written with three significant digits, beside its label and unit
+    line = next(x for x in printed.splitlines() if x.rstrip().endswith("throughput_per_h"))
+    assert line.split()[:3] == [
+        "throughput",
+        f"{throughput:.{3 - len(str(int(throughput)))}f}",
+        "parts/h",
+    ]
+    requests = kpis.set_index("kpi").loc["requests", "value"]
+    assert f" {round(requests)}  " in printed  # a count as an integer
     assert "analytic estimate" in printed
 
     # a second run replaces the folder (same content for the same seed)
@@ -71,7 +80,7 @@ def test_run_writes_the_results_folder(tmp_path, capsys):
         ]
     )
     assert code == 0
-    assert "dashboard.html" not in {p.name for p in out.iterdir()}
+    assert not {"dashboard.html", "plotly.min.js"} & {p.name for p in out.iterdir()}
     pd.testing.assert_frame_equal(pd.read_parquet(out / "events.parquet"), events)
 
 
