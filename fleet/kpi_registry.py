@@ -8,8 +8,8 @@ base units (seconds, shares 0..1, counts as floats); only their text changes:
 - shares as percent (``83.7 %``);
 - durations in seconds below 2 min, in minutes below 2 h, else as ``h:mm:ss``;
 - everything else with three significant digits, never in e-notation;
-- an interval as ``mean ± half-width`` in one unit, the half-width to two significant digits and
-  the mean to the same decimal place (``17.2 ± 2.8 min``).
+- an interval as ``mean ± half-width`` in one unit, the half-width to two significant digits (or
+  to the unit, when larger) and the mean to the same decimal place (``17.2 ± 2.8 min``).
 
 A name with a ``.SUFFIX`` (``machine_utilisation.M1``) is the registered KPI of its base name for
 one machine, part type, AGV or state; its label names the suffix.

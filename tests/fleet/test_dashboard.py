@@ -226,3 +226,38 @@ def test_constant_speed_trips_follow_the_shortest_free_path(tmp_path: Path) -> N
     j = motion.agvs.index("AGV1")
     px, py, _ = rd.polyline_poses(path, np.array([0.5]))  # 50 s is half-way through 40-60 s
     assert (motion.x[0, j], motion.y[0, j]) == pytest.approx((px[0], py[0]))
+
+
+def test_timeline_buckets_hold_every_interval_second(folder: Path) -> None:
+    """Hand-computed: AGV2 is blocked 205-215 s; with 60-s buckets and the warm-up (50 s) as an
+    edge, that is 10 s in the bucket [180, 240)."""
+    from fleet.dashboard.timeline import bucket_edges, state_buckets, timeline_data
+
+    run = read_run_folder(folder)
+    edges = bucket_edges(HORIZON_S, cuts=(WARMUP_S, HORIZON_S))
+    assert edges.tolist() == [0, 50, 60, 120, 180, 240, 300, 360, HORIZON_S]
+    buckets = state_buckets(run.intervals, edges)
+    blocked = buckets[(buckets["agv"] == "AGV2") & (buckets["state"] == "blocked")]
+    assert blocked[["start_s", "end_s", "seconds"]].values.tolist() == [[180.0, 240.0, 10.0]]
+    # every AGV's buckets fill the run: bucket widths x AGVs
+    per_bucket = buckets.groupby(["agv", "bucket"])["seconds"].sum()
+    widths = np.diff(edges)
+    for (agv, bucket), seconds in per_bucket.items():
+        assert seconds == pytest.approx(widths[bucket]), (agv, bucket)
+    # the KPI window's buckets add up to the time per state
+    inside = buckets[buckets["start_s"] >= WARMUP_S].groupby(["agv", "state"])["seconds"].sum()
+    times = rd.state_times(run.intervals, (WARMUP_S, HORIZON_S)).set_index(["agv", "state"])
+    assert inside.to_dict() == pytest.approx(times["time_s"][times["time_s"] > 0].to_dict())
+    data = timeline_data(run.intervals, ("idle", "travel_empty", "blocked"), cuts=(WARMUP_S,))
+    assert data.exact["state"].count(-1) == sum(
+        1 for s in run.intervals["state"] if s not in ("idle", "travel_empty", "blocked")
+    )
+
+
+def test_queue_buckets_are_time_means_of_the_queue(folder: Path) -> None:
+    """Hand-computed from PART_EVENTS: M1-in holds P2 from 230 s to 300 s."""
+    run = read_run_folder(folder)
+    edges = np.array([0.0, 200.0, 260.0, 320.0, HORIZON_S])
+    table = rd.queue_buckets(rd.queue_series(run.events), edges)
+    m1 = table[table["station"] == "M1-in"]["mean_length"].tolist()
+    assert m1 == pytest.approx([0.0, 30.0 / 60.0, 40.0 / 60.0, 0.0])
