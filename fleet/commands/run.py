@@ -209,14 +209,14 @@ def summary_text(
         f"(warm-up {spec.warmup_s / 3600:g} h), seed {result.seed}",
         f"routes: {len(table.routes)} ({table.cache_hits} from cache, {table.planned} planned)",
         "",
-        f"{'KPI':<34}{'value':>10}  {'unit':<9}name",
+        f"{'KPI':<34}{'value':>10}  {'unit':<10}name",
     ]
     names = [*MAIN_KPIS, *(f"throughput_per_h.{p}" for p in sorted(spec.part_types))]
     for name in names:
         value = k[name]
         lines.append(
             f"{kpi_label(name):<34}{format_number(name, value):>10}  "
-            f"{display_unit(name, value):<9}{name}"
+            f"{display_unit(name, value):<10}{name}"
         )
     lines.append("")
     lines.append(
@@ -244,7 +244,8 @@ def summary_text(
         f"{format_kpi('agv_utilisation', k['agv_utilisation'])} with "
         f"{estimate.fleet_size} AGVs; analytic estimate {estimate.vehicles_min:.2f} "
         f"(minimal empty travel) to {estimate.vehicles_random:.2f} (random empty travel) AGVs "
-        f"needed, utilisation {estimate.utilisation_min:.1%} to {estimate.utilisation_random:.1%}"
+        f"needed, utilisation {format_kpi('agv_utilisation', estimate.utilisation_min)} to "
+        f"{format_kpi('agv_utilisation', estimate.utilisation_random)}"
     )
     lines.append(
         f"  workload per hour: loaded travel {estimate.loaded_travel_s_per_h:.0f} s, handling "

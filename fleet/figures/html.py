@@ -27,6 +27,8 @@ nav a { margin-right: 0.9rem; color: #1f5fa8; text-decoration: none; }
 table.kv { border-collapse: collapse; font-size: 0.9rem; }
 table.kv td, table.kv th { border: 1px solid #ddd; padding: 0.2rem 0.6rem; text-align: right; }
 table.kv th { background: #f4f4f4; text-align: left; }
+table.kv td:first-child { text-align: left; }
+ul.warning { color: #a00; font-size: 0.95rem; }
 details { margin: 0.5rem 0; font-size: 0.9rem; }
 summary { cursor: pointer; color: #1f5fa8; }
 """

@@ -465,12 +465,21 @@ def floor_figure(
                 y=[None],
                 mode="markers",
                 name=f"AGV {state}",
-                legendgroup="agv-states",
-                legendgrouptitle={"text": "AGV state (playback)"},
+                legend="legend2",
                 marker={"size": 9, "color": state_color(str(state)), "line": {"color": "#111"}},
                 hoverinfo="skip",
             )
         )
+    fig.update_layout(  # the state colours in a row above the map, apart from the layers
+        legend2={
+            "orientation": "h",
+            "x": 0.0,
+            "xanchor": "left",
+            "y": 1.0,
+            "yanchor": "bottom",
+            "title": {"text": "AGV state (playback):"},
+        }
+    )
     step_s = float(playback.times[1] - playback.times[0]) if len(playback.times) > 1 else 1.0
 
     def play(frame_ms: int) -> dict[str, Any]:

@@ -236,8 +236,10 @@ def _click_every_control(page: Any) -> int:
             page.wait_for_timeout(100)
             clicked += 1
     for toggle in page.query_selector_all(".legend .traces .legendtoggle")[:40]:
+        toggle.click()  # hide, then (after the double-click delay) show again
+        page.wait_for_timeout(350)
         toggle.click()
-        toggle.click()
+        page.wait_for_timeout(350)
         clicked += 1
     for reset in page.query_selector_all('.modebar-btn[data-title="Reset axes"]'):
         reset.click()
@@ -400,12 +402,12 @@ def _check_run_dashboard(
         # the playback's state legend, then every control of the page, without an error
         legend = page.evaluate(
             """() => document.getElementById('fig-floor').data
-                .filter(t => t.legendgroup === 'agv-states').map(t => t.name)"""
+                .filter(t => t.legend === 'legend2').map(t => t.name)"""
         )
         assert legend and all(n.startswith("AGV ") for n in legend)
+        _screenshot(page, shots, name, docs_copy=docs_copy)
         assert _click_every_control(page) >= 5
         assert errors == []
-        _screenshot(page, shots, name, docs_copy=docs_copy)
     finally:
         page.close()
 
@@ -451,6 +453,23 @@ def test_given_study_dashboard_in_chromium(browser: Any, shots: Path) -> None:
     _check_study_dashboard(browser, Path(os.environ["FLEET_STUDY_RESULTS"]), shots)
 
 
+def _growing(runs: pd.DataFrame) -> list[str]:
+    """Labels whose growth of waiting requests is >= 1/h with a 95% Student t interval above 0."""
+    from scipy import stats
+
+    out = []
+    for label, group in runs.groupby("label"):
+        growth = group["requests_waiting_growth_per_h"].to_numpy(float)
+        n = len(growth)
+        if n >= 2:
+            half = stats.t.ppf(0.975, n - 1) * growth.std(ddof=1) / math.sqrt(n)
+            if growth.mean() >= 1.0 and growth.mean() - half > 0:
+                out.append(str(label))
+        elif growth.mean() >= 1.0:
+            out.append(str(label))
+    return sorted(out)
+
+
 def _check_study_dashboard(
     browser: Any, out: Path, shots: Path, fleet_key: str | None = None, docs_copy: bool = True
 ) -> None:
@@ -478,6 +497,11 @@ def _check_study_dashboard(
         _check_figures(page, expected_figs)
         assert errors == []
         runs = pd.read_csv(out / "runs.csv")
+        # the steady-state warning names exactly the configurations whose waiting requests grow
+        warned = page.evaluate(
+            "() => Array.from(document.querySelectorAll('#unstable li')).map(li => li.textContent)"
+        )
+        assert sorted(w.split(": no steady state")[0] for w in warned) == _growing(runs)
         means = page.evaluate(
             """() => document.getElementById('fig-kpi-throughput-per-h').data
                 .filter(t => t.name === 'mean, 95% CI').map(t => __dec(t.y))[0]"""

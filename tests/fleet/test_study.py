@@ -394,6 +394,16 @@ def test_study_and_compare_commands(tmp_path: Path, capsys: pytest.CaptureFixtur
     out = capsys.readouterr().out
     assert "pairs separated at 95%" in out and "fleet-size curve (fleet.agvs.rbk)" in out
     assert (folder / "comparison.csv").exists() and (folder / "fleet_curve.csv").exists()
+    # the steady-state warning, in the study's and compare's output, for exactly the
+    # configurations whose waiting requests grow (Student t over the replications, by hand)
+    import pandas as pd
+
+    runs = pd.read_parquet(folder / "runs.parquet")
+    for label, group in runs.groupby("label"):
+        growth = group["requests_waiting_growth_per_h"].to_numpy(float)
+        half = stats.t.ppf(0.975, len(growth) - 1) * growth.std(ddof=1) / np.sqrt(len(growth))
+        flagged = growth.mean() >= 1.0 and growth.mean() - half > 0
+        assert out.count(f"warning: {label}: no steady state") == (2 if flagged else 0), label
     # User errors: one line and exit code 2.
     assert main(["compare", str(folder), "--kpi", "no_such_kpi"]) == 2
     bad = _write_study(tmp_path, {"sweep": {"fleet.agvs.kuka": [1]}, "replications": 1}, "b.yaml")
