@@ -103,7 +103,7 @@ def _overview(
         by_kpi = group.set_index("kpi")[["mean", "ci_low", "ci_high"]].astype(float)
         cells: list[object] = [group["label"].iloc[0], *(group[k].iloc[0] for k in keys)]
         for kpi, title in zip(kpis, header[1 + len(keys) :], strict=False):
-            mean, low, high = by_kpi.loc[kpi].to_numpy(dtype=float)
+            mean, low, high = (float(v) for v in by_kpi.loc[kpi].to_numpy(dtype=float))
             unit = title.rsplit("(", 1)[1].rstrip(")")
             half = (high - low) / 2.0
             cells.append(format_interval(kpi, mean, half, unit=False, written_in=unit))
