@@ -1,4 +1,4 @@
-"""Dashboards: self-contained HTML files built from a run's results folder or a study's tables.
+"""Dashboards: HTML pages (loading plotly.js beside them) of a run's or a study's results.
 
 ``write_run_dashboard(results_dir)`` (also ``fleet dashboard RESULTS_DIR`` and ``fleet run``) and
 ``write_study_dashboard(study_dir)``; :mod:`fleet.dashboard.run_data` prepares what the run

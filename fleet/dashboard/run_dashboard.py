@@ -1,4 +1,4 @@
-"""The run dashboard: one self-contained HTML file from a results folder.
+"""The run dashboard: one HTML file (and the plotly.js it loads) from a results folder.
 
 Reads ``events.parquet``, ``agv_intervals.parquet``, ``kpis.csv``, ``route_table.csv`` and
 ``routes.json`` (the "Simulation results" contract) and the plant layout, and writes
@@ -305,7 +305,7 @@ def run_dashboard_html(
     throughput_bin_s: float = 3600.0,
     route_links: dict[rd.RouteKey, str] | None = None,
 ) -> str:
-    """The run dashboard of a read results folder, as a self-contained HTML document.
+    """The run dashboard of a read results folder, as an HTML document (loading ``plotly.min.js``).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The study dashboard: one self-contained HTML file from a study's results folder.
+"""The study dashboard: one HTML file (and the plotly.js it loads) from a study's results folder.
 
 Reads ``summary.parquet`` (or ``summary.csv``), ``runs.parquet`` (or ``runs.csv``) and, when
 present, ``analytic.csv`` (:mod:`fleet.study.results`, :mod:`fleet.study.curve`), and writes
@@ -120,7 +120,7 @@ def study_dashboard_html(
     title: str = "Study",
     kpis: Sequence[str] = MAIN_KPIS,
 ) -> str:
-    """The study dashboard as a self-contained HTML document.
+    """The study dashboard as an HTML document (loading plotly.js from ``plotly.min.js``).
 
     Parameters
     ----------
