@@ -36,7 +36,7 @@ def test_same_seed_same_results_and_contract_columns(tmp_path):
     assert not a.events["time_s"].equals(c.events["time_s"])
     assert set(a.agv_intervals["state"]) <= set(AGV_STATES)
     table = a.kpi_table()
-    assert list(table.columns) == ["kpi", "value", "unit"]
+    assert list(table.columns) == ["kpi", "value", "unit", "label"]
     assert table.set_index("kpi").loc["throughput_per_h", "unit"] == "parts/h"
 
 
