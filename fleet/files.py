@@ -104,8 +104,8 @@ _STUDY_PARTS = {
     "runs": re.compile(r"^c\d{3,}-r\d{3,}\.json$"),
     "configs": re.compile(r"^c\d{3,}\.yaml$"),
 }
-#: Written into a run's folder later, by ``fleet dashboard``.
-_LATER = ("dashboard", "routes")
+#: Written into a run's folder later, by ``fleet dashboard`` (the page and the plotly.js it loads).
+_LATER = ("dashboard", "routes", "plotly.min.js")
 
 
 def _marker_lines(folder: Path) -> list[str]:
@@ -128,12 +128,13 @@ _UNMARKED = {
     "run": (
         "run.json",
         {"events.parquet", "agv_intervals.parquet", "kpis.csv", "route_table.csv", "routes.json",
-         "run.json", "traffic_waits.csv", "battery.parquet", "dashboard.html", "routes"},
+         "run.json", "traffic_waits.csv", "battery.parquet", "dashboard.html", "routes",
+         "plotly.min.js"},
     ),
     "study": (
         "runs",
         {"configs", "runs", "runs.parquet", "runs.csv", "summary.parquet", "summary.csv",
-         "analytic.csv", "dashboard.html", "comparison.csv", "fleet_curve.csv",
+         "analytic.csv", "dashboard.html", "plotly.min.js", "comparison.csv", "fleet_curve.csv",
          "traffic_factor.csv", "study.json"},
     ),
 }  # fmt: skip

@@ -70,6 +70,18 @@ def test_a_run_replaces_only_its_own_folder(tmp_path: Path, capsys) -> None:
     )  # fmt: skip
 
 
+def test_a_dashboard_written_later_leaves_the_folder_a_runs(tmp_path: Path) -> None:
+    """``fleet dashboard`` adds the page and the plotly.js it loads; the next run may still
+    replace the folder."""
+    path = _case(tmp_path / "in")
+    out = tmp_path / "results" / "pair"
+    assert _run(path, out) == 0
+    assert main(["dashboard", str(out)]) == 0
+    assert {"dashboard.html", "plotly.min.js"} <= {p.name for p in out.iterdir()}
+    assert _run(path, out) == 0
+    assert not {"dashboard.html", "plotly.min.js"} & {p.name for p in out.iterdir()}
+
+
 def test_files_a_user_added_to_a_results_folder_are_never_removed(tmp_path: Path, capsys) -> None:
     path = _case(tmp_path / "in")
     out = tmp_path / "results" / "pair"
