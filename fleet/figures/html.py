@@ -27,6 +27,8 @@ nav a { margin-right: 0.9rem; color: #1f5fa8; text-decoration: none; }
 table.kv { border-collapse: collapse; font-size: 0.9rem; }
 table.kv td, table.kv th { border: 1px solid #ddd; padding: 0.2rem 0.6rem; text-align: right; }
 table.kv th { background: #f4f4f4; text-align: left; }
+table.kv td:first-child { text-align: left; }
+ul.warning { color: #a00; font-size: 0.95rem; }
 details { margin: 0.5rem 0; font-size: 0.9rem; }
 summary { cursor: pointer; color: #1f5fa8; }
 """
@@ -53,6 +55,10 @@ class PageSection:
         Trusted HTML inserted after the figure (for example a table built with :func:`html_table`).
     auto_play : bool
         Whether an animated figure starts playing on load.
+    config : dict
+        Plotly config of the figure (merged over :data:`DEFAULT_CONFIG`).
+    script : str
+        Trusted JavaScript run after the section's figure and HTML (without ``<script>`` tags).
     """
 
     key: str
@@ -62,6 +68,7 @@ class PageSection:
     html: str = ""
     auto_play: bool = False
     config: dict[str, Any] = field(default_factory=dict)
+    script: str = ""
 
     @property
     def div_id(self) -> str:
@@ -139,6 +146,8 @@ def render_page(
             )
         if section.html:
             parts.append(section.html)
+        if section.script:
+            parts.append(f'<script type="text/javascript">{section.script}</script>')
         parts.append("</section>")
     parts.append("</body></html>")
     return "\n".join(parts)

@@ -72,13 +72,13 @@ def test_route_pairs_put_empty_beside_loaded(folder: Path) -> None:
 def test_playback_frames_follow_the_thinning_rule() -> None:
     settings = rd.PlaybackSettings()
     times = settings.frame_times(86400.0)
-    assert times[0] == 43200.0 and len(times) == 300
-    assert np.allclose(np.diff(times), 2.0)
+    assert times[0] == 43200.0 and len(times) == 600  # half an hour, a frame every 3 s
+    assert np.allclose(np.diff(times), 3.0)
     long = rd.PlaybackSettings(window_s=3600.0, step_s=1.0, max_frames=300).frame_times(86400.0)
     assert len(long) == 300 and long[-1] < 43200.0 + 3600.0
     assert np.allclose(np.diff(long), 12.0)
     short = rd.PlaybackSettings(start_s=0.0).frame_times(100.0)
-    assert short[-1] == 98.0 and len(short) == 50
+    assert short[-1] == 99.0 and len(short) == 34
 
 
 def test_playback_poses_follow_the_trajectory_closed_form(folder: Path) -> None:
@@ -130,7 +130,8 @@ def test_fleet_dashboard_writes_every_figure_of_the_run(folder: Path, tmp_path: 
         assert f'id="fig-{key}"' in html
     assert 'id="route-table"' in html
     assert out.stat().st_size < 15e6
-    assert "playback of 200 frames from 0:00:00 to 0:06:38" in html
+    assert "playback of 134 frames from 0:00:00 to 0:06:39" in html  # 400 s every 3 s
+    assert (tmp_path / "plotly.min.js").is_file()  # loaded by the page, written beside it
 
 
 def test_missing_results_are_clear_errors(folder: Path, tmp_path: Path) -> None:
@@ -225,3 +226,38 @@ def test_constant_speed_trips_follow_the_shortest_free_path(tmp_path: Path) -> N
     j = motion.agvs.index("AGV1")
     px, py, _ = rd.polyline_poses(path, np.array([0.5]))  # 50 s is half-way through 40-60 s
     assert (motion.x[0, j], motion.y[0, j]) == pytest.approx((px[0], py[0]))
+
+
+def test_timeline_buckets_hold_every_interval_second(folder: Path) -> None:
+    """Hand-computed: AGV2 is blocked 205-215 s; with 60-s buckets and the warm-up (50 s) as an
+    edge, that is 10 s in the bucket [180, 240)."""
+    from fleet.dashboard.timeline import bucket_edges, state_buckets, timeline_data
+
+    run = read_run_folder(folder)
+    edges = bucket_edges(HORIZON_S, cuts=(WARMUP_S, HORIZON_S))
+    assert edges.tolist() == [0, 50, 60, 120, 180, 240, 300, 360, HORIZON_S]
+    buckets = state_buckets(run.intervals, edges)
+    blocked = buckets[(buckets["agv"] == "AGV2") & (buckets["state"] == "blocked")]
+    assert blocked[["start_s", "end_s", "seconds"]].values.tolist() == [[180.0, 240.0, 10.0]]
+    # every AGV's buckets fill the run: bucket widths x AGVs
+    per_bucket = buckets.groupby(["agv", "bucket"])["seconds"].sum()
+    widths = np.diff(edges)
+    for (agv, bucket), seconds in per_bucket.items():
+        assert seconds == pytest.approx(widths[bucket]), (agv, bucket)
+    # the KPI window's buckets add up to the time per state
+    inside = buckets[buckets["start_s"] >= WARMUP_S].groupby(["agv", "state"])["seconds"].sum()
+    times = rd.state_times(run.intervals, (WARMUP_S, HORIZON_S)).set_index(["agv", "state"])
+    assert inside.to_dict() == pytest.approx(times["time_s"][times["time_s"] > 0].to_dict())
+    data = timeline_data(run.intervals, ("idle", "travel_empty", "blocked"), cuts=(WARMUP_S,))
+    assert data.exact["state"].count(-1) == sum(
+        1 for s in run.intervals["state"] if s not in ("idle", "travel_empty", "blocked")
+    )
+
+
+def test_queue_buckets_are_time_means_of_the_queue(folder: Path) -> None:
+    """Hand-computed from PART_EVENTS: M1-in holds P2 from 230 s to 300 s."""
+    run = read_run_folder(folder)
+    edges = np.array([0.0, 200.0, 260.0, 320.0, HORIZON_S])
+    table = rd.queue_buckets(rd.queue_series(run.events), edges)
+    m1 = table[table["station"] == "M1-in"]["mean_length"].tolist()
+    assert m1 == pytest.approx([0.0, 30.0 / 60.0, 40.0 / 60.0, 0.0])

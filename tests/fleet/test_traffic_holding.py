@@ -26,7 +26,7 @@ from holding_cases import (
 from shapely.geometry import Polygon
 
 from fleet.dashboard.run_data import playback
-from fleet.figures.run import gantt_figure
+from fleet.dashboard.timeline import timeline_data
 from fleet.routes import RouteTable
 from fleet.scenario import Scenario
 from fleet.sim import run_scenario
@@ -155,10 +155,11 @@ def test_crossing_waits_at_the_holding_point_exactly_until_the_crossing_is_clear
         ("AGV2", "H", "AGV1")
     ]
     assert (iv.loc[iv["state"] != "blocked", "waits_on"] == "").all()
-    timeline = gantt_figure(iv)
-    (bar,) = [t for t in timeline.data if t.name == "blocked"]
-    assert "yields to %{customdata[7]}" in bar.hovertemplate
-    assert list(bar.customdata[:, 7]) == ["AGV1"] and list(bar.customdata[:, 4]) == ["H"]
+    # the timeline's exact intervals (its hover when zoomed in) carry the place and the AGV
+    exact = timeline_data(iv, ("blocked", "travel_empty")).exact
+    (i,) = [k for k, s in enumerate(exact["state"]) if s == 0]
+    names = exact["names"]
+    assert names[exact["waits"][i]] == "AGV1" and names[exact["from"][i]] == "H"
     poses = {n: st.pose for n, st in scenario.layout.stations.items()}
     mid = np.array([0.5 * (arrival + h_dep)])
     frames = playback(iv, result.events, {}, poses, scenario.vehicles["rbk"], mid)
