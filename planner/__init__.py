@@ -15,7 +15,8 @@ from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.search.lower_bound import LowerBound, lower_bound
 from planner.search.route import RouteResult, RouteSettings, plan_route
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
-from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time
+from planner.timing.min_time import MinTimeResult, solve_min_time
+from planner.timing.settings import PlannerSettings
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.dynamics import (
     DynamicsSamples,

@@ -43,9 +43,10 @@ from planner.search.lattice import LatticePath, LatticePlanner
 from planner.search.lattice_route import Goal, lattice_paths
 from planner.search.lattice_seed import seed_arcs
 from planner.timing.leads import end_directions, meet_headings
-from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
+from planner.timing.min_time import MinTimeResult, solve_min_time
 from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
+from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import Vehicle
 

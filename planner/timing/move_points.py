@@ -24,9 +24,10 @@ from numpy.typing import NDArray
 from planner.timing.feasibility import check_feasibility
 from planner.timing.guess import base_samples
 from planner.timing.knots import bucket_size, padded_to
-from planner.timing.min_time import MinTimeResult, PlannerSettings, solve_min_time, speed_limit
+from planner.timing.min_time import MinTimeResult, solve_min_time
 from planner.timing.min_time_model import LOG_TIME_UNIT, build_solver, parameter_vector
 from planner.timing.nlp_rows import vehicle_vector
+from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.sqp import MET, violation
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import Vehicle
