@@ -56,7 +56,10 @@ def _windows_conflict(
     every ``_STRIDE``-th sample is tested before the others, and a conflict that lasts longer
     than a few samples is found there.
     """
-    rate = max(a.max_rate_mps, b.max_rate_mps, 1e-9)
+    # Uniform samples spaced by the footprints' speed away from their fast steps, plus the
+    # pieces of those steps (:meth:`Motion.fast_times`): no point of either footprint moves more
+    # than spacing_m between two consecutive samples.
+    rate = max(a.interior_rate_mps, b.interior_rate_mps, 1e-9)
     h = spacing_m / rate
     w0, w1 = windows[:, 0], windows[:, 1]
     counts = np.maximum(2, np.ceil((w1 - w0) / h).astype(np.intp) + 1)
@@ -66,6 +69,12 @@ def _windows_conflict(
         idx = np.repeat(np.arange(counts.size), counts)
         j = np.arange(idx.size) - np.repeat(np.cumsum(counts) - counts, counts)
         tt = w0[idx] + (w1 - w0)[idx] * (j / (counts[idx] - 1))
+    extra = np.concatenate((a.fast_times(spacing_m) + sa, b.fast_times(spacing_m) + sb))
+    k = np.searchsorted(w0, extra, side="right") - 1
+    kk = np.maximum(k, 0)
+    extra = extra[(k >= 0) & (extra <= w1[kk])]
+    if extra.size:
+        tt = np.union1d(tt, extra)
     if earliest or tt.size <= 2 * _STRIDE:
         return _samples_conflict(a, sa, b, sb, tt)
     quick = np.zeros(tt.size, dtype=bool)

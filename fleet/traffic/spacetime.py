@@ -36,6 +36,9 @@ Pose = tuple[float, float, float]
 _EMPTY = np.zeros(0)
 #: A heading change per sample above this (rad) is a jump, not motion (see Motion).
 _JUMP_RAD = 0.05
+#: Sample steps faster than this many times the 90th percentile of the motion's step speeds are
+#: sampled one by one by the exact test instead of setting its spacing (see Motion.fast_times).
+_FAST_FACTOR = 1.5
 
 
 def grown_footprint(vehicle: Vehicle, clearance_m: float) -> Footprint:
@@ -116,6 +119,11 @@ class Motion:
         jumps excepted.
     max_rate_mps : float
         Largest speed of any footprint point (m/s), from the samples, heading jumps excepted.
+    interior_rate_mps : float
+        The same over the steps that are not fast: at the knots of the spline the sideslip
+        angle, and so ψ, steps by a few degrees within milliseconds, and the footprint's
+        speed there is several times its speed anywhere else. The exact test spaces its
+        samples by this speed and samples the fast steps themselves (:meth:`fast_times`).
     chunk_t : ndarray, shape (k, 2)
         Start and end (s) of each chunk.
     chunk_boxes : ndarray, shape (k, 4)
@@ -131,11 +139,13 @@ class Motion:
     duration: float = field(init=False)
     max_step_m: float = field(init=False)
     max_rate_mps: float = field(init=False)
+    interior_rate_mps: float = field(init=False)
     centers: NDArray[np.float64] = field(init=False, repr=False)
     chunk_t: NDArray[np.float64] = field(init=False, repr=False)
     chunk_idx: NDArray[np.intp] = field(init=False, repr=False)
     chunk_boxes: NDArray[np.float64] = field(init=False, repr=False)
     box: NDArray[np.float64] = field(init=False, repr=False)
+    _fast: tuple[NDArray[np.intp], NDArray[np.float64]] = field(init=False, repr=False)
     _cache: dict[Any, Any] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -172,6 +182,8 @@ class Motion:
             step[smooth].max(initial=0.0)
         )
         rate = step[smooth] / np.diff(t)[smooth]
+        speed = step / np.diff(t)
+        fast = ~smooth | (speed > _FAST_FACTOR * float(np.percentile(speed, 90.0)))
         boxes = _range_boxes(sample_boxes, lo_i, hi_i) + np.array([-grow, -grow, grow, grow])
         for name, value in (("t", t), ("x", x), ("y", y), ("psi", psi)):
             value.setflags(write=False)
@@ -179,6 +191,8 @@ class Motion:
         object.__setattr__(self, "duration", float(t[-1]))
         object.__setattr__(self, "max_step_m", float(step[smooth].max(initial=0.0)))
         object.__setattr__(self, "max_rate_mps", float(rate.max(initial=1e-9)))
+        object.__setattr__(self, "interior_rate_mps", float(speed[~fast].max(initial=1e-9)))
+        object.__setattr__(self, "_fast", (np.flatnonzero(fast), step[fast]))
         object.__setattr__(self, "centers", fp.centers(x, y, psi))
         object.__setattr__(self, "chunk_t", np.column_stack((t[lo_i], t[hi_i])))
         object.__setattr__(self, "chunk_idx", np.column_stack((lo_i, hi_i)))
@@ -247,6 +261,27 @@ class Motion:
             )
             gap = float(np.diff(dist[idx]).max(initial=0.0))
             hit = (times, spans, 0.5 * gap + 1e-9)
+            self._cache[key] = hit
+        return hit
+
+    def fast_times(self, spacing_m: float) -> NDArray[np.float64]:
+        """Own times (sorted) that cut every fast step into pieces of at most ``spacing_m`` of
+        footprint motion, both ends of each step included. Cached per spacing.
+
+        Between two of these times inside a fast step, or between two times ``spacing_m /
+        interior_rate_mps`` apart that hold no end of a fast step, no footprint point moves more
+        than ``spacing_m`` (the poses are linear between samples).
+        """
+        key = ("fast", spacing_m)
+        hit = self._cache.get(key)
+        if hit is None:
+            idx, step = self._fast
+            pieces = np.maximum(1, np.ceil(step / spacing_m).astype(np.intp))
+            row = np.repeat(np.arange(idx.size), pieces + 1)
+            j = np.arange(row.size) - np.repeat(np.cumsum(pieces + 1) - (pieces + 1), pieces + 1)
+            t0, t1 = self.t[idx], self.t[idx + 1]
+            hit = np.unique(t0[row] + (t1 - t0)[row] * (j / pieces[row]))
+            hit.setflags(write=False)
             self._cache[key] = hit
         return hit
 

@@ -259,3 +259,83 @@ def test_may_conflict_is_conservative() -> None:
     assert seen[True] > 20 and seen[False] > 20
     # Far apart in time it is cheap and negative.
     assert not may_conflict(Placed(a, 100.0, "A"), Placed(b, 0.0, "B"))
+
+
+def _reference_gaps(
+    ta: Trajectory, tb: Trajectory, shift: float, vehicle: Vehicle, dt: float = 0.001
+) -> tuple[float, float]:
+    """Smallest gap (m) between the two bodies (b departing ``shift`` s after a) on a 1 ms grid,
+    and the time (a's own, s) of it: dynamics evaluated directly, rectangles by numpy rotation,
+    gaps by shapely (none of the code under test). Only times both move are compared."""
+    t0, t1 = max(0.0, shift), min(ta.total_time, shift + tb.total_time)
+    grid = np.arange(t0, t1, dt)
+    local = np.array(
+        [
+            [-vehicle.cg_to_rear_end_m, -vehicle.width_m / 2],
+            [vehicle.length_m - vehicle.cg_to_rear_end_m, -vehicle.width_m / 2],
+            [vehicle.length_m - vehicle.cg_to_rear_end_m, vehicle.width_m / 2],
+            [-vehicle.cg_to_rear_end_m, vehicle.width_m / 2],
+        ]
+    )
+    da = evaluate_dynamics(ta, vehicle, grid)
+    db = evaluate_dynamics(tb, vehicle, grid - shift)
+    # Far apart centres cannot be close bodies (a body lies within its length of its CG).
+    near = np.hypot(da.x - db.x, da.y - db.y) < 2.0 * vehicle.length_m + 1.0
+    if not near.any():
+        return math.inf, math.nan
+
+    def rects(d: object, keep: np.ndarray) -> np.ndarray:
+        x, y = d.x[keep], d.y[keep]  # type: ignore[attr-defined]
+        psi = np.where(np.isfinite(d.psi), d.psi, d.theta)[keep]  # type: ignore[attr-defined]
+        c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
+        px = x[:, None] + local[:, 0] * c - local[:, 1] * s
+        py = y[:, None] + local[:, 0] * s + local[:, 1] * c
+        return shapely.polygons(np.stack((px, py), axis=-1))
+
+    gaps = shapely.distance(rects(da, near), rects(db, near))
+    k = int(np.argmin(gaps))
+    return float(gaps[k]), float(grid[near][k])
+
+
+def _sound_sweep(
+    ta: Trajectory, tb: Trajectory, shifts: np.ndarray, clearance: float, spacing: float
+) -> list[tuple[float, float, float, bool]]:
+    """(shift, reference gap, b's own time of it, conflict-free) for b departing at each shift,
+    asserting on the way that the exact test is sound against the reference."""
+    a = Motion.from_trajectory(ta, VEH, clearance, spacing_m=spacing)
+    b = Motion.from_trajectory(tb, VEH, clearance, spacing_m=spacing)
+    out = []
+    for shift in shifts:
+        gap, when = _reference_gaps(ta, tb, float(shift), VEH)
+        cand, other = Placed(a, 0.0, "A"), [Placed(b, float(shift), "B")]
+        free = conflict_free(cand, other, hold_goal=False, spacing_m=spacing)
+        found = first_conflict(cand, other, hold_goal=False, spacing_m=spacing)
+        assert free == (found is None), shift
+        # Sound: no point of either footprint moves more than `spacing` between two samples,
+        # so a miss leaves at least the clearance less twice that (1 mm for the linear poses).
+        if free:
+            assert gap >= clearance - 2.0 * spacing - 1e-3, (shift, gap)
+        else:  # not far off: grown by c / 2 with square corners, a corner reaches c / 2 · √2
+            assert gap < (0.5 + 0.5 * math.sqrt(2.0)) * clearance + 1e-3, (shift, gap)
+        out.append((float(shift), gap, when - float(shift), free))
+    return out
+
+
+def test_exact_test_is_sound_against_a_dense_reference_at_the_heading_steps() -> None:
+    # ψ steps by the sideslip angle within milliseconds where the speed crosses the creep speed
+    # (and at the knots of planned routes): the exact test samples those steps one by one and
+    # spaces the rest by the slower interior speed. A 1 ms shapely reference judges it.
+    clearance, spacing = 0.1, 0.02
+    ta = _planned([[0.0, 10.0], [10.0, 10.4], [20.0, 10.0]], [5.0, 5.0])
+    crossing = _planned([[10.4, 0.0], [10.0, 10.0], [10.4, 20.0]], [5.0, 5.0])
+    rows = _sound_sweep(ta, crossing, np.arange(-2.0, 2.0, 0.05), clearance, spacing)
+    assert 10 < sum(free for *_, free in rows) < len(rows) - 10
+    # b starts with its rear a little more than the clearance from a's path and leaves as a
+    # passes: the bodies come closest within centimetres of the clearance at b's heading step.
+    leaving = _planned([[10.0, 8.53], [11.0, 3.53], [10.0, -1.47]], [6.0, 6.0])
+    b = Motion.from_trajectory(leaving, VEH, clearance, spacing_m=spacing)
+    # Its heading step at the start moves a corner farther than `spacing`: cut into pieces.
+    assert np.count_nonzero(b.fast_times(spacing) < 1.0) > 2
+    rows = _sound_sweep(ta, leaving, np.arange(3.7, 4.6, 0.03), clearance, spacing)
+    tight = [r for r in rows if abs(r[1] - clearance) < 0.03 and 0.3 < r[2] < 0.6]
+    assert len(tight) >= 3 and {free for *_, free in tight} == {True, False}, tight
