@@ -162,12 +162,9 @@ class HeadingField:
         self._dist = dist
         self._flat = self._dist.reshape(-1)  # a view; .item() gives a Python float cheaply
 
-    def _index(self, x: float, y: float, th: float) -> int:
-        return _state_index(self.bounds, self.shape, self.cell_m, x, y, th)
-
     def distance(self, x: float, y: float, th: float) -> float:
         """Coarse forward-path length (m) from pose (x, y, th) to the goal; inf if none."""
-        return float(self._flat.item(self._index(x, y, th)))
+        return float(self._flat.item(_state_index(self.bounds, self.shape, self.cell_m, x, y, th)))
 
 
 def _state_index(

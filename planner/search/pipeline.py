@@ -367,9 +367,10 @@ def route_through_lattice(
         solves += route.solves
         repairs += route.repairs
         if route.ok:
+            moves = 0
             if cfg.move_points and own:
-                route = _moved(route, planner, world, vehicle, start, goal, planner_settings)
-            return replace(route, solves=solves + route.solves, repairs=repairs)
+                route, moves = _moved(route, planner, world, vehicle, start, goal, planner_settings)
+            return replace(route, solves=solves + moves, repairs=repairs)
         last = route.message
     return PipelineRoute("failed", path, np.zeros((0, 2)), None, solves, repairs, last)
 
@@ -382,13 +383,15 @@ def _moved(
     start: Pose3,
     goal: Goal,
     settings: PlannerSettings,
-) -> PipelineRoute:
+) -> tuple[PipelineRoute, int]:
     """``route`` with its passing positions moved within the free corridor (stage 7), when
-    that is faster, feasible and collision-free; a spline that hits something is tried once
-    more with half the room."""
+    that is faster, feasible and collision-free, and the moving solves run; a spline that hits
+    something is tried once more with half the room."""
     assert route.min_time is not None
     th1 = None if goal[2] is None else float(goal[2])
+    tries = 0
     for share in (0.5, 0.25):
+        tries += 1
         moved = move_points(
             route.min_time,
             vehicle,
@@ -401,8 +404,8 @@ def _moved(
             break
         hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
         if not hit.collides:
-            return replace(route, points=moved.trajectory.points, min_time=moved, solves=1)
-    return replace(route, solves=1)
+            return replace(route, points=moved.trajectory.points, min_time=moved), tries
+    return route, tries
 
 
 def _time_path(

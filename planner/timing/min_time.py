@@ -344,16 +344,7 @@ def _solve_and_refine(
             points, durations = split_at_times(traj, fast, 2.0 * cfg.min_interval_time_s)
             continue
         try:
-            report = check_feasibility(
-                traj,
-                vehicle,
-                start_heading=theta0,
-                goal_heading=theta1,
-                spacing_m=cfg.spacing_m,
-                creep_speed_mps=cfg.creep_speed_mps,
-                tolerance=cfg.feasibility_tolerance,
-                heading_tolerance_rad=cfg.heading_tolerance_rad,
-            )
+            report = dense_check(traj, vehicle, theta0, theta1, cfg)
         except PlannerError as exc:  # e.g. the iterate reaches the critical speed between samples
             out.trajectory = traj
             out.message = f"the dense check rejects the optimum: {exc}"
@@ -382,6 +373,28 @@ def _solve_and_refine(
         f"the dense check still fails after {cfg.max_refinements} refinements: {', '.join(failing)}"
     )
     return out
+
+
+def dense_check(
+    traj: Trajectory,
+    vehicle: Vehicle,
+    start_heading: float,
+    goal_heading: float | None,
+    cfg: PlannerSettings,
+) -> FeasibilityReport:
+    """The dense feasibility check of a solve's trajectory with the settings' spacing, creep
+    speed and tolerances (raises :class:`PlannerError` where the dynamics refuse it, e.g. at
+    the critical speed between samples)."""
+    return check_feasibility(
+        traj,
+        vehicle,
+        start_heading=start_heading,
+        goal_heading=goal_heading,
+        spacing_m=cfg.spacing_m,
+        creep_speed_mps=cfg.creep_speed_mps,
+        tolerance=cfg.feasibility_tolerance,
+        heading_tolerance_rad=cfg.heading_tolerance_rad,
+    )
 
 
 def _active(

@@ -21,10 +21,10 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.timing.feasibility import check_feasibility
+from planner.errors import PlannerError
 from planner.timing.guess import base_samples
 from planner.timing.knots import bucket_size, padded_to
-from planner.timing.min_time import MinTimeResult, solve_min_time
+from planner.timing.min_time import MinTimeResult, dense_check, solve_min_time
 from planner.timing.min_time_model import LOG_TIME_UNIT, build_solver, parameter_vector
 from planner.timing.nlp_rows import vehicle_vector
 from planner.timing.settings import PlannerSettings, speed_limit
@@ -146,16 +146,10 @@ def move_points(
             message=polished.message + "; passing positions moved",
         )
     new = Trajectory.from_points(moved, t)
-    report = check_feasibility(
-        new,
-        vehicle,
-        start_heading=start_heading,
-        goal_heading=goal_heading,
-        spacing_m=settings.spacing_m,
-        creep_speed_mps=settings.creep_speed_mps,
-        tolerance=settings.feasibility_tolerance,
-        heading_tolerance_rad=settings.heading_tolerance_rad,
-    )
+    try:
+        report = dense_check(new, vehicle, start_heading, goal_heading, settings)
+    except PlannerError:  # refused by the dynamics (e.g. the critical speed): keep the fixed one
+        return None
     if not report.feasible:
         return None
     return replace(

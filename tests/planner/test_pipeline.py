@@ -33,6 +33,16 @@ CRAWLED = [
 ]
 
 
+def _assert_passes_the_dense_checks(traj, world, vehicle, start, goal) -> None:
+    """The dense feasibility check with the creep rule, the dense collision check, and a time
+    not below the lower bound of docs/model.md."""
+    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
+    assert feas.feasible, feas.violated()
+    assert feas.worst["creep"] <= 1.0
+    assert not check_trajectory(world, vehicle, traj).collides
+    assert lower_bound(world, vehicle, start[:2], goal[:2]).time_s <= traj.total_time
+
+
 @pytest.mark.parametrize(
     ("a", "b", "kg", "crawled_s"), CRAWLED, ids=[f"{a}-{b}" for a, b, _, _ in CRAWLED]
 )
@@ -46,11 +56,7 @@ def test_routes_that_crawled_now_pass_the_creep_rule(
     r = plan_route(world, vehicle, start, goal)
     assert r.ok, r.message
     traj = r.require()
-    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
-    assert feas.feasible, feas.violated()
-    assert feas.worst["creep"] <= 1.0
-    assert not check_trajectory(world, vehicle, traj).collides
-    assert lower_bound(world, vehicle, start[:2], goal[:2]).time_s <= traj.total_time
+    _assert_passes_the_dense_checks(traj, world, vehicle, start, goal)
     assert traj.total_time < crawled_s / 3.0
 
 
@@ -146,8 +152,4 @@ def test_a_bend_that_needs_walking_pace_is_slowed_locally_not_the_whole_route() 
     r = plan_route(world, vehicle, start, goal, base_world=layout.world())
     assert r.ok, r.message
     traj = r.require()
-    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
-    assert feas.feasible, feas.violated()
-    assert feas.worst["creep"] <= 1.0
-    assert not check_trajectory(world, vehicle, traj).collides
-    assert lower_bound(world, vehicle, start[:2], goal[:2]).time_s <= traj.total_time
+    _assert_passes_the_dense_checks(traj, world, vehicle, start, goal)
