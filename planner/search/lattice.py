@@ -139,6 +139,8 @@ class LatticePlanner(ClearanceGrid):
         # derived from it (with_obstacles), which share the caches: a field must not depend on
         # which derived planner asked for it first.
         self._heuristic_distance = self.obstacle_distance
+        # A time.perf_counter() value past which every query stops (the route's deadline).
+        self.deadline: float | None = None
 
     def with_radius_factor(
         self, radius_factor: float, time_limit_s: float | None = None
@@ -241,6 +243,18 @@ class LatticePlanner(ClearanceGrid):
             self._heading_cache[key] = graph.field((gx, gy, gth))
         return self._heading_cache[key]
 
+    def coarsely_joined(self, start: Pose3, goal: Pose3) -> bool:
+        """Whether the coarse heading-aware lattice of this radius joins ``start`` to the ``goal``
+        pose (True when that lattice is switched off).
+
+        Coarse cells and heading bins make it a hint, not a proof: the route pipeline uses it to
+        skip a search variant that would most likely spend its whole budget.
+        """
+        field_ = self._heading_field(float(goal[0]), float(goal[1]), float(goal[2]))
+        if field_ is None:
+            return True
+        return math.isfinite(field_.distance(float(start[0]), float(start[1]), float(start[2])))
+
     def _build_primitives(self) -> list[_Primitive]:
         s = self.settings
         prims = []
@@ -276,6 +290,10 @@ class LatticePlanner(ClearanceGrid):
         """
         began = time.perf_counter()
         s = self.settings
+        # The wall-time safety net: the query's own limit, or the route's deadline if sooner.
+        stop = began + s.time_limit_s
+        if self.deadline is not None:
+            stop = min(stop, self.deadline)
         sx, sy, sth = (float(v) for v in start)
         gx, gy = float(goal[0]), float(goal[1])
         gth = None if goal[2] is None else float(goal[2])
@@ -349,7 +367,7 @@ class LatticePlanner(ClearanceGrid):
                     continue
             closed.add(key)
             expansions += 1
-            if expansions > s.max_expansions or time.perf_counter() - began > s.time_limit_s:
+            if expansions > s.max_expansions or time.perf_counter() > stop:
                 raise SearchLimitError(
                     f"lattice search from ({sx:.3f}, {sy:.3f}) to ({gx:.3f}, {gy:.3f}) reached "
                     f"its limit ({expansions - 1} expansions, "

@@ -36,44 +36,56 @@ def plan_with_straight_leads(
     goal: tuple[float, float, float | None],
     lead_m: float,
     fallback: bool = True,
+    ends: tuple[bool, bool] = (True, True),
 ) -> tuple[LatticePath | None, bool]:
     """The lattice path with straight lead-out and lead-in of ``2 lead_m`` (m), if they are free.
 
     The clamped rest-to-rest spline leaves along its first acceleration, which depends on every
     knot velocity; with the first two passing points on the start heading's line the heading holds
     nearly at any interval times, so the solver need not distort the times (and so the path) to
-    meet it; the same at a given goal heading. Returns (path, whether leads were used); without
-    free straights or when the lead poses leave no path, the direct pose-to-pose path (None
-    without ``fallback``).
+    meet it; the same at a given goal heading. ``ends`` says which of the two straights to use
+    (lead-out, lead-in). Returns (path, whether leads were used); without free straights or
+    when the coarse lattice finds no way between the straights' ends, the direct pose-to-pose
+    path (None without ``fallback``); when the middle search finds none, the direct path too
+    (without ``fallback``, its error is raised).
     """
-    if lead_m <= 0.0:
+    if lead_m <= 0.0 or not any(ends):
         return (planner.plan(start, goal) if fallback else None), False
     step = planner.settings.check_step_m
-    out = _straight(start, 2.0 * lead_m, step)
+    out = _straight(start, 2.0 * lead_m, step) if ends[0] else None
     into = None
-    if goal[2] is not None:
+    if goal[2] is not None and ends[1]:
         gth = float(goal[2])
         back = (goal[0] - 2.0 * lead_m * math.cos(gth), goal[1] - 2.0 * lead_m * math.sin(gth), gth)
         into = _straight(back, 2.0 * lead_m, step)
+    if out is None and into is None:
+        return (planner.plan(start, goal) if fallback else None), False
     # Close pairs too (beyond one lead length): next to a fixture, a spline that meets the goal
     # heading only at the stop swings the body into it (warehouse dock-out -> dock-in, 4.4 m).
     gap = math.hypot(goal[0] - start[0], goal[1] - start[1])
     clear = planner.world.clearance_m
-    free = gap > 2.0 * lead_m and not planner.collides(out, np.zeros(len(out)), clear).any()
-    if into is not None:
-        free = free and not planner.collides(into, np.zeros(len(into)), clear).any()
+    free = gap > 2.0 * lead_m
+    for straight in (out, into):
+        if straight is not None:
+            free = free and not planner.collides(straight, np.zeros(len(straight)), clear).any()
+    mid_start = start if out is None else (float(out[-1, 0]), float(out[-1, 1]), float(start[2]))
+    mid_goal = goal if into is None else (float(into[0, 0]), float(into[0, 1]), float(into[0, 2]))
+    if free and mid_goal[2] is not None:
+        # A lead-in pose the coarse lattice cannot reach (a dock with room for its approach arc
+        # but not for a straight before it) would cost the middle search its whole budget.
+        free = planner.coarsely_joined(mid_start, (mid_goal[0], mid_goal[1], float(mid_goal[2])))
     if not free:
         return (planner.plan(start, goal) if fallback else None), False
-    mid_start = (float(out[-1, 0]), float(out[-1, 1]), float(start[2]))
-    mid_goal = goal if into is None else (float(into[0, 0]), float(into[0, 1]), float(into[0, 2]))
     try:
         mid = planner.plan(mid_start, mid_goal)
     except UnreachableGoalError:
         raise
     except PlannerError:
-        return (planner.plan(start, goal) if fallback else None), False
-    parts = [out[:-1], mid.poses]
-    curv = [np.zeros(len(out) - 1), mid.curvature]
+        if not fallback:
+            raise
+        return planner.plan(start, goal), False
+    parts = [mid.poses] if out is None else [out[:-1], mid.poses]
+    curv = [mid.curvature] if out is None else [np.zeros(len(out) - 1), mid.curvature]
     if into is not None:
         tail = into[1:].copy()
         tail[:, 2] = mid.poses[-1, 2]  # the unwrapped heading the middle path arrives with
@@ -148,16 +160,29 @@ def straight_lead_path(
         # fits (else the direct path, which may arrive turning).
         direct = planner.plan(start, goal)
         goal = (goal[0], goal[1], float(direct.poses[-1, 2]))
-    middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
+    middle = replace(planner.settings, max_expansions=max(1, planner.settings.max_expansions // 4))
     narrowed = copy.copy(planner)
     narrowed.settings = middle
-    for straight in (settings.straight_m, 0.5 * settings.straight_m):
+    # Both straights, shorter ones, then the one that fits (a dock with no room for a straight
+    # approach is entered on its arc, and the route still leaves along a straight). A middle
+    # search that fails spends a quarter of the budget: after two, the direct path.
+    full, half = settings.straight_m, 0.5 * settings.straight_m
+    failures = 0
+    for straight, ends in (
+        (full, (True, True)),
+        (half, (True, True)),
+        (full, (True, False)),
+        (full, (False, True)),
+    ):
         try:
             path, _ = plan_with_straight_leads(
-                narrowed, start, goal, 0.5 * straight, fallback=False
+                narrowed, start, goal, 0.5 * straight, fallback=False, ends=ends
             )
         except (NoLatticePathError, SearchLimitError):
-            break  # the middle search failed: a shorter straight will not help it
+            failures += 1
+            if failures >= 2:
+                break
+            continue
         if path is not None:
             return path
     return direct if direct is not None else planner.plan(start, goal)
@@ -203,21 +228,32 @@ def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
 
 
 def lattice_paths(
-    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+    planner: LatticePlanner,
+    start: Pose3,
+    goal: Goal,
+    settings: PipelineSettings,
+    deadline: float | None = None,
 ) -> Iterator[LatticePath]:
     """The lattice paths of the radii in turn, widest first, each searched only when asked for
-    (raises the last search's error if none is found)."""
+    (raises the last search's error if none is found). Every search stops at ``deadline`` (a
+    ``time.perf_counter()`` value), the route's wall-time safety net."""
     check_docking(planner, start, goal)
     error: PlannerError | None = None
     found = False
-    for factor in settings.radius_factors:
+    for i, factor in enumerate(settings.radius_factors):
         search = planner.with_radius_factor(factor)
+        # A wider radius than the last gets a quarter of the budget: where it finds no way
+        # (a dock whose approach needs a tighter arc) it would otherwise spend all of it.
+        last = i == len(settings.radius_factors) - 1
         search.settings = replace(
             search.settings,
-            max_expansions=settings.max_expansions,
+            max_expansions=settings.max_expansions
+            if last
+            else max(1, settings.max_expansions // 4),
             time_limit_s=settings.time_limit_s,
             heuristic_weight=settings.heuristic_weight,
         )
+        search.deadline = deadline
         try:
             path = straight_lead_path(search, start, goal, settings)
         except (NoLatticePathError, SearchLimitError) as exc:

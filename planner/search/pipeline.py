@@ -360,7 +360,7 @@ def route_through_lattice(
     # The planner's distance grid tests the dense poses exactly, and much faster, in its world.
     own = planner.world == world
     pose_test = planner.body_collisions if own else None
-    for path in lattice_paths(planner, start, goal, cfg):
+    for path in lattice_paths(planner, start, goal, cfg, deadline):
         route = _time_path(
             path, world, vehicle, start, goal, planner_settings, cfg, pose_test, deadline
         )

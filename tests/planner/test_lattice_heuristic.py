@@ -15,6 +15,8 @@ carry
 - :func:`planner.search.lattice_route.plan_with_straight_leads` leaves and meets the headings along
   straights of ``2 lead_m``, and :func:`planner.search.lattice_seed.seed_points` puts the lead
   points there.
+- A dock 5 m from a wall, entered on the search's arc with no room for a straight before it: the
+  path still leaves along its straight, within half the expansion budget (dimensions checked).
 """
 
 from __future__ import annotations
@@ -28,13 +30,15 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import Polygon, box
 
+from planner.errors import SearchLimitError
 from planner.geometry.collision import check_trajectory
-from planner.geometry.dubins import DubinsPath, dubins_paths
+from planner.geometry.dubins import DubinsPath, Pose3, dubins_paths
 from planner.geometry.world import PolygonObstacle, World
 from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings
 from planner.search.lattice_heuristic import HeadingField
-from planner.search.lattice_route import plan_with_straight_leads
+from planner.search.lattice_route import plan_with_straight_leads, straight_lead_path
 from planner.search.lattice_seed import seed_points
+from planner.search.pipeline import PipelineSettings
 from planner.search.route import plan_route
 from planner.timing.feasibility import check_feasibility
 from planner.vehicle.parameters import Vehicle
@@ -367,3 +371,48 @@ def test_seed_points_put_lead_points_one_and_two_lead_m_from_each_end() -> None:
         if max(err) > 1e-6:
             bad.append((start[2], goal[2], [round(e, 3) for e in err]))
     assert not bad, f"(start heading, goal heading, errors of the 6 end points in m): {bad}"
+
+
+# --- a dock with room for its approach arc, not for a straight before it ------------------------
+
+WALL_X = 13.0  # the wall east of a dock entered heading west at x = 8
+
+
+class _CountingPlanner(LatticePlanner):
+    """Counts the expansions of every search (shared by the copies the route stage makes)."""
+
+    spent: list[int]
+
+    def plan(self, start: Pose3, goal: tuple[float, float, float | None]) -> LatticePath:
+        try:
+            path = super().plan(start, goal)
+        except SearchLimitError:
+            self.spent.append(self.settings.max_expansions)
+            raise
+        self.spent.append(path.expansions)
+        return path
+
+
+def test_a_dock_without_room_for_a_straight_approach_still_leaves_along_one() -> None:
+    """Entered heading west 5 m from a wall: the tightest search arc (radius 1.3 R_min) fits
+    between them, a straight of 1 or 2 m before the dock does not (its arc would reach past
+    x = 8 + lead + 1.3 R_min + half the width > WALL_X). The route still leaves along its straight
+    and the failed variants cost at most half the budget."""
+    world = World((0.0, 0.0, 40.0, 30.0), (_rect("wall", WALL_X, 3.0, 15.0, 27.0),), CLEAR)
+    goal = (8.0, 15.0, math.pi)
+    reach = 1.3 * R_MIN + V.width_m / 2.0 + CLEAR
+    assert goal[0] + reach < WALL_X < goal[0] + 1.0 + reach  # the premise, from the dimensions
+    planner = _CountingPlanner(world, V)
+    planner.spent = []
+    settings = PipelineSettings()
+    start = (4.0, 3.0, 0.0)
+    path = straight_lead_path(planner, start, goal, settings)
+    lead = settings.straight_m
+    head = path.arc_m <= lead + 1e-9
+    _on_straight(path, head, *start)
+    assert np.allclose(path.poses[-1, :2], goal[:2], atol=1e-9)
+    assert math.cos(path.poses[-1, 2] - goal[2]) == pytest.approx(1.0, abs=1e-12)
+    psi = path.poses[:, 2] - np.arctan(V.cg_to_rear_axle_m * path.curvature)
+    blocked = [i for i in range(len(path.poses)) if not _is_free(world, *path.poses[i, :2], psi[i])]
+    assert not blocked
+    assert sum(planner.spent) <= settings.max_expansions // 2 + path.expansions, planner.spent
