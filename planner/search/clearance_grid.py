@@ -276,19 +276,6 @@ class ClearanceGrid:
             )
             hit[group[sel[exact]]] = True
         return hit
-        sure_hit, sure_free = self._footprint_bounds(
-            poses[unsure, 0], poses[unsure, 1], c[unsure], sn[unsure], clear[unsure]
-        )
-        hit[unsure[sure_hit]] = True
-        rest = unsure[~(sure_hit | sure_free)]
-        rest_clear = clear[rest]
-        for value in np.unique(rest_clear):
-            sel = rest[rest_clear == value]
-            p = poses[sel]
-            hit[sel] = pose_collisions(
-                self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
-            )
-        return hit
 
     def _footprint_bounds(
         self,
