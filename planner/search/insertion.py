@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from planner.errors import (
     PlannerError,
+    SearchLimitError,
     TrajectoryInputError,
 )
 from planner.geometry.collision import Footprint, check_trajectory
@@ -114,7 +115,10 @@ class Search:
                     goal_heading=self.goal_heading,
                     settings=self.settings.planner,
                     initial_durations=guess,
+                    deadline=self.began + self.settings.time_limit_s,
                 )
+            except SearchLimitError:
+                raise  # the route's wall-time safety net, not a failed offspring
             except (
                 np.linalg.LinAlgError,
                 FloatingPointError,

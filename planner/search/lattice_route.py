@@ -160,7 +160,7 @@ def straight_lead_path(
         # fits (else the direct path, which may arrive turning).
         direct = planner.plan(start, goal)
         goal = (goal[0], goal[1], float(direct.poses[-1, 2]))
-    middle = replace(planner.settings, max_expansions=max(1, planner.settings.max_expansions // 4))
+    middle = replace(planner.settings, max_expansions=max(1, settings.max_expansions // 4))
     narrowed = copy.copy(planner)
     narrowed.settings = middle
     # Both straights, shorter ones, then the one that fits (a dock with no room for a straight
@@ -242,8 +242,9 @@ def lattice_paths(
     found = False
     for i, factor in enumerate(settings.radius_factors):
         search = planner.with_radius_factor(factor)
-        # A wider radius than the last gets a quarter of the budget: where it finds no way
-        # (a dock whose approach needs a tighter arc) it would otherwise spend all of it.
+        # A wider radius than the last gets a quarter of the budget for its direct search (the
+        # searches between straights get that at every radius): where it finds no way (a dock
+        # whose approach needs a tighter arc) it would otherwise spend all of it.
         last = i == len(settings.radius_factors) - 1
         search.settings = replace(
             search.settings,

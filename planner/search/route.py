@@ -281,6 +281,27 @@ def plan_route(
     search.base_world = base_world
     _check_poses(world, vehicle, search, start_t, goal_t)
 
+    if method == "graph":
+        try:
+            lattice = _lattice_first(search, world, vehicle, start_t, goal_t)
+        except SearchLimitError as exc:
+            return _result(search, "limit", None, f"search limit reached in the path stage: {exc}")
+        if lattice is not None:
+            # Already feasible and collision-free; the drop-a-point refinement is left to the
+            # roadmap seed, whose points are not placed along a drivable path.
+            return replace(_result(search, "ok", lattice[1], ""), seed_path=search.seed_path)
+    try:
+        return _searched(search, method, start_t, goal_t)
+    except SearchLimitError as exc:
+        return _result(search, "limit", None, f"search limit reached: {exc}")
+
+
+def _searched(
+    search: Search, method: Method, start_t: tuple[float, float, float], goal_t: Pose
+) -> RouteResult:
+    """The insertion search from the paper's lead points (``seed``) or the roadmap's points
+    (``graph``, where the lattice pipeline found no route), refined."""
+    s = search.settings
     if method == "seed":
         # One rest-to-rest cubic is a straight line: it meets the start heading only along the
         # chord, and so would every offspring whose first passing position is off the heading.
@@ -290,18 +311,10 @@ def plan_route(
         first = search.solve(points)
         if not usable(first):
             # A heading far from the chord: the lead turns toward the goal on an arc.
-            radius = 1.15 * turning_radius_m(vehicle)
+            radius = 1.15 * turning_radius_m(search.vehicle)
             points = dedupe(add_leads(points[[0, -1]], start_t, goal_t, s.lead_m, radius))
             first = search.solve(points)
     else:
-        try:
-            lattice = _lattice_first(search, world, vehicle, start_t, goal_t)
-        except SearchLimitError as exc:
-            return _result(search, "limit", None, f"search limit reached in the path stage: {exc}")
-        if lattice is not None:
-            # Already feasible and collision-free; the drop-a-point refinement is left to the
-            # roadmap seed, whose points are not placed along a drivable path.
-            return replace(_result(search, "ok", lattice[1], ""), seed_path=search.seed_path)
         cands = graph_points(search, start_t, goal_t)
         n_leads = len(cands) - 2 if len(cands) > 1 else 1
         tried: list[tuple[NDArray[np.float64], MinTimeResult]] = []
