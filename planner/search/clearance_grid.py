@@ -313,7 +313,7 @@ class ClearanceGrid:
             sure_free &= ~inside.any(axis=1)
         return np.asarray(sure_hit, dtype=bool), np.asarray(sure_free, dtype=bool)
 
-    def _clearance(
+    def search_clearance(
         self, poses: NDArray[np.float64], ends: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """Search clearance per pose (n,): the world's within ``relax_radius_m`` of an end."""

@@ -450,14 +450,16 @@ class LatticePlanner(ClearanceGrid):
         if all(math.hypot(node.x - ex, node.y - ey) > far for ex, ey in ends.tolist()):
             clear: float | NDArray[np.float64] = self.world.clearance_m + s.extra_clearance_m
         else:
-            clear = self._clearance(rows, ends)
+            clear = self.search_clearance(rows, ends)
         if shots:
             shot, shot_psi = self._shot_samples(shots[0])
             n = rows.shape[0]
             blocked_all = self._collides_at(
                 np.concatenate((rows, shot[0])),
                 np.concatenate((psi, shot_psi)),
-                np.concatenate((np.broadcast_to(clear, (n,)), self._clearance(shot[0], ends))),
+                np.concatenate(
+                    (np.broadcast_to(clear, (n,)), self.search_clearance(shot[0], ends))
+                ),
                 np.concatenate((group, np.full(shot[0].shape[0], n_prims, dtype=np.intp))),
                 n_prims + 1,
             )
@@ -466,7 +468,7 @@ class LatticePlanner(ClearanceGrid):
             for path in shots[1:]:
                 shot, shot_psi = self._shot_samples(path)
                 one = np.zeros(shot[0].shape[0], dtype=np.intp)
-                gap = self._clearance(shot[0], ends)
+                gap = self.search_clearance(shot[0], ends)
                 if not self._collides_at(shot[0], shot_psi, gap, one, 1)[0]:
                     return [], shot
             blocked = blocked_all[:n_prims].tolist()

@@ -23,6 +23,7 @@ from planner.errors import PlannerError, SearchLimitError, UnreachableGoalError
 from planner.geometry.dubins import Pose3
 from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
 from planner.search.lattice_seed import arc_positions, insert_nearest
+from planner.search.lattice_shortcut import shortcut_path
 
 if TYPE_CHECKING:
     from planner.search.pipeline import PipelineSettings
@@ -261,6 +262,8 @@ def lattice_paths(
             error = exc
             continue
         found = True
+        if settings.shortcuts:
+            path = shortcut_path(search, path, keep_m=settings.straight_m)
         yield path
     if not found:
         assert error is not None, "radius_factors must not be empty"

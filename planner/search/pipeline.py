@@ -81,6 +81,9 @@ class PipelineSettings:
     move_points : bool
         Whether the passing positions are moved within the free corridor once the times are
         optimal (:mod:`planner.timing.move_points`).
+    shortcuts : bool
+        Whether stretches of the lattice path are replaced by shorter free Dubins paths
+        (:mod:`planner.search.lattice_shortcut`).
     """
 
     radius_factors: tuple[float, ...] = (1.6, 1.3)
@@ -94,6 +97,7 @@ class PipelineSettings:
     time_limit_s: float = 60.0
     heuristic_weight: float = 3.0
     move_points: bool = False
+    shortcuts: bool = True
 
 
 @dataclass(frozen=True)

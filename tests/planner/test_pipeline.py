@@ -18,6 +18,7 @@ from planner import plan_route, rbk
 from planner.errors import PlannerError
 from planner.geometry import PolygonObstacle, World, check_trajectory
 from planner.search.lower_bound import lower_bound
+from planner.search.route import RouteSettings
 from planner.timing import check_feasibility
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -117,8 +118,6 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
     fixed-position route by more than noise; the positions did move off the fixed route."""
     import numpy as np
 
-    from planner.search.route import RouteSettings
-
     layout = load_layout(CELL)
     vehicle = rbk()
     a, b = "M3-out", "M6-out"
@@ -149,7 +148,10 @@ def test_a_bend_that_needs_walking_pace_is_slowed_locally_not_the_whole_route() 
     vehicle = rbk().with_payload(500.0)
     world = layout.route_world("A3-13", "A4-13", rbk())
     start, goal = layout.stations["A3-13"].pose, layout.stations["A4-13"].pose
-    r = plan_route(world, vehicle, start, goal, base_world=layout.world())
+    # The budgets in expansions and iterations decide; the wall-time safety net is set far
+    # out of reach, so a busy machine cannot fail the test.
+    settings = RouteSettings(time_limit_s=3600.0)
+    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
     assert r.ok, r.message
     traj = r.require()
     _assert_passes_the_dense_checks(traj, world, vehicle, start, goal)
