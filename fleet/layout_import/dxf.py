@@ -1,0 +1,416 @@
+"""A layout from a DXF floor plan and its map file (``docs/import.md``).
+
+The drawing's shapes (:mod:`fleet.layout_import.dxf_read`) become the layout's floor, obstacles
+and stations as the map says: closed shapes on an obstacle layer are obstacles of its kind, open
+lines on a wall layer are walls of the layer's thickness (their ends joined where closer than
+``wall_gaps.join_m``, the wider gaps up to ``report_m`` reported), inserts of a station block and
+arrows or points on a station layer are stations. A TEXT on the labels layer inside an obstacle
+(or within ``label_radius_m`` of a station) names it; unnamed items are named by kind and handle.
+The result is validated as any layout file is, and every error names the drawing's entity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import shapely
+from shapely.geometry import LineString, Point, Polygon, box
+from shapely.ops import linemerge, split
+
+from fleet.errors import InputFileError
+from fleet.layout import STATION_KINDS, Layout, parse_layout
+from fleet.layout_import.dxf_read import Circle, Drawing, Label, Line, Mark, Ring, Source
+from fleet.layout_import.mapping import INSUNITS, UNIT_METRES, ImportMap, StationSource
+from planner.vehicle.parameters import Vehicle
+
+#: Coordinates of the written layout are rounded to this many decimals (µm).
+DECIMALS = 6
+
+
+@dataclass
+class ImportResult:
+    """The imported layout: its YAML mapping, the validated layout and what was reported."""
+
+    data: dict[str, Any]
+    layout: Layout
+    warnings: list[str] = field(default_factory=list)
+    counts: dict[str, int] = field(default_factory=dict)
+
+
+def _r(v: float) -> float:
+    return round(float(v), DECIMALS) + 0.0  # + 0.0: no -0.0 in the file
+
+
+def read_dxf(path: Path) -> Any:
+    """Open a DXF file; an unreadable one is an :class:`InputFileError`."""
+    import ezdxf
+    from ezdxf.lldxf.const import DXFError
+
+    try:
+        return ezdxf.readfile(path)
+    except OSError as exc:
+        raise InputFileError(path, "", f"cannot read file ({exc.strerror})") from None
+    except (DXFError, UnicodeDecodeError, ValueError) as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise InputFileError(path, "", f"not a readable DXF file ({first})") from None
+
+
+def drawing_metres(doc: Any, spec: ImportMap, dxf_path: Path, map_path: Path) -> float:
+    """Metres per drawing unit: the map's ``unit``, else the drawing's $INSUNITS."""
+    if spec.unit is not None:
+        return UNIT_METRES[spec.unit]
+    code = int(doc.header.get("$INSUNITS", 0))
+    if code in INSUNITS:
+        return UNIT_METRES[INSUNITS[code]]
+    raise InputFileError(
+        dxf_path,
+        "$INSUNITS",
+        f"the drawing's unit is not given (header $INSUNITS = {code}, not m, cm, mm, in or ft) "
+        f"and the map {map_path} has no 'unit:'; add e.g. 'unit: mm' to the map",
+    )
+
+
+def check_layers(doc: Any, spec: ImportMap, dxf_path: Path, map_path: Path) -> None:
+    """Every layer and block the map names must be in the drawing."""
+    from fleet.layout_import.dxf_read import layer_names
+
+    present = layer_names(doc)
+    wanted: list[tuple[str, str]] = []
+    if spec.floor is not None and spec.floor.layer is not None:
+        wanted.append(("floor.layer", spec.floor.layer))
+    if spec.labels is not None:
+        wanted.append(("labels.layer", spec.labels.layer))
+    wanted += [(f"obstacles[{i}].layer", o.layer) for i, o in enumerate(spec.obstacles)]
+    wanted += [(f"stations[{i}].layer", s.layer) for i, s in enumerate(spec.stations) if s.layer]
+    for key, layer in wanted:
+        if layer.upper() not in present:
+            shown = ", ".join(sorted(present)[:8]) + (", ..." if len(present) > 8 else "")
+            raise InputFileError(
+                dxf_path, f"layer {layer}", f"not in the drawing (the map {map_path} names it at "
+                f"{key}; the drawing has {shown})"
+            )
+    blocks = {str(b.name).upper() for b in doc.blocks}
+    for i, s in enumerate(spec.stations):
+        if s.block is not None and s.block.upper() not in blocks:
+            raise InputFileError(
+                dxf_path, f"block {s.block}",
+                f"not in the drawing (the map {map_path} names it at stations[{i}].block)",
+            )
+
+
+def build_layout(
+    drawing: Drawing,
+    spec: ImportMap,
+    dxf_path: Path,
+    *,
+    name: str,
+    vehicle: Vehicle | None = None,
+    stations: list[dict[str, Any]] | None = None,
+) -> ImportResult:
+    """The layout of a read drawing (see the module docstring).
+
+    ``stations`` replaces the drawing's stations (stations read from a LIF file).
+    """
+    where = str(dxf_path)
+    warnings: list[str] = []
+    labels = drawing.labels.get(spec.labels.layer.upper(), []) if spec.labels else []
+    obstacles: list[tuple[dict[str, Any], str]] = []  # (YAML item, source text)
+    for entry in spec.obstacles:
+        shapes = drawing.shapes.get(entry.layer.upper(), [])
+        rings: list[Ring | Circle] = []
+        lines: list[Line] = []
+        for shape in shapes:
+            if isinstance(shape, Line):
+                if entry.kind != "wall":
+                    gap = math.dist(shape.points[0], shape.points[-1])
+                    raise InputFileError(
+                        where, str(shape.source),
+                        f"an open {shape.source.dxftype} on a layer of {entry.kind}s: a "
+                        f"{entry.kind} must be a closed outline (its ends are {gap:.3g} m apart)",
+                    )
+                lines.append(shape)
+            else:
+                rings.append(shape)
+        for shape in rings:
+            obstacles.append((_obstacle_item(shape, entry.kind, labels, where), str(shape.source)))
+        if lines:
+            walls, reported = _walls(lines, entry.thickness_m, spec, where)
+            obstacles += walls
+            warnings += reported
+
+    floor_poly, bounds = _floor(drawing, spec, obstacles, where)
+    if floor_poly is not None:
+        outside = box(*bounds).difference(floor_poly)
+        parts = getattr(outside, "geoms", [outside])
+        for k, part in enumerate(p for p in parts if p.area > 1e-9):
+            for j, piece in enumerate(_without_holes(part)):
+                ring = list(piece.exterior.coords)[:-1]
+                item = {"name": f"outside-floor-{k + 1}" + (f"-{j + 1}" if j else ""),
+                        "kind": "wall", "polygon": [[_r(x), _r(y)] for x, y in ring]}
+                obstacles.append((item, f"the floor outline on layer {spec.floor.layer}"))  # type: ignore[union-attr]
+
+    station_items: list[tuple[dict[str, Any], str]] = []
+    if stations is None:
+        for source in spec.stations:
+            station_items += _stations(drawing, source, labels, where)
+    else:
+        station_items = [(s, f"station {s['name']}") for s in stations]
+    x0, y0, x1, y1 = bounds
+    for item, src in station_items:
+        x, y, _ = item["pose"]
+        if not (x0 < x < x1 and y0 < y < y1):
+            raise InputFileError(
+                where, src, f"station '{item['name']}' at ({x:g}, {y:g}) m lies outside the floor "
+                f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]",
+            )
+
+    data: dict[str, Any] = {"name": name, **spec.layout}
+    data["bounds"] = [_r(v) for v in bounds]
+    data["obstacles"] = [item for item, _ in obstacles]
+    data["stations"] = [item for item, _ in station_items]
+    sources = {"obstacles": [s for _, s in obstacles], "stations": [s for _, s in station_items]}
+    layout = _validated(data, where, vehicle, sources)
+    counts = {"obstacles": len(obstacles), "stations": len(station_items)}
+    return ImportResult(data, layout, warnings, counts)
+
+
+def _validated(
+    data: dict[str, Any], where: str, vehicle: Vehicle | None, sources: dict[str, list[str]]
+) -> Layout:
+    """``parse_layout`` of the imported mapping; an error names the entity of the item."""
+    import re
+
+    try:
+        return parse_layout(data, where, vehicle)
+    except InputFileError as exc:
+        found = [
+            sources[group][int(index)]
+            for group, index in re.findall(r"(obstacles|stations)\[(\d+)\]", exc.key)
+        ]
+        key = "; ".join(dict.fromkeys(found)) or exc.key
+        raise InputFileError(where, key, f"{exc.key}: {exc.reason}") from None
+
+
+def _label_inside(geom: Any, labels: list[Label]) -> list[Label]:
+    return [lab for lab in labels if geom.covers(Point(lab.x, lab.y))]
+
+
+def _name(kind: str, source: Source, found: list[Label], where: str) -> str:
+    texts = sorted({lab.text for lab in found if lab.text})
+    if len(texts) > 1:
+        raise InputFileError(
+            where, str(source), f"labels {', '.join(texts)} all lie inside it; keep one"
+        )
+    if texts:
+        return texts[0]
+    handle = source.inserts[0][1] if source.inserts else source.handle
+    return f"{kind}-{handle}"
+
+
+def _obstacle_item(shape: Ring | Circle, kind: str, labels: list[Label], where: str) -> dict[str, Any]:
+    if isinstance(shape, Circle):
+        geom = Point(shape.center).buffer(shape.radius)
+        name = _name(kind, shape.source, _label_inside(geom, labels), where)
+        circle = {"center": [_r(shape.center[0]), _r(shape.center[1])], "radius": _r(shape.radius)}
+        return {"name": name, "kind": kind, "circle": circle}
+    if len(shape.points) < 3:
+        raise InputFileError(where, str(shape.source), "a closed outline needs at least 3 vertices")
+    poly = Polygon(shape.points)
+    if not poly.exterior.is_simple:
+        raise InputFileError(where, str(shape.source), "the outline crosses itself")
+    name = _name(kind, shape.source, _label_inside(poly, labels), where)
+    verts = _rounded_ring(shape.points)
+    return {"name": name, "kind": kind, "polygon": verts}
+
+
+def _rounded_ring(points: tuple[tuple[float, float], ...] | list[tuple[float, float]]) -> list[list[float]]:
+    out: list[list[float]] = []
+    for x, y in points:
+        p = [_r(x), _r(y)]
+        if not out or p != out[-1]:
+            out.append(p)
+    if len(out) > 1 and out[0] == out[-1]:
+        out.pop()
+    return out
+
+
+def _walls(
+    lines: list[Line], thickness: float | None, spec: ImportMap, where: str
+) -> tuple[list[tuple[dict[str, Any], str]], list[str]]:
+    """Wall polygons of open lines: ends within ``join_m`` snapped together and the lines merged
+    (mitred corners), then buffered by half the width; gaps up to ``report_m`` reported."""
+    join, report = spec.wall_gaps.join_m, spec.wall_gaps.report_m
+    for line in lines:
+        if line.width is None and thickness is None:
+            raise InputFileError(
+                where, str(line.source),
+                "an open line on a wall layer without a width: give the polyline a constant "
+                "width or the map's obstacles[].thickness_m",
+            )
+    ends = [(i, e) for i in range(len(lines)) for e in (0, -1)]
+    coords = [lines[i].points[e] for i, e in ends]
+    parent = list(range(len(ends)))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    tree = shapely.STRtree([Point(c) for c in coords])
+    pa, pb = tree.query([Point(c) for c in coords], predicate="dwithin", distance=join)
+    for a, b in zip(pa.tolist(), pb.tolist(), strict=True):
+        if a < b and math.dist(coords[a], coords[b]) <= join:
+            parent[find(a)] = find(b)
+    groups: dict[int, list[int]] = {}
+    for k in range(len(ends)):
+        groups.setdefault(find(k), []).append(k)
+    snapped = list(coords)
+    for members in groups.values():
+        cx = sum(coords[k][0] for k in members) / len(members)
+        cy = sum(coords[k][1] for k in members) / len(members)
+        for k in members:
+            snapped[k] = (cx, cy)
+    warnings: list[str] = []
+    free = [k for members in groups.values() if len(members) == 1 for k in members]
+    for a_i, a in enumerate(free):
+        for b in free[a_i + 1:]:
+            gap = math.dist(coords[a], coords[b])
+            same = ends[a][0] == ends[b][0]
+            if join < gap <= report and not (same and len(lines[ends[a][0]].points) < 3):
+                x, y = coords[a]
+                la, lb = lines[ends[a][0]].source, lines[ends[b][0]].source
+                warnings.append(
+                    f"{where}: wall gap of {gap:.3g} m at ({x:.3f}, {y:.3f}) m between {la} and "
+                    f"{lb} left open (wider than wall_gaps.join_m = {join:g} m)"
+                )
+    by_width: dict[float, list[tuple[LineString, Source]]] = {}
+    for i, line in enumerate(lines):
+        pts = list(line.points)
+        pts[0], pts[-1] = snapped[2 * i], snapped[2 * i + 1]
+        width = line.width if line.width is not None else float(thickness)  # type: ignore[arg-type]
+        by_width.setdefault(width, []).append((LineString(pts), line.source))
+    items: list[tuple[dict[str, Any], str]] = []
+    for width, group in sorted(by_width.items()):
+        merged = linemerge([g for g, _ in group])
+        for k, part in enumerate(getattr(merged, "geoms", [merged])):
+            source = next(s for g, s in group if g.intersects(part))
+            poly = part.buffer(width / 2.0, cap_style="flat", join_style="mitre")
+            for j, piece in enumerate(_without_holes(poly)):
+                handle = source.inserts[0][1] if source.inserts else source.handle
+                name = f"wall-{handle}" + (f"-{k + 1}" if k else "") + (f"-{j + 1}" if j else "")
+                ring = list(shapely.geometry.polygon.orient(piece).exterior.coords)[:-1]
+                items.append(({"name": name, "kind": "wall", "polygon": _rounded_ring(ring)},
+                              str(source)))
+    return items, warnings
+
+
+def _without_holes(poly: Any) -> list[Polygon]:
+    """Simple polygons covering ``poly`` (a wall loop around a room has a hole: cut it)."""
+    out: list[Polygon] = []
+    todo = list(getattr(poly, "geoms", [poly]))
+    while todo:
+        p = todo.pop(0)
+        if p.is_empty or p.area <= 1e-12:
+            continue
+        if not p.interiors:
+            out.append(p)
+            continue
+        x = p.interiors[0].centroid.x
+        _, y0, _, y1 = p.bounds
+        pieces = split(p, LineString([(x, y0 - 1.0), (x, y1 + 1.0)]))
+        todo = [*pieces.geoms, *todo]
+    return sorted(out, key=lambda q: (q.bounds[0], q.bounds[1]))
+
+
+def _floor(
+    drawing: Drawing, spec: ImportMap, obstacles: list[tuple[dict[str, Any], str]], where: str
+) -> tuple[Polygon | None, tuple[float, float, float, float]]:
+    """The floor's outline (None for the drawing's extent) and its bounds."""
+    if spec.floor is None:
+        raise InputFileError(where, "floor", "the map gives no floor: add floor: {layer: NAME} "
+                             "or floor: {extent: true}")
+    if spec.floor.layer is not None:
+        shapes = drawing.shapes.get(spec.floor.layer.upper(), [])
+        closed = [s for s in shapes if isinstance(s, Ring)]
+        if len(closed) != 1:
+            opened = [s for s in shapes if isinstance(s, Line)]
+            hint = f" ({opened[0].source} is not closed)" if opened and not closed else ""
+            raise InputFileError(
+                where, f"layer {spec.floor.layer}",
+                f"the floor layer must hold exactly one closed outline, found {len(closed)}{hint}",
+            )
+        outline = Polygon(closed[0].points)
+        if not outline.is_valid:
+            raise InputFileError(where, str(closed[0].source), "the floor outline crosses itself")
+        x0, y0, x1, y1 = outline.bounds
+        rect = box(x0, y0, x1, y1)
+        exact = rect.difference(outline).area <= 1e-9 * rect.area
+        return (None if exact else outline), (_r(x0), _r(y0), _r(x1), _r(y1))
+    geoms = []
+    for layer in [o.layer.upper() for o in spec.obstacles]:
+        for s in drawing.shapes.get(layer, []):
+            if isinstance(s, Circle):
+                geoms.append(Point(s.center).buffer(s.radius))
+            else:
+                geoms.append(LineString(s.points) if len(s.points) > 1 else Point(s.points[0]))
+    for source in spec.stations:
+        marks = drawing.marks.get(source.block.upper(), []) if source.block else []
+        geoms += [Point(m.x, m.y) for m in marks]
+    if not geoms:
+        raise InputFileError(where, "floor.extent", "the mapped layers hold nothing to measure")
+    x0, y0, x1, y1 = shapely.GeometryCollection(geoms).bounds
+    margin = spec.floor.margin_m
+    return None, (_r(x0 - margin), _r(y0 - margin), _r(x1 + margin), _r(y1 + margin))
+
+
+def _stations(
+    drawing: Drawing, source: StationSource, labels: list[Label], where: str
+) -> list[tuple[dict[str, Any], str]]:
+    marks: list[Mark] = []
+    if source.block is not None:
+        marks = drawing.marks.get(source.block.upper(), [])
+    else:
+        assert source.layer is not None
+        layer = source.layer.upper()
+        marks = list(drawing.points.get(layer, []))
+        for shape in drawing.shapes.get(layer, []):
+            if not isinstance(shape, Line):
+                raise InputFileError(
+                    where, str(shape.source),
+                    "a station layer holds arrows (open lines from the docked position along "
+                    "the heading) or points, not closed shapes",
+                )
+            (xa, ya), (xb, yb) = shape.points[0], shape.points[-1]
+            marks.append(Mark(xa, ya, math.atan2(yb - ya, xb - xa), {}, shape.source))
+    items = []
+    for mark in marks:
+        name = mark.attribs.get(source.name_tag.upper())
+        if not name:
+            near = [lab for lab in labels if math.hypot(lab.x - mark.x, lab.y - mark.y)
+                    <= source.label_radius_m]
+            near.sort(key=lambda lab: (math.hypot(lab.x - mark.x, lab.y - mark.y), lab.text))
+            handle = mark.source.inserts[0][1] if mark.source.inserts else mark.source.handle
+            name = near[0].text if near else f"{source.kind or 'station'}-{handle}"
+        kind = mark.attribs.get(source.kind_tag.upper()) or source.kind
+        if kind is None:
+            raise InputFileError(
+                where, str(mark.source),
+                f"station '{name}' has no {source.kind_tag} attribute and the map's "
+                "stations entry gives no kind",
+            )
+        if kind not in STATION_KINDS:
+            raise InputFileError(
+                where, str(mark.source),
+                f"station '{name}': unknown kind '{kind}' (kinds: {', '.join(STATION_KINDS)})",
+            )
+        item: dict[str, Any] = {"name": name, "kind": kind}
+        machine = mark.attribs.get(source.machine_tag.upper())
+        if machine:
+            item["machine"] = machine
+        item["pose"] = [_r(mark.x), _r(mark.y), _r(mark.heading)]
+        items.append((item, str(mark.source)))
+    return items
