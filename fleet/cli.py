@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "fleet.commands.compare",
     "fleet.commands.dashboard",
     "fleet.commands.traffic",
+    "fleet.commands.layout",
 )
 
 

@@ -307,7 +307,11 @@ def _loc(loc: tuple[Any, ...], data: Any) -> str:
 
 
 def parse_layout(
-    data: Any, path: str | Path = "<layout>", vehicle: Vehicle | None = None
+    data: Any,
+    path: str | Path = "<layout>",
+    vehicle: Vehicle | None = None,
+    *,
+    check_stations: bool = True,
 ) -> Layout:
     """Validate a parsed layout mapping; see :func:`load_layout`."""
     path = str(path)
@@ -363,11 +367,14 @@ def parse_layout(
         keep_out=spec.station_keep_out.enabled,
         keep_out_margin_m=spec.station_keep_out.margin_m,
     )
-    layout.check_stations(vehicle if vehicle is not None else Vehicle())
+    if check_stations:
+        layout.check_stations(vehicle if vehicle is not None else Vehicle())
     return layout
 
 
-def load_layout(path: str | Path, vehicle: Vehicle | None = None) -> Layout:
+def load_layout(
+    path: str | Path, vehicle: Vehicle | None = None, *, check_stations: bool = True
+) -> Layout:
     """Load and validate a layout YAML file.
 
     Parameters
@@ -376,10 +383,13 @@ def load_layout(path: str | Path, vehicle: Vehicle | None = None) -> Layout:
         The layout file.
     vehicle : Vehicle, optional
         Vehicle whose docked footprint every station must fit (default: the RBK robot).
+    check_stations : bool
+        Check the docked footprints (:meth:`Layout.check_stations`); off only to show a layout
+        whose stations are not all free (``fleet layout show``).
 
     Raises
     ------
     InputFileError
         Naming the file, the item and the reason.
     """
-    return parse_layout(read_yaml(Path(path)), path, vehicle)
+    return parse_layout(read_yaml(Path(path)), path, vehicle, check_stations=check_stations)

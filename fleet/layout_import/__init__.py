@@ -13,7 +13,7 @@ from pathlib import Path
 from fleet.errors import InputFileError
 from fleet.layout_import.dxf import ImportResult
 from fleet.layout_import.lif import lif_document, read_lif_stations
-from fleet.layout_import.mapping import ImportMap, LifMap, load_map
+from fleet.layout_import.mapping import ImportMap, load_map
 from fleet.layout_import.yaml_out import layout_text
 from planner.vehicle.parameters import Vehicle
 
@@ -55,11 +55,11 @@ def import_layout(
         Naming the file, the layer, entity (handle) or key, and what is wrong.
     """
     from fleet.layout_import.dxf import (
-        _validated,
         build_layout,
         check_layers,
         drawing_metres,
         read_dxf,
+        validated_layout,
     )
     from fleet.layout_import.dxf_read import read_drawing
     from fleet.layout_import.mapping import parse_map
@@ -73,16 +73,22 @@ def import_layout(
     if source.suffix.lower() in (".yaml", ".yml"):
         if stations is None:
             raise InputFileError(
-                source, "", "a layout YAML is imported with the stations of a LIF file: give "
-                "--stations FILE.lif.json (a DXF drawing needs none)"
+                source,
+                "",
+                "a layout YAML is imported with the stations of a LIF file: give "
+                "--stations FILE.lif.json (a DXF drawing needs none)",
             )
         data = read_yaml(source)
         if not isinstance(data, dict):
-            raise InputFileError(source, "", "a layout file must hold a mapping (name, bounds, ...)")
+            raise InputFileError(
+                source, "", "a layout file must hold a mapping (name, bounds, ...)"
+            )
         data = {**data, "stations": stations}
-        sources = {"obstacles": [f"obstacles of {source}"] * len(data.get("obstacles") or []),
-                   "stations": [f"station {s['name']} of {stations_lif}" for s in stations]}
-        layout = _validated(data, str(source), vehicle, sources)
+        sources = {
+            "obstacles": [f"obstacles of {source}"] * len(data.get("obstacles") or []),
+            "stations": [f"station {s['name']} of {stations_lif}" for s in stations],
+        }
+        layout = validated_layout(data, str(source), vehicle, sources)
         counts = {"obstacles": len(layout.obstacles), "stations": len(stations)}
         return ImportResult(data, layout, [], counts)
     if map_path is None:
@@ -95,9 +101,4 @@ def import_layout(
     blocks = {s.block for s in spec.stations if s.block is not None}
     drawing = read_drawing(doc, metres, spec.arc_tolerance_m, blocks)
     name = str(spec.layout.get("name") or source.stem)
-    return build_layout(
-        drawing, spec, source, name=name, vehicle=vehicle, stations=stations
-    )
-
-
-_ = LifMap  # re-exported for type hints of callers
+    return build_layout(drawing, spec, source, name=name, vehicle=vehicle, stations=stations)

@@ -40,9 +40,12 @@ def draw_layout(layout: Layout) -> Any:
     doc = ezdxf.new("R2010", setup=False)
     doc.header["$INSUNITS"] = _INSUNITS_MM
     k = UNITS_PER_M
-    for name, color in [("FLOOR", 8), ("NAMES", 7), ("STATIONS", 5), *[
-        (layer, 1 + i) for i, layer in enumerate(KIND_LAYERS.values())
-    ]]:
+    for name, color in [
+        ("FLOOR", 8),
+        ("NAMES", 7),
+        ("STATIONS", 5),
+        *[(layer, 1 + i) for i, layer in enumerate(KIND_LAYERS.values())],
+    ]:
         doc.layers.add(name, color=color)
     block = doc.blocks.new("STATION")
     block.add_lwpolyline([(-300, -200), (400, 0), (-300, 200)], close=True)  # an arrow along +x
@@ -50,8 +53,9 @@ def draw_layout(layout: Layout) -> Any:
         block.add_attdef(tag, (0, -350 - 250 * i), dxfattribs={"height": 200})
     msp = doc.modelspace()
     x0, y0, x1, y1 = (v * k for v in layout.bounds)
-    msp.add_lwpolyline([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], close=True,
-                       dxfattribs={"layer": "FLOOR"})
+    msp.add_lwpolyline(
+        [(x0, y0), (x1, y0), (x1, y1), (x0, y1)], close=True, dxfattribs={"layer": "FLOOR"}
+    )
     for obstacle in layout.obstacles:
         layer = KIND_LAYERS[layout.obstacle_kinds.get(obstacle.name, "obstacle")]
         if hasattr(obstacle, "vertices"):
@@ -68,7 +72,8 @@ def draw_layout(layout: Layout) -> Any:
     for station in layout.stations.values():
         x, y, heading = station.pose
         ref = msp.add_blockref(
-            "STATION", (x * k, y * k),
+            "STATION",
+            (x * k, y * k),
             dxfattribs={"layer": "STATIONS", "rotation": math.degrees(heading)},
         )
         values = {"NAME": station.name, "KIND": station.kind, "MACHINE": station.machine or ""}

@@ -40,8 +40,10 @@ class ImportResult:
     counts: dict[str, int] = field(default_factory=dict)
 
 
-def _r(v: float) -> float:
-    return round(float(v), DECIMALS) + 0.0  # + 0.0: no -0.0 in the file
+def rounded(v: float) -> float:
+    """``v`` rounded to µm; whole numbers as integers, as a layout written by hand has them."""
+    out = round(float(v), DECIMALS) + 0.0  # + 0.0: no -0.0 in the file
+    return int(out) if out.is_integer() and abs(out) < 1e12 else out
 
 
 def read_dxf(path: Path) -> Any:
@@ -89,14 +91,17 @@ def check_layers(doc: Any, spec: ImportMap, dxf_path: Path, map_path: Path) -> N
         if layer.upper() not in present:
             shown = ", ".join(sorted(present)[:8]) + (", ..." if len(present) > 8 else "")
             raise InputFileError(
-                dxf_path, f"layer {layer}", f"not in the drawing (the map {map_path} names it at "
-                f"{key}; the drawing has {shown})"
+                dxf_path,
+                f"layer {layer}",
+                f"not in the drawing (the map {map_path} names it at "
+                f"{key}; the drawing has {shown})",
             )
     blocks = {str(b.name).upper() for b in doc.blocks}
     for i, s in enumerate(spec.stations):
         if s.block is not None and s.block.upper() not in blocks:
             raise InputFileError(
-                dxf_path, f"block {s.block}",
+                dxf_path,
+                f"block {s.block}",
                 f"not in the drawing (the map {map_path} names it at stations[{i}].block)",
             )
 
@@ -127,7 +132,8 @@ def build_layout(
                 if entry.kind != "wall":
                     gap = math.dist(shape.points[0], shape.points[-1])
                     raise InputFileError(
-                        where, str(shape.source),
+                        where,
+                        str(shape.source),
                         f"an open {shape.source.dxftype} on a layer of {entry.kind}s: a "
                         f"{entry.kind} must be a closed outline (its ends are {gap:.3g} m apart)",
                     )
@@ -148,9 +154,12 @@ def build_layout(
         for k, part in enumerate(p for p in parts if p.area > 1e-9):
             for j, piece in enumerate(_without_holes(part)):
                 ring = list(piece.exterior.coords)[:-1]
-                item = {"name": f"outside-floor-{k + 1}" + (f"-{j + 1}" if j else ""),
-                        "kind": "wall", "polygon": [[_r(x), _r(y)] for x, y in ring]}
-                obstacles.append((item, f"the floor outline on layer {spec.floor.layer}"))  # type: ignore[union-attr]
+                outside_item = {
+                    "name": f"outside-floor-{k + 1}" + (f"-{j + 1}" if j else ""),
+                    "kind": "wall",
+                    "polygon": [[rounded(x), rounded(y)] for x, y in ring],
+                }
+                obstacles.append((outside_item, "the floor outline"))
 
     station_items: list[tuple[dict[str, Any], str]] = []
     if stations is None:
@@ -159,25 +168,27 @@ def build_layout(
     else:
         station_items = [(s, f"station {s['name']}") for s in stations]
     x0, y0, x1, y1 = bounds
-    for item, src in station_items:
-        x, y, _ = item["pose"]
+    for station, src in station_items:
+        x, y = float(station["pose"][0]), float(station["pose"][1])
         if not (x0 < x < x1 and y0 < y < y1):
             raise InputFileError(
-                where, src, f"station '{item['name']}' at ({x:g}, {y:g}) m lies outside the floor "
+                where,
+                src,
+                f"station '{station['name']}' at ({x:g}, {y:g}) m lies outside the floor "
                 f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]",
             )
 
     data: dict[str, Any] = {"name": name, **spec.layout}
-    data["bounds"] = [_r(v) for v in bounds]
+    data["bounds"] = [rounded(v) for v in bounds]
     data["obstacles"] = [item for item, _ in obstacles]
     data["stations"] = [item for item, _ in station_items]
     sources = {"obstacles": [s for _, s in obstacles], "stations": [s for _, s in station_items]}
-    layout = _validated(data, where, vehicle, sources)
+    layout = validated_layout(data, where, vehicle, sources)
     counts = {"obstacles": len(obstacles), "stations": len(station_items)}
     return ImportResult(data, layout, warnings, counts)
 
 
-def _validated(
+def validated_layout(
     data: dict[str, Any], where: str, vehicle: Vehicle | None, sources: dict[str, list[str]]
 ) -> Layout:
     """``parse_layout`` of the imported mapping; an error names the entity of the item."""
@@ -206,15 +217,19 @@ def _name(kind: str, source: Source, found: list[Label], where: str) -> str:
         )
     if texts:
         return texts[0]
-    handle = source.inserts[0][1] if source.inserts else source.handle
-    return f"{kind}-{handle}"
+    return f"{kind}-{source.key}"
 
 
-def _obstacle_item(shape: Ring | Circle, kind: str, labels: list[Label], where: str) -> dict[str, Any]:
+def _obstacle_item(
+    shape: Ring | Circle, kind: str, labels: list[Label], where: str
+) -> dict[str, Any]:
     if isinstance(shape, Circle):
         geom = Point(shape.center).buffer(shape.radius)
         name = _name(kind, shape.source, _label_inside(geom, labels), where)
-        circle = {"center": [_r(shape.center[0]), _r(shape.center[1])], "radius": _r(shape.radius)}
+        circle = {
+            "center": [rounded(shape.center[0]), rounded(shape.center[1])],
+            "radius": rounded(shape.radius),
+        }
         return {"name": name, "kind": kind, "circle": circle}
     if len(shape.points) < 3:
         raise InputFileError(where, str(shape.source), "a closed outline needs at least 3 vertices")
@@ -226,10 +241,12 @@ def _obstacle_item(shape: Ring | Circle, kind: str, labels: list[Label], where: 
     return {"name": name, "kind": kind, "polygon": verts}
 
 
-def _rounded_ring(points: tuple[tuple[float, float], ...] | list[tuple[float, float]]) -> list[list[float]]:
+def _rounded_ring(
+    points: tuple[tuple[float, float], ...] | list[tuple[float, float]],
+) -> list[list[float]]:
     out: list[list[float]] = []
     for x, y in points:
-        p = [_r(x), _r(y)]
+        p = [rounded(x), rounded(y)]
         if not out or p != out[-1]:
             out.append(p)
     if len(out) > 1 and out[0] == out[-1]:
@@ -246,7 +263,8 @@ def _walls(
     for line in lines:
         if line.width is None and thickness is None:
             raise InputFileError(
-                where, str(line.source),
+                where,
+                str(line.source),
                 "an open line on a wall layer without a width: give the polyline a constant "
                 "width or the map's obstacles[].thickness_m",
             )
@@ -277,7 +295,7 @@ def _walls(
     warnings: list[str] = []
     free = [k for members in groups.values() if len(members) == 1 for k in members]
     for a_i, a in enumerate(free):
-        for b in free[a_i + 1:]:
+        for b in free[a_i + 1 :]:
             gap = math.dist(coords[a], coords[b])
             same = ends[a][0] == ends[b][0]
             if join < gap <= report and not (same and len(lines[ends[a][0]].points) < 3):
@@ -294,17 +312,22 @@ def _walls(
         width = line.width if line.width is not None else float(thickness)  # type: ignore[arg-type]
         by_width.setdefault(width, []).append((LineString(pts), line.source))
     items: list[tuple[dict[str, Any], str]] = []
+    used: set[str] = set()
     for width, group in sorted(by_width.items()):
         merged = linemerge([g for g, _ in group])
-        for k, part in enumerate(getattr(merged, "geoms", [merged])):
+        for part in getattr(merged, "geoms", [merged]):
+            # named after the first of its lines (linemerge keeps no record of which)
             source = next(s for g, s in group if g.intersects(part))
             poly = part.buffer(width / 2.0, cap_style="flat", join_style="mitre")
             for j, piece in enumerate(_without_holes(poly)):
-                handle = source.inserts[0][1] if source.inserts else source.handle
-                name = f"wall-{handle}" + (f"-{k + 1}" if k else "") + (f"-{j + 1}" if j else "")
+                name = f"wall-{source.key}" + (f"-{j + 1}" if j else "")  # j: a loop cut open
+                while name in used:
+                    name += "-b"
+                used.add(name)
                 ring = list(shapely.geometry.polygon.orient(piece).exterior.coords)[:-1]
-                items.append(({"name": name, "kind": "wall", "polygon": _rounded_ring(ring)},
-                              str(source)))
+                items.append(
+                    ({"name": name, "kind": "wall", "polygon": _rounded_ring(ring)}, str(source))
+                )
     return items, warnings
 
 
@@ -331,8 +354,11 @@ def _floor(
 ) -> tuple[Polygon | None, tuple[float, float, float, float]]:
     """The floor's outline (None for the drawing's extent) and its bounds."""
     if spec.floor is None:
-        raise InputFileError(where, "floor", "the map gives no floor: add floor: {layer: NAME} "
-                             "or floor: {extent: true}")
+        raise InputFileError(
+            where,
+            "floor",
+            "the map gives no floor: add floor: {layer: NAME} or floor: {extent: true}",
+        )
     if spec.floor.layer is not None:
         shapes = drawing.shapes.get(spec.floor.layer.upper(), [])
         closed = [s for s in shapes if isinstance(s, Ring)]
@@ -340,7 +366,8 @@ def _floor(
             opened = [s for s in shapes if isinstance(s, Line)]
             hint = f" ({opened[0].source} is not closed)" if opened and not closed else ""
             raise InputFileError(
-                where, f"layer {spec.floor.layer}",
+                where,
+                f"layer {spec.floor.layer}",
                 f"the floor layer must hold exactly one closed outline, found {len(closed)}{hint}",
             )
         outline = Polygon(closed[0].points)
@@ -349,7 +376,7 @@ def _floor(
         x0, y0, x1, y1 = outline.bounds
         rect = box(x0, y0, x1, y1)
         exact = rect.difference(outline).area <= 1e-9 * rect.area
-        return (None if exact else outline), (_r(x0), _r(y0), _r(x1), _r(y1))
+        return (None if exact else outline), (rounded(x0), rounded(y0), rounded(x1), rounded(y1))
     geoms = []
     for layer in [o.layer.upper() for o in spec.obstacles]:
         for s in drawing.shapes.get(layer, []):
@@ -364,7 +391,12 @@ def _floor(
         raise InputFileError(where, "floor.extent", "the mapped layers hold nothing to measure")
     x0, y0, x1, y1 = shapely.GeometryCollection(geoms).bounds
     margin = spec.floor.margin_m
-    return None, (_r(x0 - margin), _r(y0 - margin), _r(x1 + margin), _r(y1 + margin))
+    return None, (
+        rounded(x0 - margin),
+        rounded(y0 - margin),
+        rounded(x1 + margin),
+        rounded(y1 + margin),
+    )
 
 
 def _stations(
@@ -380,7 +412,8 @@ def _stations(
         for shape in drawing.shapes.get(layer, []):
             if not isinstance(shape, Line):
                 raise InputFileError(
-                    where, str(shape.source),
+                    where,
+                    str(shape.source),
                     "a station layer holds arrows (open lines from the docked position along "
                     "the heading) or points, not closed shapes",
                 )
@@ -390,27 +423,31 @@ def _stations(
     for mark in marks:
         name = mark.attribs.get(source.name_tag.upper())
         if not name:
-            near = [lab for lab in labels if math.hypot(lab.x - mark.x, lab.y - mark.y)
-                    <= source.label_radius_m]
+            near = [
+                lab
+                for lab in labels
+                if math.hypot(lab.x - mark.x, lab.y - mark.y) <= source.label_radius_m
+            ]
             near.sort(key=lambda lab: (math.hypot(lab.x - mark.x, lab.y - mark.y), lab.text))
-            handle = mark.source.inserts[0][1] if mark.source.inserts else mark.source.handle
-            name = near[0].text if near else f"{source.kind or 'station'}-{handle}"
+            name = near[0].text if near else f"{source.kind or 'station'}-{mark.source.key}"
         kind = mark.attribs.get(source.kind_tag.upper()) or source.kind
         if kind is None:
             raise InputFileError(
-                where, str(mark.source),
+                where,
+                str(mark.source),
                 f"station '{name}' has no {source.kind_tag} attribute and the map's "
                 "stations entry gives no kind",
             )
         if kind not in STATION_KINDS:
             raise InputFileError(
-                where, str(mark.source),
+                where,
+                str(mark.source),
                 f"station '{name}': unknown kind '{kind}' (kinds: {', '.join(STATION_KINDS)})",
             )
         item: dict[str, Any] = {"name": name, "kind": kind}
         machine = mark.attribs.get(source.machine_tag.upper())
         if machine:
             item["machine"] = machine
-        item["pose"] = [_r(mark.x), _r(mark.y), _r(mark.heading)]
+        item["pose"] = [rounded(mark.x), rounded(mark.y), rounded(mark.heading)]
         items.append((item, str(mark.source)))
     return items

@@ -31,6 +31,12 @@ class Source:
     layer: str
     inserts: tuple[tuple[str, str], ...] = ()  # (block name, INSERT handle)
 
+    @property
+    def key(self) -> str:
+        """The handles of the inserts and of the entity: unique in the drawing, even for the
+        entities of a block inserted many times."""
+        return "-".join([*(handle for _, handle in self.inserts), self.handle])
+
     def __str__(self) -> str:
         text = f"{self.dxftype} {self.handle} on layer {self.layer}"
         if self.inserts:
@@ -114,7 +120,10 @@ def arc_points(
         n = max(1, math.ceil(abs(sweep) / step - 1e-12))
     cx, cy = center
     return [
-        (cx + radius * math.cos(start + sweep * k / n), cy + radius * math.sin(start + sweep * k / n))
+        (
+            cx + radius * math.cos(start + sweep * k / n),
+            cy + radius * math.sin(start + sweep * k / n),
+        )
         for k in range(n + 1)
     ]
 
@@ -197,7 +206,7 @@ class _Reader:
             p = total.transform(_block_base(e))  # the base point lands on the insert point
             heading = self._direction(total, 0.0)
             attribs = {a.dxf.tag.upper(): str(a.dxf.text) for a in e.attribs}
-            source = Source("INSERT", chain[0][1], layer, chain[:-1])
+            source = Source("INSERT", chain[-1][1], layer, chain[:-1])
             self.out.marks.setdefault(name.upper(), []).append(
                 Mark(p.x, p.y, heading, attribs, source)
             )

@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from fleet.errors import InputFileError
 from fleet.layout import Layout
+from fleet.layout_import.dxf import rounded
 from fleet.layout_import.mapping import LifMap, known_kind
 from fleet.limits import error_reason
 
@@ -105,7 +106,8 @@ def read_lif_stations(path: Path, spec: LifMap, map_path: str = "") -> list[dict
     version = data.get("metaInformation", {}).get("lifVersion") if isinstance(data, dict) else None
     if not isinstance(version, str) or not LIF_VERSION.match(version):
         raise InputFileError(
-            path, "metaInformation.lifVersion",
+            path,
+            "metaInformation.lifVersion",
             f"LIF version {version!r}: this reads LIF 1.0 files (lifVersion 1.0.x) only",
         )
     try:
@@ -126,24 +128,30 @@ def read_lif_stations(path: Path, spec: LifMap, map_path: str = "") -> list[dict
         node = nodes.get(st.interactionNodeIds[0])
         if node is None:
             raise InputFileError(
-                path, key + ".interactionNodeIds[0]",
+                path,
+                key + ".interactionNodeIds[0]",
                 f"no node with nodeId '{st.interactionNodeIds[0]}' in the layout",
             )
         x, y, theta = _pose(st, node, spec)
         if theta is None:
             raise InputFileError(
-                path, key, "no orientation: neither stationPosition.theta nor a theta of its "
+                path,
+                key,
+                "no orientation: neither stationPosition.theta nor a theta of its "
                 "interaction node" + _for_type(spec),
             )
         kind = _kind(st, spec)
         if kind is None:
             raise InputFileError(
-                path, key, "no kind: LIF has none; give lif.kinds or lif.default_kind in the "
+                path,
+                key,
+                "no kind: LIF has none; give lif.kinds or lif.default_kind in the "
                 "map" + (f" {map_path}" if map_path else "") + " (or a stationDescription that "
                 "names a kind)",
             )
-        items.append({"name": st.stationId, "kind": kind,
-                      "pose": [round(x, 6) + 0.0, round(y, 6) + 0.0, round(theta, 6) + 0.0]})
+        items.append(
+            {"name": st.stationId, "kind": kind, "pose": [rounded(x), rounded(y), rounded(theta)]}
+        )
     return items
 
 
@@ -162,7 +170,9 @@ def _choose_layout(collection: _Collection, spec: LifMap, path: Path) -> _Layout
         )
     if len(ids) > 1:
         raise InputFileError(
-            path, "layouts", f"holds {len(ids)} layouts ({', '.join(ids)}): choose one with "
+            path,
+            "layouts",
+            f"holds {len(ids)} layouts ({', '.join(ids)}): choose one with "
             "lif.layout_id in the map",
         )
     return collection.layouts[0]
@@ -197,19 +207,23 @@ def lif_document(
         x, y, heading = (float(v) for v in st.pose)
         theta = math.atan2(math.sin(heading), math.cos(heading))  # LIF's range [-pi, pi]
         theta = heading if abs(heading) <= math.pi else theta  # keep the file's value if it fits
-        nodes.append({
-            "nodeId": st.name,
-            "nodeName": st.name,
-            "nodePosition": {"x": x, "y": y},
-            "vehicleTypeNodeProperties": [{"vehicleTypeId": vehicle_type_id, "theta": theta}],
-        })
-        stations.append({
-            "stationId": st.name,
-            "stationName": st.name,
-            "stationDescription": st.kind,
-            "interactionNodeIds": [st.name],
-            "stationPosition": {"x": x, "y": y, "theta": theta},
-        })
+        nodes.append(
+            {
+                "nodeId": st.name,
+                "nodeName": st.name,
+                "nodePosition": {"x": x, "y": y},
+                "vehicleTypeNodeProperties": [{"vehicleTypeId": vehicle_type_id, "theta": theta}],
+            }
+        )
+        stations.append(
+            {
+                "stationId": st.name,
+                "stationName": st.name,
+                "stationDescription": st.kind,
+                "interactionNodeIds": [st.name],
+                "stationPosition": {"x": x, "y": y, "theta": theta},
+            }
+        )
     return {
         "metaInformation": {
             "projectIdentification": layout.name,
@@ -217,12 +231,14 @@ def lif_document(
             "exportTimestamp": when.strftime("%Y-%m-%dT%H:%M:%SZ"),
             "lifVersion": WRITTEN_VERSION,
         },
-        "layouts": [{
-            "layoutId": layout.name,
-            "layoutName": layout.name,
-            "layoutVersion": "1",
-            "nodes": nodes,
-            "edges": [],
-            "stations": stations,
-        }],
+        "layouts": [
+            {
+                "layoutId": layout.name,
+                "layoutName": layout.name,
+                "layoutVersion": "1",
+                "nodes": nodes,
+                "edges": [],
+                "stations": stations,
+            }
+        ],
     }

@@ -21,7 +21,10 @@ HEADER = "# Imported by fleet layout import"
 
 def layout_text(data: dict[str, Any], origin: str) -> str:
     """The YAML text of a layout mapping; ``origin`` says what it was imported from."""
-    lines = [f"{HEADER} from {origin}.", "# Edit the drawing and import again rather than this file."]
+    lines = [
+        f"{HEADER} from {origin}.",
+        "# Edit the drawing and import again rather than this file.",
+    ]
     for key, value in data.items():
         if key in ("obstacles", "stations") and isinstance(value, list):
             lines.append(f"{key}:" + ("" if value else " []"))
