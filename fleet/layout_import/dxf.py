@@ -54,7 +54,10 @@ def read_dxf(path: Path) -> Any:
     try:
         return ezdxf.readfile(path)
     except OSError as exc:
-        raise InputFileError(path, "", f"cannot read file ({exc.strerror})") from None
+        if exc.strerror:  # the file system's error (missing, not permitted)
+            raise InputFileError(path, "", f"cannot read file ({exc.strerror})") from None
+        reason = "not a readable DXF file (ezdxf finds no DXF in it)"
+        raise InputFileError(path, "", reason) from None
     except (DXFError, UnicodeDecodeError, ValueError) as exc:
         first = (str(exc).splitlines() or [type(exc).__name__])[0]
         raise InputFileError(path, "", f"not a readable DXF file ({first})") from None

@@ -102,8 +102,12 @@ def test_fleet_run_works_on_the_imported_layout(tmp_path: Path, monkeypatch, cap
     kpis = (tmp_path / "run" / "kpis.csv").read_text(encoding="utf-8")
 
     reference = fleet.load_scenario(ROOT / "experiments" / "default.yaml").with_changes(
-        {"horizon_s": 4 * 3600, "warmup_s": 1800, "travel_model": "constant_speed",
-         "traffic.enabled": False}  # fmt: skip
+        {
+            "horizon_s": 4 * 3600,
+            "warmup_s": 1800,
+            "travel_model": "constant_speed",
+            "traffic.enabled": False,
+        }
     )
     run = fleet.run(reference, seed=scenario["seed"])
     assert run.kpi("throughput_per_h") > 0

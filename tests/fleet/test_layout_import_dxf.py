@@ -4,6 +4,7 @@ the transforms of the inserts worked out by hand."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -61,7 +62,7 @@ def test_an_arc_wall_of_the_layers_thickness(imported) -> None:
         assert 2.9 - 1e-3 <= math.hypot(x - 20, y - 5) <= 3.1 + 1e-3
     # the chords of the centre line keep within the tolerance of the arc
     pts = arc_points((0.0, 0.0), 3.0, 0.0, math.pi / 2, TOL)
-    mid = [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in zip(pts, pts[1:], strict=False)]
+    mid = [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in itertools.pairwise(pts)]
     assert max(3.0 - math.hypot(*m) for m in mid) <= TOL
 
 
@@ -78,9 +79,7 @@ def test_a_tiny_wall_gap_is_closed_and_a_wider_one_reported(imported) -> None:
 
 
 def test_nested_blocks_are_placed_by_their_composed_transforms(imported) -> None:
-    circles = sorted(
-        (o.center, o.radius) for o in imported.layout.obstacles if o.kind == "circle"
-    )
+    circles = sorted((o.center, o.radius) for o in imported.layout.obstacles if o.kind == "circle")
     assert circles == [((25, 20), 0.4), ((25, 30), 0.4)]  # scaled 2, turned 90 degrees
     assert {imported.layout.obstacle_kinds[o.name] for o in imported.layout.obstacles
             if o.kind == "circle"} == {"pillar"}  # fmt: skip
