@@ -115,3 +115,36 @@ def test_fleet_run_works_on_the_imported_layout(tmp_path: Path, monkeypatch, cap
     assert float(by_kpi["throughput_per_h"].split(",")[1]) == pytest.approx(
         run.kpi("throughput_per_h"), rel=1e-12
     )
+
+
+def test_public_api_of_the_import_package() -> None:
+    import fleet.layout_import
+
+    assert fleet.layout_import.__all__ == [
+        "ImportMap",
+        "ImportResult",
+        "import_layout",
+        "layout_text",
+        "lif_document",
+        "load_map",
+        "read_lif_stations",
+    ]
+
+
+def test_the_readme_shows_the_import_in_three_commands(tmp_path: Path, monkeypatch) -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = readme.split("## A layout from a CAD drawing", 1)[1].split("\n## ", 1)[0]
+    commands = [
+        line.split("#")[0].split()[1:] for line in block.splitlines()
+        if line.startswith("    .venv/bin/fleet ")
+    ]  # fmt: skip
+    assert [c[:2] for c in commands][:2] == [["layout", "import"], ["layout", "show"]]
+    assert len(commands) == 3 and commands[2][0] == "run"
+    imp, show, run = commands
+    monkeypatch.chdir(ROOT)  # the paths are the repository's
+    out = imp[imp.index("--out") + 1]
+    assert main([*imp[:-1], str(tmp_path / "plant.yaml")]) == 0
+    assert (tmp_path / "plant.yaml").read_text() == (ROOT / out).read_text()
+    assert main([*show, "--out", str(tmp_path / "plant.html")]) == 0
+    scenario = yaml.safe_load((ROOT / run[1]).read_text(encoding="utf-8"))
+    assert (ROOT / run[1]).parent.joinpath(scenario["layout"]).resolve() == (ROOT / out).resolve()
