@@ -33,7 +33,7 @@ def register(subparsers: Any) -> None:
     imp.add_argument("--stations", type=Path, default=None, help="LIF file of the stations")
     imp.add_argument("--out", type=Path, required=True, help="layout YAML to write")
     imp.add_argument("--vehicle", default=None, help="vehicle whose footprint stations must fit")
-    imp.set_defaults(handler=import_command)
+    imp.set_defaults(handler=import_command, command="layout import")
 
     show = sub.add_parser(
         "show",
@@ -46,7 +46,7 @@ def register(subparsers: Any) -> None:
         "--out", type=Path, default=None, help="HTML file (default results/layout-<name>.html)"
     )
     show.add_argument("--vehicle", default=None, help="vehicle type FILE:NAME or NAME (rbk)")
-    show.set_defaults(handler=show_command)
+    show.set_defaults(handler=show_command, command="layout show")
 
     lif = sub.add_parser(
         "export-lif",
@@ -58,7 +58,7 @@ def register(subparsers: Any) -> None:
     lif.add_argument(
         "--vehicle-type", default="rbk", help="vehicleTypeId of the node headings (rbk)"
     )
-    lif.set_defaults(handler=export_lif_command)
+    lif.set_defaults(handler=export_lif_command, command="layout export-lif")
 
 
 def import_command(args: argparse.Namespace) -> int:

@@ -88,7 +88,7 @@ def import_layout(
             "obstacles": [f"obstacles of {source}"] * len(data.get("obstacles") or []),
             "stations": [f"station {s['name']} of {stations_lif}" for s in stations],
         }
-        layout = validated_layout(data, str(source), vehicle, sources)
+        layout = validated_layout(data, str(source), vehicle, sources, other_keys="")
         counts = {"obstacles": len(layout.obstacles), "stations": len(stations)}
         return ImportResult(data, layout, [], counts)
     if map_path is None:

@@ -18,16 +18,13 @@ from typing import Any
 
 import shapely
 from shapely.geometry import LineString, Point, Polygon, box
-from shapely.ops import linemerge, split
 
 from fleet.errors import InputFileError
 from fleet.layout import STATION_KINDS, Layout, parse_layout
 from fleet.layout_import.dxf_read import Circle, Drawing, Label, Line, Mark, Ring, Source
+from fleet.layout_import.geometry import rounded, rounded_ring, simple_pieces, wall_polygons
 from fleet.layout_import.mapping import INSUNITS, UNIT_METRES, ImportMap, StationSource
 from planner.vehicle.parameters import Vehicle
-
-#: Coordinates of the written layout are rounded to this many decimals (µm).
-DECIMALS = 6
 
 
 @dataclass
@@ -38,12 +35,6 @@ class ImportResult:
     layout: Layout
     warnings: list[str] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
-
-
-def rounded(v: float) -> float:
-    """``v`` rounded to µm; whole numbers as integers, as a layout written by hand has them."""
-    out = round(float(v), DECIMALS) + 0.0  # + 0.0: no -0.0 in the file
-    return int(out) if out.is_integer() and abs(out) < 1e12 else out
 
 
 def read_dxf(path: Path) -> Any:
@@ -146,7 +137,7 @@ def build_layout(
         for shape in rings:
             obstacles.append((_obstacle_item(shape, entry.kind, labels, where), str(shape.source)))
         if lines:
-            walls, reported = _walls(lines, entry.thickness_m, spec, where)
+            walls, reported = wall_polygons(lines, entry.thickness_m, spec.wall_gaps, where)
             obstacles += walls
             warnings += reported
 
@@ -155,7 +146,7 @@ def build_layout(
         outside = box(*bounds).difference(floor_poly)
         parts = getattr(outside, "geoms", [outside])
         for k, part in enumerate(p for p in parts if p.area > 1e-9):
-            for j, piece in enumerate(_without_holes(part)):
+            for j, piece in enumerate(simple_pieces(part)):
                 ring = list(piece.exterior.coords)[:-1]
                 outside_item = {
                     "name": f"outside-floor-{k + 1}" + (f"-{j + 1}" if j else ""),
@@ -192,9 +183,14 @@ def build_layout(
 
 
 def validated_layout(
-    data: dict[str, Any], where: str, vehicle: Vehicle | None, sources: dict[str, list[str]]
+    data: dict[str, Any],
+    where: str,
+    vehicle: Vehicle | None,
+    sources: dict[str, list[str]],
+    other_keys: str = "layout.",
 ) -> Layout:
-    """``parse_layout`` of the imported mapping; an error names the entity of the item."""
+    """``parse_layout`` of the imported mapping; an error names the entity of the item, or the
+    key (prefixed by ``other_keys``: from the map's ``layout:`` section) of any other."""
     import re
 
     try:
@@ -204,7 +200,9 @@ def validated_layout(
             sources[group][int(index)]
             for group, index in re.findall(r"(obstacles|stations)\[(\d+)\]", exc.key)
         ]
-        key = "; ".join(dict.fromkeys(found)) or exc.key
+        if not found:  # a key of the map's layout: section
+            raise InputFileError(where, f"{other_keys}{exc.key}", exc.reason) from None
+        key = "; ".join(dict.fromkeys(found))
         raise InputFileError(where, key, f"{exc.key}: {exc.reason}") from None
 
 
@@ -240,116 +238,8 @@ def _obstacle_item(
     if not poly.exterior.is_simple:
         raise InputFileError(where, str(shape.source), "the outline crosses itself")
     name = _name(kind, shape.source, _label_inside(poly, labels), where)
-    verts = _rounded_ring(shape.points)
+    verts = rounded_ring(shape.points)
     return {"name": name, "kind": kind, "polygon": verts}
-
-
-def _rounded_ring(
-    points: tuple[tuple[float, float], ...] | list[tuple[float, float]],
-) -> list[list[float]]:
-    out: list[list[float]] = []
-    for x, y in points:
-        p = [rounded(x), rounded(y)]
-        if not out or p != out[-1]:
-            out.append(p)
-    if len(out) > 1 and out[0] == out[-1]:
-        out.pop()
-    return out
-
-
-def _walls(
-    lines: list[Line], thickness: float | None, spec: ImportMap, where: str
-) -> tuple[list[tuple[dict[str, Any], str]], list[str]]:
-    """Wall polygons of open lines: ends within ``join_m`` snapped together and the lines merged
-    (mitred corners), then buffered by half the width; gaps up to ``report_m`` reported."""
-    join, report = spec.wall_gaps.join_m, spec.wall_gaps.report_m
-    for line in lines:
-        if line.width is None and thickness is None:
-            raise InputFileError(
-                where,
-                str(line.source),
-                "an open line on a wall layer without a width: give the polyline a constant "
-                "width or the map's obstacles[].thickness_m",
-            )
-    ends = [(i, e) for i in range(len(lines)) for e in (0, -1)]
-    coords = [lines[i].points[e] for i, e in ends]
-    parent = list(range(len(ends)))
-
-    def find(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    tree = shapely.STRtree([Point(c) for c in coords])
-    pa, pb = tree.query([Point(c) for c in coords], predicate="dwithin", distance=join)
-    for a, b in zip(pa.tolist(), pb.tolist(), strict=True):
-        if a < b and math.dist(coords[a], coords[b]) <= join:
-            parent[find(a)] = find(b)
-    groups: dict[int, list[int]] = {}
-    for k in range(len(ends)):
-        groups.setdefault(find(k), []).append(k)
-    snapped = list(coords)
-    for members in groups.values():
-        cx = sum(coords[k][0] for k in members) / len(members)
-        cy = sum(coords[k][1] for k in members) / len(members)
-        for k in members:
-            snapped[k] = (cx, cy)
-    warnings: list[str] = []
-    free = [k for members in groups.values() if len(members) == 1 for k in members]
-    for a_i, a in enumerate(free):
-        for b in free[a_i + 1 :]:
-            gap = math.dist(coords[a], coords[b])
-            same = ends[a][0] == ends[b][0]
-            if join < gap <= report and not (same and len(lines[ends[a][0]].points) < 3):
-                x, y = coords[a]
-                la, lb = lines[ends[a][0]].source, lines[ends[b][0]].source
-                warnings.append(
-                    f"{where}: wall gap of {gap:.3g} m at ({x:.3f}, {y:.3f}) m between {la} and "
-                    f"{lb} left open (wider than wall_gaps.join_m = {join:g} m)"
-                )
-    by_width: dict[float, list[tuple[LineString, Source]]] = {}
-    for i, line in enumerate(lines):
-        pts = list(line.points)
-        pts[0], pts[-1] = snapped[2 * i], snapped[2 * i + 1]
-        width = line.width if line.width is not None else float(thickness)  # type: ignore[arg-type]
-        by_width.setdefault(width, []).append((LineString(pts), line.source))
-    items: list[tuple[dict[str, Any], str]] = []
-    used: set[str] = set()
-    for width, group in sorted(by_width.items()):
-        merged = linemerge([g for g, _ in group])
-        for part in getattr(merged, "geoms", [merged]):
-            # named after the first of its lines (linemerge keeps no record of which)
-            source = next(s for g, s in group if g.intersects(part))
-            poly = part.buffer(width / 2.0, cap_style="flat", join_style="mitre")
-            for j, piece in enumerate(_without_holes(poly)):
-                name = f"wall-{source.key}" + (f"-{j + 1}" if j else "")  # j: a loop cut open
-                while name in used:
-                    name += "-b"
-                used.add(name)
-                ring = list(shapely.geometry.polygon.orient(piece).exterior.coords)[:-1]
-                items.append(
-                    ({"name": name, "kind": "wall", "polygon": _rounded_ring(ring)}, str(source))
-                )
-    return items, warnings
-
-
-def _without_holes(poly: Any) -> list[Polygon]:
-    """Simple polygons covering ``poly`` (a wall loop around a room has a hole: cut it)."""
-    out: list[Polygon] = []
-    todo = list(getattr(poly, "geoms", [poly]))
-    while todo:
-        p = todo.pop(0)
-        if p.is_empty or p.area <= 1e-12:
-            continue
-        if not p.interiors:
-            out.append(p)
-            continue
-        x = p.interiors[0].centroid.x
-        _, y0, _, y1 = p.bounds
-        pieces = split(p, LineString([(x, y0 - 1.0), (x, y1 + 1.0)]))
-        todo = [*pieces.geoms, *todo]
-    return sorted(out, key=lambda q: (q.bounds[0], q.bounds[1]))
 
 
 def _floor(

@@ -29,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from fleet.errors import InputFileError
 from fleet.layout import Layout
-from fleet.layout_import.dxf import rounded
+from fleet.layout_import.geometry import rounded
 from fleet.layout_import.mapping import LifMap, known_kind
 from fleet.limits import error_reason
 

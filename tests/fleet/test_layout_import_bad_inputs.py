@@ -169,7 +169,7 @@ def test_bad_input(case: Case, tmp_path: Path, monkeypatch, capsys) -> None:
     assert code == 2, err
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    assert lines[0].startswith("fleet layout: error: "), lines[0]
+    assert lines[0].startswith(f"fleet layout {argv[1]}: error: "), lines[0]
     assert re.search(case.expect, lines[0]), lines[0]
     assert _snapshot(tmp_path) == before  # nothing written
 
