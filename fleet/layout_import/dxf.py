@@ -278,7 +278,13 @@ def _floor(
             else:
                 geoms.append(LineString(s.points) if len(s.points) > 1 else Point(s.points[0]))
     for source in spec.stations:
-        marks = drawing.marks.get(source.block.upper(), []) if source.block else []
+        if source.block is not None:
+            marks = drawing.marks.get(source.block.upper(), [])
+        else:
+            assert source.layer is not None
+            marks = drawing.points.get(source.layer.upper(), [])
+            arrows = drawing.shapes.get(source.layer.upper(), [])
+            geoms += [Point(s.points[0]) for s in arrows if isinstance(s, Line)]
         geoms += [Point(m.x, m.y) for m in marks]
     if not geoms:
         raise InputFileError(where, "floor.extent", "the mapped layers hold nothing to measure")

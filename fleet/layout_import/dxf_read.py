@@ -175,8 +175,11 @@ class _Reader:
         kind = e.dxftype()
         source = Source(kind, str(e.dxf.get("handle", "?")), layer, inserts)
         if isinstance(e, Insert):
-            for one in e.multi_insert() if e.mcount > 1 else [e]:
-                self._insert(one, m, layer, inserts)
+            if e.mcount > 1:  # a MINSERT: its copies have no handles of their own
+                for k, one in enumerate(e.multi_insert()):
+                    self._insert(one, m, layer, inserts, f"{source.handle}.{k + 1}")
+            else:
+                self._insert(e, m, layer, inserts, source.handle)
             return
         tolerance = self.tolerance_m / _scale(m)[0]  # in the entity's own units
         if kind == "CIRCLE":
@@ -197,11 +200,11 @@ class _Reader:
             self.out.skipped[kind] = self.out.skipped.get(kind, 0) + 1
 
     def _insert(
-        self, e: Insert, m: Matrix44, layer: str, inserts: tuple[tuple[str, str], ...]
+        self, e: Insert, m: Matrix44, layer: str, inserts: tuple[tuple[str, str], ...], handle: str
     ) -> None:
         name = str(e.dxf.name)
         total = e.matrix44() @ m
-        chain = (*inserts, (name, str(e.dxf.get("handle", "?"))))
+        chain = (*inserts, (name, handle))
         if name.upper() in self.station_blocks:
             p = total.transform(_block_base(e))  # the base point lands on the insert point
             heading = self._direction(total, 0.0)

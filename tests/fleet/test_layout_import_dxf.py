@@ -118,3 +118,25 @@ def test_an_unlabelled_shape_is_named_by_its_handles(tmp_path: Path) -> None:
     assert len(pillars) == 2 and len(set(pillars)) == 2  # one block inserted twice: two names
     assert "park-1" not in result.layout.stations  # no label: named by kind and handle
     assert any(n.startswith("parking-") for n in result.layout.stations)
+
+
+def test_the_floor_from_the_drawings_extent(tmp_path: Path) -> None:
+    data = {**MAP, "floor": {"extent": True, "margin_m": 1.0}}
+    dxf, map_path = write_case(tmp_path, map_data=data)
+    result = import_layout(dxf, map_path=map_path)
+    # wall from x = 0, the arc from y = 5, a pillar up to y = 30.4, the charger at x = 35
+    assert result.layout.bounds == pytest.approx((-1, 4, 36, 31.4))
+    assert not any(o.name.startswith("outside-floor") for o in result.layout.obstacles)
+
+
+def test_rows_and_columns_of_a_minsert(tmp_path: Path) -> None:
+    from dxf_cases import build_plan
+
+    doc = build_plan()
+    ref = doc.modelspace().add_blockref("PILLAR", (500, 500), dxfattribs={"layer": "PILLARS"})
+    ref.grid(size=(2, 3), spacing=(200, 300))  # 2 rows 2 m apart, 3 columns 3 m apart (cm)
+    dxf, map_path = write_case(tmp_path, doc)
+    result = import_layout(dxf, map_path=map_path)
+    grid = sorted(o.center for o in result.layout.obstacles
+                  if o.kind == "circle" and o.center[1] < 10)  # fmt: skip
+    assert grid == [(x, y) for x in (5, 8, 11) for y in (5, 7)]
