@@ -117,8 +117,13 @@ def build_layout(
     warnings: list[str] = []
     labels = drawing.labels.get(spec.labels.layer.upper(), []) if spec.labels else []
     obstacles: list[tuple[dict[str, Any], str]] = []  # (YAML item, source text)
-    for entry in spec.obstacles:
+    for i, entry in enumerate(spec.obstacles):
         shapes = drawing.shapes.get(entry.layer.upper(), [])
+        if not shapes:  # the layer exists (checked) but holds nothing an obstacle is made of
+            warnings.append(
+                f"{where}: layer {entry.layer} (the map's obstacles[{i}]) holds no closed "
+                "polyline, circle or line: no obstacles from it"
+            )
         rings: list[Ring | Circle] = []
         lines: list[Line] = []
         for shape in shapes:

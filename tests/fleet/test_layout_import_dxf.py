@@ -9,7 +9,7 @@ import math
 from pathlib import Path
 
 import pytest
-from dxf_cases import MAP, write_case
+from dxf_cases import MAP, build_plan, write_case
 from shapely.geometry import LineString, Point, Polygon
 
 from fleet.layout_import import import_layout
@@ -130,8 +130,6 @@ def test_the_floor_from_the_drawings_extent(tmp_path: Path) -> None:
 
 
 def test_rows_and_columns_of_a_minsert(tmp_path: Path) -> None:
-    from dxf_cases import build_plan
-
     doc = build_plan()
     ref = doc.modelspace().add_blockref("PILLAR", (500, 500), dxfattribs={"layer": "PILLARS"})
     ref.grid(size=(2, 3), spacing=(200, 300))  # 2 rows 2 m apart, 3 columns 3 m apart (cm)
@@ -140,3 +138,13 @@ def test_rows_and_columns_of_a_minsert(tmp_path: Path) -> None:
     grid = sorted(o.center for o in result.layout.obstacles
                   if o.kind == "circle" and o.center[1] < 10)  # fmt: skip
     assert grid == [(x, y) for x in (5, 8, 11) for y in (5, 7)]
+
+
+def test_a_mapped_layer_with_nothing_on_it_is_reported(tmp_path: Path) -> None:
+    doc = build_plan()
+    doc.layers.add("RACKS")
+    data = {**MAP, "obstacles": [*MAP["obstacles"], {"layer": "RACKS", "kind": "rack"}]}
+    dxf, map_path = write_case(tmp_path, doc, data)
+    warnings = import_layout(dxf, map_path=map_path).warnings
+    assert any("layer RACKS (the map's obstacles[3]) holds no closed polyline" in w
+               for w in warnings)  # fmt: skip
