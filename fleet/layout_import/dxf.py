@@ -146,7 +146,7 @@ def build_layout(
             obstacles += walls
             warnings += reported
 
-    floor_poly, bounds = _floor(drawing, spec, obstacles, where)
+    floor_poly, bounds = _floor(drawing, spec, where)
     if floor_poly is not None:
         outside = box(*bounds).difference(floor_poly)
         parts = getattr(outside, "geoms", [outside])
@@ -169,12 +169,13 @@ def build_layout(
     x0, y0, x1, y1 = bounds
     for station, src in station_items:
         x, y = float(station["pose"][0]), float(station["pose"][1])
-        if not (x0 < x < x1 and y0 < y < y1):
+        inside = x0 < x < x1 and y0 < y < y1
+        if not inside or (floor_poly is not None and not floor_poly.contains(Point(x, y))):
             raise InputFileError(
                 where,
                 src,
                 f"station '{station['name']}' at ({x:g}, {y:g}) m lies outside the floor "
-                f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]",
+                + (f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]" if not inside else "outline"),
             )
 
     data: dict[str, Any] = {"name": name, **spec.layout}
@@ -248,7 +249,7 @@ def _obstacle_item(
 
 
 def _floor(
-    drawing: Drawing, spec: ImportMap, obstacles: list[tuple[dict[str, Any], str]], where: str
+    drawing: Drawing, spec: ImportMap, where: str
 ) -> tuple[Polygon | None, tuple[float, float, float, float]]:
     """The floor's outline (None for the drawing's extent) and its bounds."""
     if spec.floor is None:

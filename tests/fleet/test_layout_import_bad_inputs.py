@@ -119,6 +119,9 @@ CASES = [
     Case("station-outside", _import(_station(50, 5, "far")),
          r"plan.dxf: INSERT \w+ on layer STATIONS: station 'far' at \(50, 5\) m lies outside the "
          r"floor \[0, 0, 40, 35\]"),
+    Case("station-outside-outline", _import(_station(35, 30, "corner")),
+         r"plan.dxf: INSERT \w+ on layer STATIONS: station 'corner' at \(35, 30\) m lies outside "
+         r"the floor outline"),
     Case("station-not-free", _import(_station(12, 12.5, "near")),
          r"plan.dxf: INSERT \w+ on layer STATIONS: stations\[\d\] \(near\): the docked footprint "
          r"of vehicle 'rbk' hits 'stadium'"),
