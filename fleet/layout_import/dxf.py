@@ -124,6 +124,11 @@ def build_layout(
                 f"{where}: layer {entry.layer} (the map's obstacles[{i}]) holds no closed "
                 "polyline, circle or line: no obstacles from it"
             )
+        for kind, count in sorted(drawing.skipped.get(entry.layer.upper(), {}).items()):
+            warnings.append(
+                f"{where}: layer {entry.layer}: {count} {kind} not read (obstacles are closed "
+                "polylines, circles and, on a wall layer, lines and arcs)"
+            )
         rings: list[Ring | Circle] = []
         lines: list[Line] = []
         for shape in shapes:

@@ -96,7 +96,8 @@ class Drawing:
     points: dict[str, list[Mark]] = field(default_factory=dict)
     labels: dict[str, list[Label]] = field(default_factory=dict)
     marks: dict[str, list[Mark]] = field(default_factory=dict)
-    skipped: dict[str, int] = field(default_factory=dict)  # entity types with no meaning here
+    #: Entities of types with no meaning here (HATCH, DIMENSION, ...): layer -> type -> count.
+    skipped: dict[str, dict[str, int]] = field(default_factory=dict)
 
 
 def _scale(m: Matrix44) -> tuple[float, bool]:
@@ -192,12 +193,13 @@ class _Reader:
             self.out.points.setdefault(layer, []).append(Mark(p.x, p.y, heading, {}, source))
         elif kind in ("TEXT", "MTEXT"):
             text = e.plain_text() if kind == "MTEXT" else e.dxf.text  # type: ignore[attr-defined]
-            at = e.dxf.insert if kind == "MTEXT" else e.ocs().to_wcs(e.dxf.insert)
+            at = e.dxf.insert if kind == "MTEXT" else e.ocs().to_wcs(_text_anchor(e))
             p = m.transform(at)
             label = Label(" ".join(str(text).split()), p.x, p.y, source)
             self.out.labels.setdefault(layer, []).append(label)
         else:
-            self.out.skipped[kind] = self.out.skipped.get(kind, 0) + 1
+            counts = self.out.skipped.setdefault(layer, {})
+            counts[kind] = counts.get(kind, 0) + 1
 
     def _insert(
         self, e: Insert, m: Matrix44, layer: str, inserts: tuple[tuple[str, str], ...], handle: str
@@ -272,6 +274,12 @@ class _Reader:
             closed, pts = True, pts[:-1]  # drawn back to its start: a closed outline
         shape: Ring | Line = Ring(tuple(pts), source) if closed else Line(tuple(pts), width, source)
         self.out.shapes.setdefault(source.layer, []).append(shape)
+
+
+def _text_anchor(e: DXFGraphic) -> Vec3:
+    """Where a TEXT is anchored: its alignment point unless it is left-aligned on the baseline."""
+    aligned = e.dxf.get("halign", 0) or e.dxf.get("valign", 0)
+    return Vec3(e.dxf.align_point if aligned and e.dxf.hasattr("align_point") else e.dxf.insert)
 
 
 def _block_base(e: Insert) -> Vec3:

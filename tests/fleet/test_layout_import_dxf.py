@@ -148,3 +148,12 @@ def test_a_mapped_layer_with_nothing_on_it_is_reported(tmp_path: Path) -> None:
     warnings = import_layout(dxf, map_path=map_path).warnings
     assert any("layer RACKS (the map's obstacles[3]) holds no closed polyline" in w
                for w in warnings)  # fmt: skip
+
+
+def test_entities_of_other_types_on_a_mapped_layer_are_reported(tmp_path: Path) -> None:
+    doc = build_plan()
+    hatch = doc.modelspace().add_hatch(dxfattribs={"layer": "MACHINES"})
+    hatch.paths.add_polyline_path([(2000, 2000), (2300, 2000), (2300, 2200)], is_closed=True)
+    dxf, map_path = write_case(tmp_path, doc)
+    warnings = import_layout(dxf, map_path=map_path).warnings
+    assert any("layer MACHINES: 1 HATCH not read" in w for w in warnings), warnings
