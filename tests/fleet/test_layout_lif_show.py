@@ -154,3 +154,22 @@ def test_show_writes_the_page_and_marks_the_stations_not_free(tmp_path: Path, ca
     good = tmp_path / "cell.html"
     assert main(["layout", "show", str(CELL), "--out", str(good)]) == 0
     assert "station not free" not in good.read_text(encoding="utf-8")
+
+
+def test_obstacles_from_a_drawing_and_stations_from_lif(tmp_path: Path, capsys) -> None:
+    lif = tmp_path / "cell.lif.json"
+    assert main(["layout", "export-lif", str(CELL), "--out", str(lif)]) == 0
+    dxf, map_path = (
+        ROOT / "layouts" / "dxf" / "fmc-cell.dxf",
+        ROOT / "layouts/dxf/fmc-cell.map.yaml",
+    )
+    out = tmp_path / "plant.yaml"
+    argv = ["layout", "import", str(dxf), "--map", str(map_path), "--stations", str(lif)]
+    assert main([*argv, "--out", str(out)]) == 0
+    plant, cell = load_layout(out), load_layout(CELL)
+    assert {o.name for o in plant.obstacles} == {o.name for o in cell.obstacles}
+    assert {n: (s.kind, s.pose) for n, s in plant.stations.items()} == {
+        n: (s.kind, s.pose) for n, s in cell.stations.items()
+    }
+    assert all(s.machine is None for s in plant.stations.values())  # LIF has no machines
+    assert "the stations of" in out.read_text().splitlines()[0]
