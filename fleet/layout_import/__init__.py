@@ -94,11 +94,13 @@ def import_layout(
     if map_path is None:
         raise InputFileError(source, "", "a DXF drawing needs a map file: give --map FILE")
     doc = read_dxf(source)
-    metres = drawing_metres(doc, spec, source, map_path)
+    metres, unit_warnings = drawing_metres(doc, spec, source, map_path)
     if stations is not None:
         spec = spec.model_copy(update={"stations": []})
     check_layers(doc, spec, source, map_path)
     blocks = {s.block for s in spec.stations if s.block is not None}
     drawing = read_drawing(doc, metres, spec.arc_tolerance_m, blocks)
     name = str(spec.layout.get("name") or source.stem)
-    return build_layout(drawing, spec, source, name=name, vehicle=vehicle, stations=stations)
+    result = build_layout(drawing, spec, source, name=name, vehicle=vehicle, stations=stations)
+    result.warnings[:0] = unit_warnings
+    return result

@@ -54,13 +54,23 @@ def read_dxf(path: Path) -> Any:
         raise InputFileError(path, "", f"not a readable DXF file ({first})") from None
 
 
-def drawing_metres(doc: Any, spec: ImportMap, dxf_path: Path, map_path: Path) -> float:
-    """Metres per drawing unit: the map's ``unit``, else the drawing's $INSUNITS."""
-    if spec.unit is not None:
-        return UNIT_METRES[spec.unit]
+def drawing_metres(
+    doc: Any, spec: ImportMap, dxf_path: Path, map_path: Path
+) -> tuple[float, list[str]]:
+    """Metres per drawing unit (the map's ``unit``, else the drawing's $INSUNITS), and a warning
+    when the two disagree (a plan in mm read as metres is a thousand times too big)."""
     code = int(doc.header.get("$INSUNITS", 0))
+    if spec.unit is not None:
+        header = INSUNITS.get(code)
+        warnings = []
+        if header is not None and header != spec.unit:
+            warnings.append(
+                f"{dxf_path}: the map's unit {spec.unit} is used, though the drawing's header "
+                f"($INSUNITS) says {header}"
+            )
+        return UNIT_METRES[spec.unit], warnings
     if code in INSUNITS:
-        return UNIT_METRES[INSUNITS[code]]
+        return UNIT_METRES[INSUNITS[code]], []
     raise InputFileError(
         dxf_path,
         "$INSUNITS",

@@ -148,3 +148,16 @@ def test_the_readme_shows_the_import_in_three_commands(tmp_path: Path, monkeypat
     assert main([*show, "--out", str(tmp_path / "plant.html")]) == 0
     scenario = yaml.safe_load((ROOT / run[1]).read_text(encoding="utf-8"))
     assert (ROOT / run[1]).parent.joinpath(scenario["layout"]).resolve() == (ROOT / out).resolve()
+
+
+def test_the_unit_from_the_drawings_header_and_a_map_that_contradicts_it(tmp_path: Path) -> None:
+    spec = yaml.safe_load(MAP.read_text(encoding="utf-8"))
+    assert spec.pop("unit") == "mm"
+    (tmp_path / "no-unit.yaml").write_text(yaml.safe_dump(spec), encoding="utf-8")
+    from_header = import_layout(DXF, map_path=tmp_path / "no-unit.yaml")  # $INSUNITS = 4, mm
+    assert from_header.data == import_layout(DXF, map_path=MAP).data
+    (tmp_path / "cm.yaml").write_text(yaml.safe_dump({**spec, "unit": "cm"}), encoding="utf-8")
+    big = import_layout(DXF, map_path=tmp_path / "cm.yaml")
+    assert big.layout.bounds == (0, 0, 600, 370)
+    assert big.warnings == [f"{DXF}: the map's unit cm is used, though the drawing's header "
+                            "($INSUNITS) says mm"]  # fmt: skip
