@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from fleet.traffic.offsets import PairOffsets
 from fleet.traffic.spacetime import (
     Conflict,
     Departure,
@@ -372,6 +373,20 @@ def conflict_free(
     )
 
 
+def _offsets(cand: Motion, other: Motion, hold_goal: bool, spacing_m: float) -> PairOffsets:
+    """The offsets at which the exact test's answer is known, cached per pair of motions."""
+    key = ("offsets", id(other), hold_goal, spacing_m)
+    hit = cand._cache.get(key)
+    if hit is None or hit[0] is not other:
+        held = None
+        if hold_goal:
+            tau = _standing_tau(other, cand.goal)[0]
+            held = float(tau.max()) if tau.size else None
+        hit = (other, PairOffsets.of(cand, other, held, spacing_m))
+        cand._cache[key] = hit
+    return hit[1]
+
+
 def _first_conflicts(
     cand: Motion,
     dep: float,
@@ -387,6 +402,13 @@ def _first_conflicts(
     for k, other in enumerate(committed):
         if other.end_s < dep or other.start_s > end:
             continue
+        if stop_first:
+            known = _offsets(cand, other.motion, hold_goal, spacing_m).conflict(dep, other.start_s)
+            if known is None:
+                continue
+            if known is not False:
+                out.append(Conflict(float(known), other.owner, "moving"))
+                return out
         pr = pairs.get(k) if pairs is not None else None
         if pr is None:
             pr = _pairs(cand, other, hold_goal)

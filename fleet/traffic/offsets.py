@@ -1,0 +1,172 @@
+"""What the exact conflict test of two routes will answer, worked out once per pair of routes.
+
+Whether a candidate motion ``a`` departing at ``dep`` meets a committed motion ``b`` placed at
+``s`` depends only on the offset ``δ = dep − s`` (and the two routes). Routes come from a finite
+table, so the same pair is tested again and again at new offsets. :class:`PairOffsets` holds, per
+pair, two sets of offsets: outside ``maybe`` the exact test
+(:func:`fleet.traffic.conflicts._moving_conflict`, samples at most ``h = spacing_m / rate`` s
+apart) certainly finds no conflict, and inside ``sure`` it certainly finds one. Only offsets in
+between (a band at the edges of each conflict, about a coarse sample wide) are left to the exact
+test, so its answers, and with them every wait of a run, stay exactly what they were.
+
+Both sets come from coarse samples of the two motions (:meth:`Motion.coarse`): every time in a
+sample's span lies within ``g`` of footprint motion of it. Footprints grown by ``g`` hold the
+footprint over the whole span (a superset: ``maybe``); footprints shrunk by ``g`` lie inside it
+over the whole span, so where the shrunk ones of spans ``i`` and ``j`` meet, the footprints meet
+at every pair of times of the two spans, and at an offset that keeps them together for ``h`` s
+or longer one of the exact test's samples falls among those times (``sure``). The goal the
+candidate holds after arriving is met at an offset iff the other still meets it afterwards: a
+threshold on the offset, from the cached samples of the other meeting it.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fleet.traffic.spacetime import box_overlap, footprints_intersect
+from planner.geometry.collision import Footprint
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from fleet.traffic.spacetime import Motion
+
+#: Coarse sample spacing (m of footprint motion) of the two sets: finer narrows the band left to
+#: the exact test and costs more pairs of samples once per pair of routes.
+COARSE_M = 0.4
+#: Slack (s, m) kept against rounding on every bound.
+_EPS = 1e-6
+
+
+def _resized(fp: Footprint, g: float) -> Footprint | None:
+    """``fp`` grown by ``g`` (m) on every side (shrunk for ``g < 0``; None when nothing is left)."""
+    front, rear, half = fp.front_m + g, fp.rear_m + g, fp.half_width_m + g
+    if min(front + rear, half) <= 0.0:
+        return None
+    return Footprint(front_m=front, rear_m=rear, half_width_m=half)
+
+
+def _box_of(fp: Footprint, poses: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Axis-aligned boxes (n, 4) of ``fp`` at poses (n, 3)."""
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    off = fp.center_offset_m
+    cx, cy = poses[:, 0] + off * c, poses[:, 1] + off * s
+    ex = fp.half_length_m * np.abs(c) + fp.half_width_m * np.abs(s)
+    ey = fp.half_length_m * np.abs(s) + fp.half_width_m * np.abs(c)
+    return np.column_stack((cx - ex, cy - ey, cx + ex, cy + ey))
+
+
+def _merged(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[list[float], list[float]]:
+    """Union of closed intervals [lo, hi] as sorted disjoint lists of starts and ends."""
+    if lo.size == 0:
+        return [], []
+    order = np.argsort(lo, kind="stable")
+    lo, hi = lo[order], hi[order]
+    run_hi = np.maximum.accumulate(hi)
+    start = np.ones(lo.size, dtype=bool)
+    start[1:] = lo[1:] > run_hi[:-1]
+    ends = np.maximum.reduceat(hi, np.flatnonzero(start))
+    return lo[start].tolist(), ends.tolist()
+
+
+@dataclass(frozen=True, eq=False)
+class PairOffsets:
+    """Offsets ``δ = dep − s`` of a pair of motions at which the exact test's answer is known.
+
+    Attributes
+    ----------
+    maybe_lo, maybe_hi : list of float
+        Sorted disjoint closed intervals (s): outside them no conflict.
+    sure_lo, sure_reach : list of float
+        Closed intervals (s) inside which a conflict is certain, sorted by start, with the
+        running maximum of their ends: δ is in one of the first ``k + 1`` iff
+        ``sure_reach[k] >= δ``.
+    sure_arg : list of int
+        For each k, the interval (of the first ``k + 1``) whose end is ``sure_reach[k]``.
+    sure_a0, sure_b0 : list of float
+        Starts of the two spans (own times, s) each ``sure`` interval comes from: at offset δ the
+        footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
+    held_tau : float
+        The last own time (s) of the other at which it meets the candidate's goal held
+        (-inf: never, or the goal is not held): they meet iff ``δ <= held_tau − duration``.
+    duration : float
+        The candidate's duration (s).
+    """
+
+    maybe_lo: list[float]
+    maybe_hi: list[float]
+    sure_lo: list[float]
+    sure_reach: list[float]
+    sure_arg: list[int]
+    sure_a0: list[float]
+    sure_b0: list[float]
+    held_tau: float
+    duration: float
+
+    def conflict(self, dep: float, start_s: float) -> float | bool | None:
+        """The exact test's answer for the candidate departing at ``dep`` (s) and the other
+        placed at ``start_s`` (s): the absolute time (s) of a conflict, None (no conflict), or
+        False (not known: run the exact test)."""
+        d = dep - start_s
+        held = self.held_tau - self.duration
+        if d <= held - _EPS:
+            return start_s + self.held_tau  # the other meets the goal after the arrival
+        k = bisect_right(self.sure_lo, d) - 1
+        if k >= 0 and self.sure_reach[k] >= d:
+            m = self.sure_arg[k]
+            return dep + max(self.sure_a0[m], self.sure_b0[m] - d)
+        if d <= held + _EPS:
+            return False
+        k = bisect_right(self.maybe_lo, d) - 1
+        if k >= 0 and d <= self.maybe_hi[k]:
+            return False
+        return None
+
+    @classmethod
+    def of(cls, a: Motion, b: Motion, held_tau: float | None, spacing_m: float) -> PairOffsets:
+        """The sets of candidate ``a`` against ``b``.
+
+        ``held_tau``: the last own time (s) of ``b`` at which it meets ``a``'s goal held (None:
+        the goal is not held, or ``b`` never meets it); ``spacing_m`` as in the exact test.
+        """
+        ta, sa, ga = a.coarse(COARSE_M)
+        tb, sb, gb = b.coarse(COARSE_M)
+        pa, pb = a.poses_at(ta), b.poses_at(tb)
+        big_a, big_b = _resized(a.footprint, ga + _EPS), _resized(b.footprint, gb + _EPS)
+        assert big_a is not None and big_b is not None
+        ii, jj = np.nonzero(box_overlap(_box_of(big_a, pa), _box_of(big_b, pb)))
+        meet = footprints_intersect(big_a, pa[ii], big_b, pb[jj])
+        ii, jj = ii[meet], jj[meet]
+        # Spans i (own times of a) and j (of b) hold (τ, τ + δ) for δ in [b0 − a1, b1 − a0].
+        maybe_lo, maybe_hi = _merged(sb[jj, 0] - sa[ii, 1] - _EPS, sb[jj, 1] - sa[ii, 0] + _EPS)
+        lo = hi = a0 = b0 = np.zeros(0)
+        small_a, small_b = _resized(a.footprint, -ga - _EPS), _resized(b.footprint, -gb - _EPS)
+        if small_a is not None and small_b is not None and ii.size:
+            sure = footprints_intersect(small_a, pa[ii], small_b, pb[jj])
+            i, j = ii[sure], jj[sure]
+            # Together for at least the exact test's sample spacing (and some slack).
+            h = spacing_m / max(a.interior_rate_mps, b.interior_rate_mps, 1e-9) + _EPS
+            lo = h + sb[j, 0] - sa[i, 1]
+            hi = sb[j, 1] - sa[i, 0] - h
+            keep = (lo <= hi) & (sa[i, 1] - sa[i, 0] >= h) & (sb[j, 1] - sb[j, 0] >= h)
+            order = np.argsort(lo[keep], kind="stable")
+            lo, hi = lo[keep][order], hi[keep][order]
+            a0, b0 = sa[i[keep][order], 0], sb[j[keep][order], 0]
+        reach = np.maximum.accumulate(hi) if hi.size else hi
+        arg = np.maximum.accumulate(np.where(hi == reach, np.arange(hi.size), 0))
+        return cls(
+            maybe_lo,
+            maybe_hi,
+            lo.tolist(),
+            reach.tolist(),
+            arg.tolist(),
+            a0.tolist(),
+            b0.tolist(),
+            -math.inf if held_tau is None else held_tau,
+            a.duration,
+        )
