@@ -221,7 +221,7 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
 
     Independent of the time window of ``s``: cached per motion and standing pose.
     """
-    key = ("standing", s.pose, s.footprint)
+    key = ("standing", s.key)
     hit = m._cache.get(key)
     if hit is None:
         chunks = np.flatnonzero(box_overlap(m.chunk_boxes, s.box[None, :])[:, 0])

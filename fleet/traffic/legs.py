@@ -164,7 +164,7 @@ class LegTests:
 
     def _at_goal(self, motion: Motion, s: Standing) -> bool:
         """Whether the footprint ``motion`` holds at its goal meets the pose ``s`` holds."""
-        key = ("goal", id(motion), s.pose, s.footprint)
+        key = ("goal", id(motion), s.key)
         hit = self._meets_cache.get(key)
         if hit is None:
             goal = motion.goal
@@ -176,7 +176,7 @@ class LegTests:
 
     def _meets(self, motion: Motion, s: Standing) -> bool:
         """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""
-        key = (id(motion), s.pose, s.footprint)
+        key = (id(motion), s.key)
         hit = self._meets_cache.get(key)
         if hit is None:
             probe = Standing(s.footprint, s.pose, 0.0, math.inf, s.owner)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -82,14 +82,15 @@ class PairOffsets:
     ----------
     maybe_lo, maybe_hi : list of float
         Sorted disjoint closed intervals (s): outside them no conflict.
-    sure_lo, sure_reach : list of float
-        Closed intervals (s) inside which a conflict is certain, sorted by start, with the
-        running maximum of their ends: δ is in one of the first ``k + 1`` iff
-        ``sure_reach[k] >= δ``.
-    sure_arg : list of int
-        For each k, the interval (of the first ``k + 1``) whose end is ``sure_reach[k]``.
-    sure_a0, sure_b0 : list of float
-        Starts of the two spans (own times, s) each ``sure`` interval comes from: at offset δ the
+    sure_lo, sure_hi : list of float
+        Sorted disjoint closed intervals (s): inside them a conflict.
+    witness_lo, witness_reach : ndarray, shape (w,)
+        The pairs of spans the ``sure`` intervals are the union of: their intervals' starts
+        (sorted) and the running maximum of their ends.
+    witness_arg : ndarray of int, shape (w,)
+        For each w, the pair (of the first ``w + 1``) whose end is ``witness_reach[w]``.
+    witness_a0, witness_b0 : ndarray, shape (w,)
+        Starts of each pair's two spans (own times, s): at offset δ in the pair's interval the
         footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
     held_tau : float
         The last own time (s) of the other at which it meets the candidate's goal held
@@ -101,10 +102,12 @@ class PairOffsets:
     maybe_lo: list[float]
     maybe_hi: list[float]
     sure_lo: list[float]
-    sure_reach: list[float]
-    sure_arg: list[int]
-    sure_a0: list[float]
-    sure_b0: list[float]
+    sure_hi: list[float]
+    witness_lo: NDArray[np.float64]
+    witness_reach: NDArray[np.float64]
+    witness_arg: NDArray[np.intp]
+    witness_a0: NDArray[np.float64]
+    witness_b0: NDArray[np.float64]
     held_tau: float
     duration: float
 
@@ -117,9 +120,12 @@ class PairOffsets:
         if d <= held - _EPS:
             return start_s + self.held_tau  # the other meets the goal after the arrival
         k = bisect_right(self.sure_lo, d) - 1
-        if k >= 0 and self.sure_reach[k] >= d:
-            m = self.sure_arg[k]
-            return dep + max(self.sure_a0[m], self.sure_b0[m] - d)
+        if k >= 0 and d <= self.sure_hi[k]:
+            # A pair of spans whose interval holds d: the first of those sorted by start whose
+            # end reaches d (the running maximum of the ends says which).
+            w = int(np.searchsorted(self.witness_lo, d, side="right")) - 1
+            m = int(self.witness_arg[w])
+            return dep + max(float(self.witness_a0[m]), float(self.witness_b0[m]) - d)
         if d <= held + _EPS:
             return False
         k = bisect_right(self.maybe_lo, d) - 1
@@ -134,20 +140,22 @@ class PairOffsets:
         ``held_tau``: the last own time (s) of ``b`` at which it meets ``a``'s goal held (None:
         the goal is not held, or ``b`` never meets it); ``spacing_m`` as in the exact test.
         """
-        ta, sa, ga = a.coarse(COARSE_M)
-        tb, sb, gb = b.coarse(COARSE_M)
-        pa, pb = a.poses_at(ta), b.poses_at(tb)
-        big_a, big_b = _resized(a.footprint, ga + _EPS), _resized(b.footprint, gb + _EPS)
-        assert big_a is not None and big_b is not None
-        ii, jj = np.nonzero(box_overlap(_box_of(big_a, pa), _box_of(big_b, pb)))
-        meet = footprints_intersect(big_a, pa[ii], big_b, pb[jj])
+        ca, cb = _Coarse.of(a), _Coarse.of(b)
+        # Footprints meet only where their chunk boxes do: only samples whose spans reach such a
+        # chunk can meet (the pairs of the others are left out, not merely filtered).
+        near = box_overlap(a.chunk_boxes, b.chunk_boxes)
+        ka = np.flatnonzero(ca.reaching(np.any(near, axis=1)))
+        kb = np.flatnonzero(cb.reaching(np.any(near, axis=0)))
+        ii, jj = np.nonzero(box_overlap(ca.boxes[ka], cb.boxes[kb]))
+        ii, jj = ka[ii], kb[jj]
+        meet = footprints_intersect(ca.big, ca.poses[ii], cb.big, cb.poses[jj])
         ii, jj = ii[meet], jj[meet]
+        sa, sb = ca.spans, cb.spans
         # Spans i (own times of a) and j (of b) hold (τ, τ + δ) for δ in [b0 − a1, b1 − a0].
         maybe_lo, maybe_hi = _merged(sb[jj, 0] - sa[ii, 1] - _EPS, sb[jj, 1] - sa[ii, 0] + _EPS)
         lo = hi = a0 = b0 = np.zeros(0)
-        small_a, small_b = _resized(a.footprint, -ga - _EPS), _resized(b.footprint, -gb - _EPS)
-        if small_a is not None and small_b is not None and ii.size:
-            sure = footprints_intersect(small_a, pa[ii], small_b, pb[jj])
+        if ca.small is not None and cb.small is not None and ii.size:
+            sure = footprints_intersect(ca.small, ca.poses[ii], cb.small, cb.poses[jj])
             i, j = ii[sure], jj[sure]
             # Together for at least the exact test's sample spacing (and some slack).
             h = spacing_m / max(a.interior_rate_mps, b.interior_rate_mps, 1e-9) + _EPS
@@ -159,14 +167,51 @@ class PairOffsets:
             a0, b0 = sa[i[keep][order], 0], sb[j[keep][order], 0]
         reach = np.maximum.accumulate(hi) if hi.size else hi
         arg = np.maximum.accumulate(np.where(hi == reach, np.arange(hi.size), 0))
+        sure_lo, sure_hi = _merged(lo, hi)
         return cls(
             maybe_lo,
             maybe_hi,
-            lo.tolist(),
-            reach.tolist(),
-            arg.tolist(),
-            a0.tolist(),
-            b0.tolist(),
+            sure_lo,
+            sure_hi,
+            lo,
+            reach,
+            arg,
+            a0,
+            b0,
             -math.inf if held_tau is None else held_tau,
             a.duration,
         )
+
+
+@dataclass(frozen=True, eq=False)
+class _Coarse:
+    """A motion's coarse samples with their footprints grown and shrunk by the samples' reach."""
+
+    motion: Motion
+    spans: NDArray[np.float64]  # (k, 2) own times each sample stands for
+    poses: NDArray[np.float64]  # (k, 3)
+    big: Footprint
+    small: Footprint | None
+    boxes: NDArray[np.float64]  # (k, 4) boxes of the grown footprints
+
+    @classmethod
+    def of(cls, m: Motion) -> _Coarse:
+        key = ("offsets", COARSE_M)
+        hit = m._cache.get(key)
+        if hit is None:
+            t, spans, g = m.coarse(COARSE_M)
+            poses = m.poses_at(t)
+            big = _resized(m.footprint, g + _EPS)
+            assert big is not None
+            small = _resized(m.footprint, -g - _EPS)
+            hit = m._cache[key] = cls(m, spans, poses, big, small, _box_of(big, poses))
+        return cast("_Coarse", hit)
+
+    def reaching(self, chunks: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """Which samples' spans reach one of the motion's ``chunks`` (a mask over its chunks)."""
+        ct = self.motion.chunk_t
+        first = np.searchsorted(ct[:, 1], self.spans[:, 0], side="left")
+        last = np.searchsorted(ct[:, 0], self.spans[:, 1], side="right") - 1
+        count = np.concatenate(([0], np.cumsum(chunks)))
+        out: NDArray[np.bool_] = count[np.maximum(last + 1, first)] > count[first]
+        return out

@@ -13,35 +13,41 @@ end (suffix) once per motion, so one test costs two binary searches.
 
 from __future__ import annotations
 
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from fleet.traffic.spacetime import Motion, Placed
+
+#: An axis-aligned box (x0, y0, x1, y1), m.
+Box = tuple[float, ...]
 
 
 @dataclass(frozen=True, eq=False)
 class SweptBoxes:
     """Boxes swept by a motion from its start up to each chunk, and from each chunk to its end.
 
+    Plain lists (the tests look up one chunk at a time: bisect on a list is cheaper than numpy
+    on a scalar).
+
     Attributes
     ----------
-    starts, ends : ndarray, shape (k,)
+    starts, ends : list of float, length k
         Own start and end times (s) of the chunks.
-    prefix, suffix : ndarray, shape (k, 4)
-        ``prefix[c]``: box (x0, y0, x1, y1) of chunks 0..c; ``suffix[c]``: of chunks c..k-1.
-    goal : ndarray, shape (4,)
+    prefix, suffix : list of (x0, y0, x1, y1), length k
+        ``prefix[c]``: box of chunks 0..c; ``suffix[c]``: of chunks c..k-1.
+    goal : (x0, y0, x1, y1)
         Box of the footprint held at the end pose.
     """
 
-    starts: NDArray[np.float64]
-    ends: NDArray[np.float64]
-    prefix: NDArray[np.float64]
-    suffix: NDArray[np.float64]
-    goal: NDArray[np.float64]
+    starts: list[float]
+    ends: list[float]
+    prefix: list[Box]
+    suffix: list[Box]
+    goal: Box
 
     @classmethod
     def of(cls, motion: Motion) -> SweptBoxes:
@@ -51,30 +57,30 @@ class SweptBoxes:
         lo_r = np.minimum.accumulate(b[::-1, :2], axis=0)[::-1]
         hi_r = np.maximum.accumulate(b[::-1, 2:], axis=0)[::-1]
         return cls(
-            starts=motion.chunk_t[:, 0],
-            ends=motion.chunk_t[:, 1],
-            prefix=np.hstack((lo, hi)),
-            suffix=np.hstack((lo_r, hi_r)),
-            goal=np.asarray(motion.goal.box, dtype=float),
+            starts=motion.chunk_t[:, 0].tolist(),
+            ends=motion.chunk_t[:, 1].tolist(),
+            prefix=[tuple(r) for r in np.hstack((lo, hi)).tolist()],
+            suffix=[tuple(r) for r in np.hstack((lo_r, hi_r)).tolist()],
+            goal=tuple(np.asarray(motion.goal.box, dtype=float).tolist()),
         )
 
-    def until(self, tau: float) -> NDArray[np.float64] | None:
+    def until(self, tau: float) -> Box | None:
         """Box swept over own times [0, tau] (None when ``tau < 0``)."""
         if tau < 0.0:
             return None
-        k = int(np.searchsorted(self.starts, tau, side="right")) - 1
+        k = bisect_right(self.starts, tau) - 1
         return self.prefix[max(k, 0)]
 
-    def since(self, tau: float) -> NDArray[np.float64] | None:
+    def since(self, tau: float) -> Box | None:
         """Box swept over own times [tau, end] (None when the motion has ended by then)."""
-        k = int(np.searchsorted(self.ends, tau, side="left"))
-        return None if k >= self.ends.size else self.suffix[k]
+        k = bisect_left(self.ends, tau)
+        return None if k >= len(self.ends) else self.suffix[k]
 
 
-def _meet(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None) -> bool:
+def _meet(a: Box | None, b: Box | None) -> bool:
     if a is None or b is None:
         return False
-    return bool(a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3])
+    return a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3]
 
 
 def may_meet(cand: SweptBoxes, other: SweptBoxes, placed: Placed, now: float) -> bool:

@@ -34,9 +34,8 @@ class ReservationTable:
         owner = placed.owner
         self._close(owner, placed.start_s)
         self._moving.setdefault(owner, []).append(placed)
-        m = placed.motion
         self._standing.setdefault(owner, []).append(
-            Standing(m.footprint, m.end_pose, placed.end_s, math.inf, owner)
+            placed.motion.goal.held(placed.end_s, math.inf, owner)
         )
 
     def _close(self, owner: str, t: float) -> None:
@@ -58,13 +57,14 @@ class ReservationTable:
 
         ``skip_standing`` names AGVs whose standing footprints are left out.
         """
-        moving = [p for o, ps in self._moving.items() if o != owner for p in _live(ps, now)]
-        standing = [
-            s
-            for o, ss in self._standing.items()
-            if o != owner and o not in skip_standing
-            for s in _live(ss, now)
-        ]
+        moving: list[Placed] = []
+        for o, ps in self._moving.items():
+            if o != owner and ps and ps[-1].end_s >= now:
+                moving += _live(ps, now)
+        standing: list[Standing] = []
+        for o, ss in self._standing.items():
+            if o != owner and o not in skip_standing and ss and ss[-1].end_s >= now:
+                standing += _live(ss, now)
         return moving, standing
 
     def prune(self, before_s: float) -> None:

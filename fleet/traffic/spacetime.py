@@ -15,7 +15,6 @@ motions and standing footprints are in :mod:`fleet.traffic.conflicts`.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -326,10 +325,10 @@ class Placed:
     motion: Motion
     start_s: float
     owner: str = ""
+    end_s: float = field(init=False)
 
-    @property
-    def end_s(self) -> float:
-        return self.start_s + self.motion.duration
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "end_s", self.start_s + self.motion.duration)
 
 
 @dataclass(frozen=True, eq=False)
@@ -343,6 +342,8 @@ class Standing:
     owner: str = ""
     box: NDArray[np.float64] = field(init=False, repr=False)
     center: NDArray[np.float64] = field(init=False, repr=False)
+    #: The pose and footprint as one flat tuple (the key of caches by pose and footprint).
+    key: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.end_s >= self.start_s:
@@ -359,11 +360,20 @@ class Standing:
         object.__setattr__(self, "pose", (x, y, psi))
         object.__setattr__(self, "box", np.array([cx - ex, cy - ey, cx + ex, cy + ey]))
         object.__setattr__(self, "center", np.array([cx, cy]))
+        object.__setattr__(self, "key", (x, y, psi, fp.front_m, fp.rear_m, fp.half_width_m))
 
     def until(self, end_s: float) -> Standing:
         """The same footprint held only until ``end_s`` (s, not before the start)."""
-        out = copy.copy(self)  # the pose's box, centre and polygon stay as they are
-        object.__setattr__(out, "end_s", max(end_s, self.start_s))
+        return self.held(self.start_s, max(end_s, self.start_s), self.owner)
+
+    def held(self, start_s: float, end_s: float = math.inf, owner: str = "") -> Standing:
+        """The same footprint and pose held by ``owner`` from ``start_s`` to ``end_s`` (s)."""
+        if not end_s >= start_s:
+            raise PlannerError(f"standing {owner!r}: end {end_s} before start {start_s}")
+        out = object.__new__(Standing)
+        # The pose's box, centre and polygon stay as they are (a copy without __init__).
+        out.__dict__.update(self.__dict__)
+        out.__dict__.update(start_s=start_s, end_s=end_s, owner=owner)
         return out
 
     @cached_property
