@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from fleet.errors import FleetError
 from fleet.kpi_registry import REGISTRY, kpi_label, kpi_unit
 from fleet.sim.records import AGV_STATES
 
@@ -125,6 +126,10 @@ def compute_kpis(
     spec = scenario.spec
     lo, hi = float(spec.warmup_s), float(spec.horizon_s)
     span = hi - lo
+    if not span > 0.0:  # the scenario's validation refuses it; a spec changed without it may not
+        raise FleetError(
+            f"{scenario.name}: warmup_s ({lo:g} s) must be shorter than horizon_s ({hi:g} s)"
+        )
     k: dict[str, float] = {}
     is_part = events["kind"].to_numpy(dtype=object) == "part"
     t = events["time_s"].to_numpy(dtype=float)[is_part]

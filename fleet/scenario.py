@@ -50,7 +50,15 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from fleet.distributions import Distribution
 from fleet.errors import InputFileError
@@ -69,6 +77,7 @@ from fleet.scenario_checks import (
     check_route_settings,
     file_digest,
     read_release_csv,
+    warmup_problem,
 )
 from fleet.traffic.spec import TrafficSpec
 from fleet.vehicles import DEFAULT_VEHICLE_FILE, load_vehicles, read_yaml
@@ -266,13 +275,14 @@ class ScenarioSpec(_Model):
             )
         return self
 
-    @model_validator(mode="after")
-    def _warmup(self) -> ScenarioSpec:
-        if self.warmup_s >= self.horizon_s:
-            raise ValueError(
-                f"warmup_s ({self.warmup_s}) must be below horizon_s ({self.horizon_s})"
-            )
-        return self
+    @field_validator("warmup_s")
+    @classmethod
+    def _warmup(cls, warmup_s: float, info: ValidationInfo) -> float:
+        horizon_s = info.data.get("horizon_s")  # absent when it failed its own checks
+        problem = None if horizon_s is None else warmup_problem(warmup_s, horizon_s)
+        if problem is not None:
+            raise ValueError(problem)
+        return warmup_s
 
     @model_validator(mode="after")
     def _traffic(self) -> ScenarioSpec:

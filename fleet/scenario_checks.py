@@ -24,6 +24,27 @@ def file_digest(yaml_path: Path, path: Path) -> str:
         raise InputFileError(yaml_path, "", f"cannot read {path} ({exc.strerror})") from None
 
 
+def warmup_problem(
+    warmup_s: float, horizon_s: float, horizon_from: str = "horizon_s"
+) -> str | None:
+    """Why ``warmup_s`` does not fit the horizon (None when it does): the KPIs are rates over the
+    time from the end of the warm-up to the horizon, which must not be empty."""
+    if warmup_s < horizon_s:
+        return None
+    return (
+        f"must be shorter than the horizon ({horizon_from}: {horizon_s:g} s): the KPIs are "
+        "measured between the two"
+    )
+
+
+def check_warmup(path: Path, warmup_s: float, horizon_s: float, horizon_from: str) -> None:
+    """The scenario ``path``'s ``warmup_s`` must end before a horizon set elsewhere
+    (``horizon_from`` names where, e.g. a command's option)."""
+    problem = warmup_problem(warmup_s, horizon_s, horizon_from)
+    if problem is not None:
+        raise InputFileError(path, "warmup_s", f"{problem} (got {warmup_s:g})")
+
+
 def check_route_settings(path: Path, overrides: dict[str, float | int | bool]) -> None:
     """The ``route_settings`` keys must be scalar fields of planner.search.route.RouteSettings,
     of its field's type and within :data:`_ROUTE_SETTING_RANGES`."""

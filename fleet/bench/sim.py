@@ -40,11 +40,13 @@ def _scenario(path: Path, agvs: int, hours: float, travel_model: str | None) -> 
     from dataclasses import replace
 
     from fleet.scenario import load_scenario
+    from fleet.scenario_checks import check_warmup
 
     sc = load_scenario(path)
     spec = sc.spec
     vtype = next(iter(spec.fleet.agvs))
     fleet = spec.fleet.model_copy(update={"agvs": {vtype: agvs}})
+    check_warmup(path, spec.warmup_s, hours * 3600.0, f"--hours {hours:g}")
     update: dict[str, object] = {"fleet": fleet, "horizon_s": hours * 3600.0}
     if travel_model is not None:
         update["travel_model"] = travel_model

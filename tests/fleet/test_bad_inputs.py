@@ -67,6 +67,16 @@ def _run_text(edit: Callable[[str], str], layout: dict[str, Any] | None = None):
     return setup
 
 
+def _bench_traffic(*args: str, **changes: Any) -> Callable[[Path], list[str]]:
+    """A ``fleet bench traffic`` case of a changed scenario."""
+
+    def setup(tmp: Path) -> list[str]:
+        scenario = str(_write(tmp, _scenario(**changes)))
+        return ["bench", "traffic", "--scenario", scenario, "--cache", f"{tmp}/c.db", *args]
+
+    return setup
+
+
 def _run_args(*args: str, before: Callable[[Path], None] | None = None):
     """A ``fleet run`` case of the good scenario with bad options (``{tmp}`` is the folder)."""
 
@@ -222,6 +232,10 @@ CASES = [
     Case("too-many-parts",
          _run(horizon_s=3e7, part_types__box__release={"kind": "poisson", "rate_per_h": 3000}),
          r"ask for about 2.5e\+07 parts; at most 1,000,000 per run"),
+    Case("warmup-horizon", _run(horizon_s=7200, warmup_s=7200),
+         r"warmup_s: must be shorter than the horizon \(horizon_s: 7200 s\)"),
+    Case("bench-hours-warmup", _bench_traffic("--hours", "2", horizon_s=86400, warmup_s=7200),
+         r"scenario.yaml: warmup_s: must be shorter than the horizon \(--hours 2: 7200 s\)"),
     Case("load-time-inf", _run(fleet__load_time_s=float("inf")),
          r"fleet.load_time_s: input should be a finite number"),
     Case("traffic-step-1e-9", _run(travel_model="dynamic", traffic={"step_s": 1e-9}),

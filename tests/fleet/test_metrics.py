@@ -98,3 +98,17 @@ def test_analytic_estimate_by_hand(case):
     # The simulated single AGV follows the part (FIFO): its empty travel lies between the bounds.
     sim_empty_per_h = r.kpis["agv_state_share.travel_empty"] * 3600
     assert est.empty_travel_min_s_per_h <= sim_empty_per_h * (1 + 1e-9)
+
+
+def test_kpis_refuse_an_empty_window(case):
+    # A spec changed without its validation (model_copy) may end its warm-up at the horizon:
+    # the KPIs are rates over the window between the two, so that is an error, not a division.
+    from dataclasses import replace
+
+    from fleet.errors import FleetError
+    from fleet.metrics import compute_kpis
+
+    sc, _, r = case
+    spec = sc.spec.model_copy(update={"warmup_s": sc.spec.horizon_s})
+    with pytest.raises(FleetError, match=r"warmup_s .* must be shorter than horizon_s"):
+        compute_kpis(replace(sc, spec=spec), r.events, r.agv_intervals)

@@ -98,7 +98,7 @@ def test_bad_distribution_and_rule_and_vehicle_type(tmp_path):
     err = _error(tmp_path, fleet__agvs={"forklift": 2})
     assert err.key == "fleet.agvs.forklift" and "unknown vehicle type" in err.reason
     err = _error(tmp_path, warmup_s=20000)
-    assert "warmup_s" in err.reason
+    assert err.key == "warmup_s" and "must be shorter than the horizon" in err.reason
 
 
 def test_csv_release_times(tmp_path):
