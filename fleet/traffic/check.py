@@ -5,7 +5,7 @@ Each AGV's timeline is rebuilt from the run's ``agv_intervals``: during a travel
 from the interval's start; otherwise it stands docked at the station it last reached (its home at
 first). Moving footprints are compared on time-aligned samples no more than ``spacing_m`` of motion
 apart (:mod:`fleet.traffic.spacetime`), after a conservative prefilter
-(:func:`fleet.traffic.conflicts.may_conflict`); standing ones exactly.
+(:func:`fleet.traffic.departures.may_conflict`); standing ones exactly.
 """
 
 from __future__ import annotations
@@ -17,10 +17,8 @@ from typing import TYPE_CHECKING
 import shapely
 
 from fleet.errors import FleetError
-from fleet.traffic.conflicts import (
-    first_conflict,
-    may_conflict,
-)
+from fleet.traffic.conflicts import first_conflict
+from fleet.traffic.departures import may_conflict
 from fleet.traffic.manager import TRAVEL_STATES
 from fleet.traffic.spacetime import (
     Motion,

@@ -5,8 +5,9 @@ swept over short time chunks (each grown by the largest sample step, so they hol
 between samples too); then, on time-aligned samples of the overlapping chunks, a bounding-circle
 test of the rectangle centres; then an exact intersection test of the remaining rectangles
 (:func:`fleet.traffic.spacetime.footprints_intersect`: separating axes in closed form, vectorised;
-touching counts as meeting, as in shapely). :func:`earliest_conflict_free_departure` searches a
-grid of departures, starting from cheap supersets of the departures that may conflict.
+touching counts as meeting, as in shapely). Where the answer of a pair of routes at a departure
+offset is already known (:mod:`fleet.traffic.offsets`) the existence test takes it from there.
+The search for a departure is in :mod:`fleet.traffic.departures`.
 """
 
 from __future__ import annotations
@@ -21,15 +22,12 @@ from numpy.typing import NDArray
 from fleet.traffic.offsets import PairOffsets
 from fleet.traffic.spacetime import (
     Conflict,
-    Departure,
     Motion,
     Placed,
     Standing,
     box_overlap,
     footprints_intersect,
 )
-from planner.errors import PlannerError
-from planner.geometry.collision import Footprint
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -134,27 +132,6 @@ def _merge(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float
     return np.column_stack((out_lo, out_hi))
 
 
-def _inside(d: NDArray[np.float64], merged: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Which of ``d`` lie strictly inside one of the disjoint sorted open intervals."""
-    if merged.shape[0] == 0:
-        return np.zeros(d.shape, dtype=bool)
-    k = np.searchsorted(merged[:, 0], d, side="left") - 1
-    ok = k >= 0
-    kk = np.maximum(k, 0)
-    return ok & (d > merged[kk, 0]) & (d < merged[kk, 1])
-
-
-def _deep_inside(
-    d: NDArray[np.float64], merged: NDArray[np.float64], margin: float
-) -> NDArray[np.bool_]:
-    """Which of ``d`` lie inside one of the disjoint sorted intervals, farther than ``margin``
-    from both of its ends."""
-    if merged.shape[0] == 0:
-        return np.zeros(d.shape, dtype=bool)
-    k = np.maximum(np.searchsorted(merged[:, 0], d, side="left") - 1, 0)
-    return (d > merged[k, 0] + margin) & (d < merged[k, 1] - margin)
-
-
 @dataclass(frozen=True)
 class _Pairs:
     """Chunk pairs of the candidate and one committed motion whose boxes overlap."""
@@ -234,89 +211,7 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
     return hit
 
 
-def _standing_bad(cand: Motion, s: Standing, hold_goal: bool) -> NDArray[np.float64]:
-    """Departures (merged open intervals) at which the candidate meets the standing footprint."""
-    tau, end_hit = _standing_tau(cand, s)
-    margin = 2.0 * cand.max_step_m / max(cand.max_rate_mps, 1e-9)
-    lo = s.start_s - tau - margin
-    hi = s.end_s - tau + margin
-    if hold_goal and end_hit:
-        lo = np.append(lo, -math.inf)
-        hi = np.append(hi, s.end_s - cand.duration)
-    return _merge(lo, hi)
-
-
-def _grown(fp: Footprint, g: float) -> Footprint:
-    return Footprint(front_m=fp.front_m + g, rear_m=fp.rear_m + g, half_width_m=fp.half_width_m + g)
-
-
-def _pair_bad(cand: Motion, other: Motion, hold_goal: bool, coarse_m: float) -> NDArray[np.float64]:
-    """Departure offsets (merged open intervals, relative to the other's start) that may conflict.
-
-    A superset of the departures d (candidate departing at ``d`` after the other) at which the two
-    footprints meet: both motions are sampled every ``coarse_m`` of footprint motion
-    (:meth:`Motion.coarse`), each footprint grown to cover its motion over a sample's span, so
-    any true meeting at (τ, τ + d) shows as a meeting of grown samples (i, j) whose spans hold τ
-    and τ + d.
-    Only sample pairs of overlapping chunk boxes are tested. Cached per pair of motions: the
-    other's start time only shifts the set.
-    """
-    key = ("bad", id(other), hold_goal, coarse_m)
-    hit = cand._cache.get(key)
-    if hit is not None and hit[0] is other:
-        return hit[1]
-    near = box_overlap(cand.chunk_boxes, other.chunk_boxes)  # (ka, kb)
-    lo_list: list[NDArray[np.float64]] = []
-    hi_list: list[NDArray[np.float64]] = []
-    if near.any():
-        ta, sa, g_a = cand.coarse(coarse_m)
-        tb, sb, g_b = other.coarse(coarse_m)
-        ga, gb = _grown(cand.footprint, g_a), _grown(other.footprint, g_b)
-        # A coarse sample stands for a span of time that may reach into the neighbouring chunks.
-        grow = near.copy()
-        grow[1:] |= near[:-1]
-        grow[:-1] |= near[1:]
-        near = grow.copy()
-        near[:, 1:] |= grow[:, :-1]
-        near[:, :-1] |= grow[:, 1:]
-        ca = np.minimum((ta / cand.chunk_s).astype(np.intp), near.shape[0] - 1)
-        cb = np.minimum((tb / other.chunk_s).astype(np.intp), near.shape[1] - 1)
-        si, sj = np.nonzero(near[ca][:, cb])
-        meet = footprints_intersect(ga, cand.poses_at(ta[si]), gb, other.poses_at(tb[sj]))
-        si, sj = si[meet], sj[meet]
-        # τ in the candidate's span i and t in the other's span j: d = t − τ.
-        lo_list.append(sb[sj, 0] - sa[si, 1] - 1e-6)
-        hi_list.append(sb[sj, 1] - sa[si, 0] + 1e-6)
-    if hold_goal:
-        # The candidate holds its goal from d + T on: bad while the other still meets it after.
-        tau = _standing_tau(other, cand.goal)[0]
-        if tau.size:
-            margin = 2.0 * other.max_step_m / max(other.max_rate_mps, 1e-9)
-            lo_list.append(np.array([-math.inf]))
-            hi_list.append(np.array([float(tau.max()) - cand.duration + margin]))
-    merged = _merge(
-        np.concatenate(lo_list) if lo_list else _EMPTY,
-        np.concatenate(hi_list) if hi_list else _EMPTY,
-    )
-    cand._cache[key] = (other, merged)
-    return merged
-
-
 # --- public API ------------------------------------------------------------------------------
-def may_conflict(candidate: Placed, other: Placed | Standing, coarse_m: float = 0.25) -> bool:
-    """A cheap, conservative test: False means the two footprints certainly never meet.
-
-    The candidate is taken without its held goal (``hold_goal=False``). Uses the cached
-    supersets of :func:`earliest_conflict_free_departure`; True calls for an exact check
-    (:func:`first_conflict`).
-    """
-    if isinstance(other, Placed):
-        bad = _pair_bad(candidate.motion, other.motion, False, coarse_m) + other.start_s
-    else:
-        bad = _standing_bad(candidate.motion, other, False)
-    return bool(_inside(np.array([candidate.start_s]), bad)[0])
-
-
 def first_conflict(
     candidate: Placed,
     committed: Sequence[Placed],
@@ -433,102 +328,3 @@ def _first_conflicts(
             if stop_first:
                 return out
     return out
-
-
-def earliest_conflict_free_departure(
-    candidate: Motion,
-    committed: Sequence[Placed],
-    standing: Sequence[Standing],
-    earliest: float,
-    latest: float,
-    step: float = 0.5,
-    *,
-    hold_goal: bool = True,
-    spacing_m: float = 0.02,
-    coarse_m: float = 0.25,
-    edge_s: float = 1.0,
-) -> Departure:
-    """The earliest departure in ``earliest + k·step ≤ latest`` free of conflicts.
-
-    For each committed motion a superset of the departures that may meet it is computed once per
-    pair of routes (coarse samples every ``coarse_m`` of motion, footprints grown to cover the
-    motion between them; cached, shifted by the other's start) and for each standing footprint
-    from the candidate's samples that meet it. The first departure on the grid outside all of them
-    is checked exactly (time-aligned samples every ``spacing_m`` of footprint motion) and
-    returned, and so are those inside a superset but within ``edge_s`` of one of its ends (where
-    the superset is loose), in order; a departure that fails the exact check is skipped. The
-    answer is never earlier than the true earliest and later only where a free gap lies deeper
-    than ``edge_s`` inside a superset.
-
-    Parameters
-    ----------
-    candidate : Motion
-        The trip to place.
-    committed, standing : sequences of Placed, Standing
-        The other AGVs' reservations.
-    earliest, latest : float
-        Window of departure times (s); ``latest`` may equal ``earliest`` (a single check).
-    step : float
-        Spacing of the departures tried (s), positive.
-    hold_goal : bool
-        The candidate stands at its goal after arrival, open-ended (see :func:`first_conflict`).
-    spacing_m, coarse_m : float
-        Sample spacings (m of footprint motion) of the exact check and of the superset.
-    edge_s : float
-        Departures this close (s) to an end of a superset interval are checked exactly.
-
-    Returns
-    -------
-    Departure
-    """
-    if not (math.isfinite(step) and step > 0.0):
-        raise PlannerError(f"departure step must be positive, got {step}")
-    if not (math.isfinite(earliest) and latest >= earliest):
-        raise PlannerError(f"departure window [{earliest}, {latest}] is empty")
-    n = math.floor((latest - earliest) / step + 1e-9) + 1
-    deps: NDArray[np.float64] = earliest + step * np.arange(n, dtype=float)
-    horizon_end = math.inf if hold_goal else latest + candidate.duration
-    live = [c for c in committed if c.end_s >= earliest and c.start_s <= horizon_end]
-    live_standing = [s for s in standing if s.end_s >= earliest and s.start_s <= horizon_end]
-    pairs = {k: _pairs(candidate, c, hold_goal) for k, c in enumerate(live)}
-    # Departures that may meet each committed motion (a superset) and each standing footprint.
-    moving_bad = [
-        (c.owner, _pair_bad(candidate, c.motion, hold_goal, coarse_m) + c.start_s) for c in live
-    ]
-    standing_bad = [(s.owner, _standing_bad(candidate, s, hold_goal)) for s in live_standing]
-    rows = [(owner, _inside(deps, bad)) for owner, bad in (*moving_bad, *standing_bad)]
-    blocked = np.zeros(n, dtype=bool)
-    for _, row in rows[len(moving_bad) :]:
-        blocked |= row
-    # Inside the moving supersets, only departures near an edge (within the coarse margin) may
-    # be free: check those exactly, skip the others.
-    maybe = _merge(
-        np.concatenate([b[:, 0] for _, b in moving_bad]) if moving_bad else _EMPTY,
-        np.concatenate([b[:, 1] for _, b in moving_bad]) if moving_bad else _EMPTY,
-    )
-    blocked |= _deep_inside(deps, maybe, edge_s)
-    found: list[tuple[int, Conflict]] = []
-    checks = 0
-    answer: int | None = None
-    for k in np.flatnonzero(~blocked):
-        dep = float(deps[k])
-        checks += 1
-        final = _first_conflicts(
-            candidate, dep, live, live_standing, hold_goal, spacing_m, stop_first=True, pairs=pairs
-        )
-        if final:  # the sets above are sampled: a rare miss, keep searching
-            found.append((int(k), final[0]))
-            continue
-        answer = int(k)
-        break
-    end = n if answer is None else answer
-    kinds = ["moving"] * len(moving_bad) + ["standing"] * len(standing_bad)
-    for (owner, row), kind in zip(rows, kinds, strict=True):
-        if end and row[:end].any():
-            first = int(np.argmax(row[:end]))
-            found.append((first, Conflict(float(deps[first]), owner, kind)))
-    seen: dict[str, Conflict] = {}
-    for _, c in sorted(found, key=lambda kc: kc[0]):
-        seen.setdefault(c.owner, c)
-    departure = None if answer is None else float(deps[answer])
-    return Departure(departure, float(earliest), tuple(seen.values()), checks)

@@ -15,10 +15,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from fleet.traffic.conflicts import (
-    earliest_conflict_free_departure,
-    first_conflict,
-)
+from fleet.traffic.conflicts import first_conflict
+from fleet.traffic.departures import earliest_conflict_free_departure
 from fleet.traffic.spacetime import (
     Motion,
     Placed,
@@ -145,3 +143,53 @@ def rotation(
         goals.append(Standing(motion.footprint, motion.end_pose, here.end_s, math.inf, agv))
         left[agv] = here.start_s
     return out
+
+
+def describe_waits(
+    waiting: Mapping[str, tuple[str, ...]], station_of: Mapping[str, str], start: str
+) -> str:
+    """Who waits on whom from ``start`` on, in words (``A waits on B, B waits on C``).
+
+    ``waiting``: AGV -> the AGVs it waits on; ``station_of``: where each AGV stands or is bound.
+    """
+    parts: list[str] = []
+    seen = {start}
+    todo = [start]
+    while todo:
+        a = todo.pop(0)
+        blockers = waiting.get(a, ())
+        if not blockers:
+            continue
+        on = ", ".join(f"{b} (at or bound for {station_of.get(b, '?')})" for b in blockers)
+        parts.append(f"{a} waits on {on}")
+        for b in blockers:
+            if b not in seen:
+                seen.add(b)
+                todo.append(b)
+    return "; ".join(parts) or f"{start} waits on no AGV"
+
+
+def free_parking(
+    travel: Mapping[tuple[str, str, float], float],
+    parking: Sequence[str],
+    taken: set[str],
+    origin: str,
+    destination: str,
+) -> str | None:
+    """The parking station of the quickest empty detour ``origin`` -> it -> ``destination``.
+
+    Free: not in ``taken`` (claimed, or where another AGV stands or is bound: an AGV waiting to
+    leave it after giving up its claim, say), and both trips in the AGV's ``travel`` times (s).
+    Ties go to the station name.
+    """
+    best: tuple[float, str] | None = None
+    for station in parking:
+        if station in taken or station in (origin, destination):
+            continue
+        legs = ((origin, station, 0.0), (station, destination, 0.0))
+        if not all(leg in travel for leg in legs):
+            continue
+        t = travel[legs[0]] + travel[legs[1]]
+        if best is None or (t, station) < best:
+            best = (t, station)
+    return None if best is None else best[1]

@@ -4,7 +4,7 @@ The checks go from cheap to exact: the held poses a leg meets at all (cached per
 an AGV held at the leg's goal, or arriving there to stay, blocks without a search; committed
 motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
 (:func:`fleet.traffic.conflicts.conflict_free`) of leaving at the time asked; the search for the
-earliest conflict-free departure (:func:`fleet.traffic.conflicts.earliest_conflict_free_departure`)
+earliest conflict-free departure (:func:`fleet.traffic.departures.earliest_conflict_free_departure`)
 only when that fails. Motions and their cached pair tests are shared by every run of a route
 table (pure functions of the routes).
 """
@@ -17,11 +17,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fleet.errors import FleetError
-from fleet.traffic.conflicts import (
-    conflict_free,
-    earliest_conflict_free_departure,
-    first_conflict,
-)
+from fleet.traffic.conflicts import conflict_free, first_conflict
+from fleet.traffic.departures import earliest_conflict_free_departure
+from fleet.traffic.holding import next_legs
 from fleet.traffic.prefilter import SweptBoxes, may_meet
 from fleet.traffic.spacetime import (
     Motion,
@@ -80,6 +78,25 @@ class LegTests:
             self._motions[key] = m
             self._swept[id(m)] = SweptBoxes.of(m)
         return m
+
+    def options(
+        self,
+        vehicle_type: str,
+        here: str,
+        destination: str,
+        holds: tuple[str, ...],
+        payload_kg: float,
+    ) -> list[tuple[str, Motion, Motion | None]]:
+        """The legs offered from ``here``, as (goal, motion, then): the rest of the way in one,
+        then to the next of the trip's ``holds`` (with the rest of the way from there)."""
+        out: list[tuple[str, Motion, Motion | None]] = [
+            (destination, self.motion(vehicle_type, here, destination, payload_kg), None)
+        ]
+        nxt, _ = next_legs(here, destination, holds)
+        if nxt is not None:
+            rest = self.motion(vehicle_type, nxt, destination, payload_kg)
+            out.append((nxt, self.motion(vehicle_type, here, nxt, payload_kg), rest))
+        return out
 
     def near(self, motion: Motion, moving: list[Placed], now: float) -> list[Placed]:
         """The committed motions a trip departing at ``now`` or later may meet (prefilter)."""

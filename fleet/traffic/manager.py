@@ -49,8 +49,8 @@ from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
 
 from fleet.errors import FleetError
-from fleet.traffic.deadlock import Leave, find_cycle, rotation
-from fleet.traffic.holding import HOLDING_KIND, next_legs
+from fleet.traffic.deadlock import Leave, describe_waits, find_cycle, free_parking, rotation
+from fleet.traffic.holding import HOLDING_KIND
 from fleet.traffic.legs import Leg, LegTests
 from fleet.traffic.reservations import ReservationTable
 from fleet.traffic.spacetime import (
@@ -58,7 +58,7 @@ from fleet.traffic.spacetime import (
     Placed,
     grown_footprint,
 )
-from fleet.traffic.waits import TRAVEL_STATES, WAIT_COLUMNS, TrafficRecord
+from fleet.traffic.waits import TRAVEL_STATES, WAIT_COLUMNS, TrafficRecord, waits_frame
 
 if TYPE_CHECKING:
     import simpy
@@ -212,21 +212,6 @@ class TrafficManager:
             yield env.timeout(max(0.0, duration - self.spec.request_ahead_s))
             here, ready = goal, arrival
 
-    def _options(
-        self, agv: Agv, here: str, destination: str, holds: tuple[str, ...], payload_kg: float
-    ) -> list[tuple[str, Motion, Motion | None]]:
-        """The legs offered from ``here``: the rest of the way in one, then to the next hold
-        (with the rest of the way from there)."""
-        vt = agv.vehicle_type
-        out: list[tuple[str, Motion, Motion | None]] = [
-            (destination, self.legs.motion(vt, here, destination, payload_kg), None)
-        ]
-        nxt, _ = next_legs(here, destination, holds)
-        if nxt is not None:
-            rest = self.legs.motion(vt, nxt, destination, payload_kg)
-            out.append((nxt, self.legs.motion(vt, here, nxt, payload_kg), rest))
-        return out
-
     def _next_leg(
         self,
         agv: Agv,
@@ -250,7 +235,7 @@ class TrafficManager:
         env, spec = self.env, self.spec
         name = agv.name
         at_start = here == origin
-        options = self._options(agv, here, destination, holds, payload_kg)
+        options = self.legs.options(agv.vehicle_type, here, destination, holds, payload_kg)
         waits_on: dict[str, None] = {}
         blocked = False
         resolution = "departed"
@@ -447,22 +432,11 @@ class TrafficManager:
         trip: int,
     ) -> None:
         origin, destination = self._trips[agv]
-        self.model.rec.note_waits(agv, ",".join(waits_on))
-        self._waits.append(
-            (
-                agv,
-                origin,
-                destination,
-                payload_kg,
-                request_s,
-                departure_s,
-                departure_s - request_s,
-                ",".join(waits_on),
-                resolution,
-                place,
-                trip,
-            )
-        )
+        on = ",".join(waits_on)
+        self.model.rec.note_waits(agv, on)
+        delay = departure_s - request_s
+        row = (agv, origin, destination, payload_kg, request_s, departure_s, delay, on)
+        self._waits.append((*row, resolution, place, trip))  # the order of WAIT_COLUMNS
 
     def _make_way(self, blockers: tuple[str, ...]) -> None:
         """Idle AGVs in the way (away from parking) drive to a parking station now."""
@@ -483,60 +457,19 @@ class TrafficManager:
 
     def describe_waits(self, start: str) -> str:
         """Who waits on whom from ``start`` on, in words (``A waits on B, B waits on C``)."""
-        parts: list[str] = []
-        seen = {start}
-        todo = [start]
-        while todo:
-            a = todo.pop(0)
-            blockers = self.waiting.get(a, ())
-            if not blockers:
-                continue
-            where = self.station_of.get
-            on = ", ".join(f"{b} (at or bound for {where(b, '?')})" for b in blockers)
-            parts.append(f"{a} waits on {on}")
-            for b in blockers:
-                if b not in seen:
-                    seen.add(b)
-                    todo.append(b)
-        return "; ".join(parts) or f"{start} waits on no AGV"
+        return describe_waits(self.waiting, self.station_of, start)
 
     def _free_parking(self, agv: Agv, origin: str, destination: str) -> str | None:
-        """A free parking station reachable from ``origin`` and leading on to ``destination``.
-
-        Free: not claimed, and no other AGV stands there or is bound for it (an AGV waiting to
-        leave it after giving up its claim, say).
-        """
-        best: tuple[float, str] | None = None
+        """A free parking station reachable from ``origin`` and leading on to ``destination``."""
+        model = self.model
         taken = {s for o, s in self.station_of.items() if o != agv.name}
-        for station in self.model.parking:
-            if station in self.model.parking_claims or station in (origin, destination):
-                continue
-            if station in taken:
-                continue
-            legs = ((origin, station, 0.0), (station, destination, 0.0))
-            if not all(leg in agv.travel for leg in legs):
-                continue
-            t = agv.travel[legs[0]] + agv.travel[legs[1]]
-            if best is None or (t, station) < best:
-                best = (t, station)
-        return None if best is None else best[1]
+        claimed = set(model.parking_claims) | taken
+        return free_parking(agv.travel, model.parking, claimed, origin, destination)
 
     def record(self) -> TrafficRecord:
         """The waits and messages of the run so far."""
-        import pandas as pd
-
-        waits = pd.DataFrame.from_records(self._waits, columns=list(WAIT_COLUMNS))
-        waits = waits.astype(
-            {
-                "payload_kg": float,
-                "request_s": float,
-                "departure_s": float,
-                "delay_s": float,
-                "trip": int,
-            }
-        )
         return TrafficRecord(
-            waits,
+            waits_frame(self._waits),
             tuple(self.messages),
             self.n_trips,
             self.spec.clearance_m,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -30,6 +30,22 @@ order that broke a cycle of waits) or ``forced``; ``trip`` numbers the trips of 
 that waits at its start and at a holding point has two rows with one number)."""
 
 TRAVEL_STATES = ("travel_empty", "travel_loaded", "parking")
+
+
+def waits_frame(rows: list[tuple[Any, ...]]) -> pd.DataFrame:
+    """The wait records (tuples in the order of :data:`WAIT_COLUMNS`) as a typed frame."""
+    import pandas as pd
+
+    waits = pd.DataFrame.from_records(rows, columns=list(WAIT_COLUMNS))
+    return waits.astype(
+        {
+            "payload_kg": float,
+            "request_s": float,
+            "departure_s": float,
+            "delay_s": float,
+            "trip": int,
+        }
+    )
 
 
 @dataclass(frozen=True)

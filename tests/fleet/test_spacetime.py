@@ -8,11 +8,8 @@ import numpy as np
 import pytest
 import shapely
 
-from fleet.traffic.conflicts import (
-    conflict_free,
-    earliest_conflict_free_departure,
-    first_conflict,
-)
+from fleet.traffic.conflicts import conflict_free, first_conflict
+from fleet.traffic.departures import earliest_conflict_free_departure
 from fleet.traffic.spacetime import (
     Motion,
     Placed,
@@ -242,7 +239,7 @@ def test_footprints_intersect_matches_shapely() -> None:
 
 
 def test_may_conflict_is_conservative() -> None:
-    from fleet.traffic.conflicts import may_conflict
+    from fleet.traffic.departures import may_conflict
 
     # Against the exact check on the crossing case: never False where a conflict exists.
     a = straight((-20.0, 0.0), 0.0, 0.0)
