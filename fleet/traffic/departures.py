@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fleet.traffic.conflicts import _EMPTY, _first_conflicts, _merge, _pairs, _standing_tau
+from fleet.traffic.conflicts import _EMPTY, _first_conflicts, _merge, _Pairs, _standing_tau
 from fleet.traffic.spacetime import (
     Conflict,
     Departure,
@@ -191,7 +191,7 @@ def earliest_conflict_free_departure(
     horizon_end = math.inf if hold_goal else latest + candidate.duration
     live = [c for c in committed if c.end_s >= earliest and c.start_s <= horizon_end]
     live_standing = [s for s in standing if s.end_s >= earliest and s.start_s <= horizon_end]
-    pairs = {k: _pairs(candidate, c, hold_goal) for k, c in enumerate(live)}
+    pairs: dict[int, _Pairs] = {}  # the chunk pairs of each live motion, when first needed
     # Departures that may meet each committed motion (a superset) and each standing footprint.
     moving_bad = [
         (c.owner, _pair_bad(candidate, c.motion, hold_goal, coarse_m) + c.start_s) for c in live

@@ -131,7 +131,11 @@ class LegTests:
         for goal, motion, then in offered:
             # Prefilters: the held poses the leg meets at all (exact, cached), and the committed
             # motions it may meet by time window and swept box.
-            mine = [s for s in standing if self._meets(motion, s)]
+            mine = []
+            for s in standing:
+                hit = self._meets_cache.get((id(motion), s.key))  # as _meets, without a call
+                if hit or (hit is None and self._meets(motion, s)):
+                    mine.append(s)
             # Held for good: met already (the leg cannot get past it), or at the leg's goal when
             # the leg would arrive (it stays there longer than the goal is free).
             held = tuple(
