@@ -59,6 +59,9 @@ def _standing_bad(cand: Motion, s: Standing, hold_goal: bool) -> NDArray[np.floa
     tau, end_hit = _standing_tau(cand, s)
     margin = 2.0 * cand.max_step_m / max(cand.max_rate_mps, 1e-9)
     lo = s.start_s - tau - margin
+    if math.isinf(s.end_s) and tau.size:  # held for good: one interval, from the earliest start
+        start = -math.inf if hold_goal and end_hit else float(lo.min())
+        return np.array([[start, math.inf]])
     hi = s.end_s - tau + margin
     if hold_goal and end_hit:
         lo = np.append(lo, -math.inf)

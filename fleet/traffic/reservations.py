@@ -60,11 +60,17 @@ class ReservationTable:
         moving: list[Placed] = []
         for o, ps in self._moving.items():
             if o != owner and ps and ps[-1].end_s >= now:
-                moving += _live(ps, now)
+                if len(ps) == 1 or ps[-2].end_s < now:
+                    moving.append(ps[-1])  # the usual case: only the last one is live
+                else:
+                    moving += _live(ps, now)
         standing: list[Standing] = []
         for o, ss in self._standing.items():
             if o != owner and o not in skip_standing and ss and ss[-1].end_s >= now:
-                standing += _live(ss, now)
+                if len(ss) == 1 or ss[-2].end_s < now:
+                    standing.append(ss[-1])
+                else:
+                    standing += _live(ss, now)
         return moving, standing
 
     def prune(self, before_s: float) -> None:
