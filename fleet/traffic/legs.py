@@ -4,7 +4,7 @@ The checks go from cheap to exact: the held poses a leg meets at all (cached per
 an AGV held at the leg's goal, or arriving there to stay, blocks without a search; committed
 motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
 (:func:`fleet.traffic.conflicts.conflict_free`) of leaving at the time asked; the search for the
-earliest conflict-free departure (:func:`fleet.traffic.conflicts.earliest_conflict_free_departure`)
+earliest conflict-free departure (:func:`fleet.traffic.departures.earliest_conflict_free_departure`)
 only when that fails. Motions and their cached pair tests are shared by every run of a route
 table (pure functions of the routes).
 """
@@ -17,11 +17,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fleet.errors import FleetError
-from fleet.traffic.conflicts import (
-    conflict_free,
-    earliest_conflict_free_departure,
-    first_conflict,
-)
+from fleet.traffic.conflicts import conflict_free, first_conflict
+from fleet.traffic.departures import earliest_conflict_free_departure
+from fleet.traffic.holding import next_legs
 from fleet.traffic.prefilter import SweptBoxes, may_meet
 from fleet.traffic.spacetime import (
     Motion,
@@ -81,6 +79,25 @@ class LegTests:
             self._swept[id(m)] = SweptBoxes.of(m)
         return m
 
+    def options(
+        self,
+        vehicle_type: str,
+        here: str,
+        destination: str,
+        holds: tuple[str, ...],
+        payload_kg: float,
+    ) -> list[tuple[str, Motion, Motion | None]]:
+        """The legs offered from ``here``, as (goal, motion, then): the rest of the way in one,
+        then to the next of the trip's ``holds`` (with the rest of the way from there)."""
+        out: list[tuple[str, Motion, Motion | None]] = [
+            (destination, self.motion(vehicle_type, here, destination, payload_kg), None)
+        ]
+        nxt, _ = next_legs(here, destination, holds)
+        if nxt is not None:
+            rest = self.motion(vehicle_type, nxt, destination, payload_kg)
+            out.append((nxt, self.motion(vehicle_type, here, nxt, payload_kg), rest))
+        return out
+
     def near(self, motion: Motion, moving: list[Placed], now: float) -> list[Placed]:
         """The committed motions a trip departing at ``now`` or later may meet (prefilter)."""
         mine = self._swept[id(motion)]
@@ -114,7 +131,11 @@ class LegTests:
         for goal, motion, then in offered:
             # Prefilters: the held poses the leg meets at all (exact, cached), and the committed
             # motions it may meet by time window and swept box.
-            mine = [s for s in standing if self._meets(motion, s)]
+            mine = []
+            for s in standing:
+                hit = self._meets_cache.get((id(motion), s.key))  # as _meets, without a call
+                if hit or (hit is None and self._meets(motion, s)):
+                    mine.append(s)
             # Held for good: met already (the leg cannot get past it), or at the leg's goal when
             # the leg would arrive (it stays there longer than the goal is free).
             held = tuple(
@@ -164,7 +185,7 @@ class LegTests:
 
     def _at_goal(self, motion: Motion, s: Standing) -> bool:
         """Whether the footprint ``motion`` holds at its goal meets the pose ``s`` holds."""
-        key = ("goal", id(motion), s.pose, s.footprint)
+        key = ("goal", id(motion), s.key)
         hit = self._meets_cache.get(key)
         if hit is None:
             goal = motion.goal
@@ -176,7 +197,7 @@ class LegTests:
 
     def _meets(self, motion: Motion, s: Standing) -> bool:
         """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""
-        key = (id(motion), s.pose, s.footprint)
+        key = (id(motion), s.key)
         hit = self._meets_cache.get(key)
         if hit is None:
             probe = Standing(s.footprint, s.pose, 0.0, math.inf, s.owner)
