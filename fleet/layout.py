@@ -1,8 +1,10 @@
 """Plant layouts: the layout YAML of ARCHITECTURE.md, loaded, validated and turned into a world.
 
 A layout file holds the floor ``bounds``, named ``obstacles`` (a ``polygon`` or a ``circle``
-each) and named ``stations`` (a docked ``pose`` and a ``kind``). Every mistake is an
-:class:`InputFileError` naming the file and the item: unknown keys, wrong types, a
+each), named speed ``zones`` (a ``polygon`` or a ``circle`` and a ``max_speed_mps`` each; see
+:mod:`planner.geometry.zones`) and named ``stations`` (a docked ``pose`` and a ``kind``).
+Every mistake is an :class:`InputFileError` naming the file and the item: unknown keys, wrong
+types, a
 self-intersecting polygon, duplicate names, a station whose docked footprint hits an obstacle or
 leaves the floor, two stations whose docked footprints come closer than the clearance (plus the
 keep-out margin) so that an AGV docked at one blocks the other.
@@ -36,6 +38,7 @@ from fleet.vehicles import read_yaml
 from planner.errors import WorldError
 from planner.geometry.collision import Footprint, pose_obstacles
 from planner.geometry.world import Bounds, CircleObstacle, Obstacle, PolygonObstacle, World
+from planner.geometry.zones import SpeedZone
 from planner.vehicle.parameters import Vehicle
 
 StationKind = Literal[
@@ -93,10 +96,11 @@ class Layout:
     path: str = ""
     keep_out: bool = True
     keep_out_margin_m: float = 0.05
+    zones: tuple[SpeedZone, ...] = ()
 
     def world(self) -> World:
-        """The planner's world: floor, obstacles and the safety clearance."""
-        return World(self.bounds, self.obstacles, self.clearance_m)
+        """The planner's world: floor, obstacles, the safety clearance and the speed zones."""
+        return World(self.bounds, self.obstacles, self.clearance_m, self.zones)
 
     def docked_footprint(self, station: str, vehicle: Vehicle, grow_m: float = 0.0) -> Polygon:
         """The rectangle of ``vehicle`` docked at ``station``, grown by ``grow_m`` (m) per side."""
@@ -150,7 +154,7 @@ class Layout:
             if name not in self.stations:
                 raise KeyError(name)
         extra = self.keep_out_obstacles(vehicle, exclude=(from_station, to_station))
-        return World(self.bounds, (*self.obstacles, *extra), self.clearance_m)
+        return World(self.bounds, (*self.obstacles, *extra), self.clearance_m, self.zones)
 
     def content_hash(self) -> str:
         """Stable SHA-256 of the geometry (floor, obstacles, clearance), the station poses and
@@ -268,6 +272,25 @@ class _ObstacleSpec(_Strict):
         return self
 
 
+#: The lowest zone limit (m/s): a route keeps above the planner's creep speed (0.2 m/s)
+#: between its ends, with a margin for its spline.
+MIN_ZONE_SPEED_MPS = 0.3
+
+
+class _ZoneSpec(_Strict):
+    name: str = Field(min_length=1)
+    max_speed_mps: float = Field(gt=0)
+    description: str = ""
+    polygon: list[_Point] | None = None
+    circle: _CircleSpec | None = None
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> _ZoneSpec:
+        if (self.polygon is None) == (self.circle is None):
+            raise ValueError("give exactly one of 'polygon' or 'circle'")
+        return self
+
+
 class _StationSpec(_Strict):
     name: str = Field(min_length=1)
     pose: tuple[float, float, float] = Field(strict=False)
@@ -287,6 +310,7 @@ class _LayoutSpec(_Strict):
     clearance_m: float = Field(default=0.1, ge=0, le=10.0)
     station_keep_out: _KeepOutSpec = _KeepOutSpec()
     obstacles: list[_ObstacleSpec] = []
+    zones: list[_ZoneSpec] = []
     stations: list[_StationSpec] = []
 
 
@@ -342,6 +366,7 @@ def parse_layout(
         except WorldError as exc:
             raise InputFileError(path, key, str(exc)) from None
         kinds[o.name] = o.kind
+    zones = _zones(spec, path)
     try:
         World(spec.bounds, tuple(obstacles), spec.clearance_m)
     except WorldError as exc:
@@ -366,10 +391,42 @@ def parse_layout(
         path=path,
         keep_out=spec.station_keep_out.enabled,
         keep_out_margin_m=spec.station_keep_out.margin_m,
+        zones=zones,
     )
     if check_stations:
         layout.check_stations(vehicle if vehicle is not None else Vehicle())
     return layout
+
+
+def _zones(spec: _LayoutSpec, path: str) -> tuple[SpeedZone, ...]:
+    """The speed zones of a layout, each checked (an error names the zone)."""
+    out: list[SpeedZone] = []
+    names: set[str] = set()
+    for i, z in enumerate(spec.zones):
+        key = f"zones[{i}] ({z.name})"
+        if z.name in names:
+            raise InputFileError(path, key, f"duplicate zone name '{z.name}'")
+        names.add(z.name)
+        if z.max_speed_mps < MIN_ZONE_SPEED_MPS:
+            raise InputFileError(
+                path,
+                key + ".max_speed_mps",
+                f"{z.max_speed_mps:g} m/s is below {MIN_ZONE_SPEED_MPS:g} m/s: routes keep above "
+                "the planner's creep speed (0.2 m/s) between their ends",
+            )
+        try:
+            if z.polygon is not None:
+                out.append(SpeedZone(z.name, z.max_speed_mps, vertices=tuple(z.polygon)))
+            else:
+                assert z.circle is not None
+                out.append(
+                    SpeedZone(
+                        z.name, z.max_speed_mps, center=z.circle.center, radius=z.circle.radius
+                    )
+                )
+        except WorldError as exc:
+            raise InputFileError(path, key, str(exc)) from None
+    return tuple(out)
 
 
 def load_layout(

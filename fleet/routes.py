@@ -495,7 +495,8 @@ def route_tasks(
 
 
 def geometry_hash(world: World) -> str:
-    """SHA-256 of what a route depends on in its world: floor, clearance, obstacle shapes.
+    """SHA-256 of what a route depends on in its world: floor, clearance, obstacle shapes and
+    the speed zones' shapes and limits.
 
     Obstacle names (and the station names in the keep-out obstacles) are labels: renaming one
     changes no route, so they stay out (the shapes are sorted, so their order does not count).
@@ -505,11 +506,14 @@ def geometry_hash(world: World) -> str:
     import json
 
     shapes = [{k: v for k, v in o.to_dict().items() if k != "name"} for o in world.obstacles]
-    data = {
+    data: dict[str, Any] = {
         "bounds": [round(v, 9) for v in world.bounds],
         "clearance_m": round(world.clearance_m, 9),
         "obstacles": sorted(json.dumps(_round9(d), sort_keys=True) for d in shapes),
     }
+    if world.zones:  # shapes and limits; the names are labels
+        zones = world.zone_map.shape_dicts()
+        data["zones"] = [json.dumps(_round9(d), sort_keys=True) for d in zones]
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 

@@ -20,6 +20,7 @@ from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from planner.errors import WorldError
+from planner.geometry.zones import SpeedZone, ZoneMap
 
 Bounds = tuple[float, float, float, float]
 
@@ -138,11 +139,14 @@ class World:
     clearance_m : float
         Safety clearance (m): the footprint must keep at least this distance to every obstacle and
         to the floor edge.
+    zones : tuple of SpeedZone
+        Areas with a lower speed limit (:mod:`planner.geometry.zones`), unique names.
     """
 
     bounds: Bounds
     obstacles: tuple[Obstacle, ...] = ()
     clearance_m: float = 0.1
+    zones: tuple[SpeedZone, ...] = ()
 
     def __post_init__(self) -> None:
         b = tuple(float(v) for v in self.bounds)
@@ -154,6 +158,8 @@ class World:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         if not math.isfinite(self.clearance_m) or self.clearance_m < 0.0:
             raise WorldError(f"clearance_m: must be a non-negative number, got {self.clearance_m}")
+        object.__setattr__(self, "zones", tuple(self.zones))
+        self.zone_map  # noqa: B018 (checks the zone names)
         seen: set[str] = set()
         for obs in self.obstacles:
             if obs.name in seen:
@@ -165,6 +171,11 @@ class World:
     def floor(self) -> Polygon:
         """The floor rectangle as a shapely polygon."""
         return box(*self.bounds)
+
+    @cached_property
+    def zone_map(self) -> ZoneMap:
+        """The speed zones with their footprint tests."""
+        return ZoneMap(self.zones)
 
     @cached_property
     def polygons(self) -> tuple[PolygonObstacle, ...]:
@@ -207,14 +218,19 @@ class World:
         return shapely.union_all(shapes)
 
     def content_hash(self) -> str:
-        """Stable SHA-256 of the floor, the obstacles (in name order) and the clearance."""
-        data = {
+        """Stable SHA-256 of the floor, the obstacles (in name order), the clearance and the
+        speed zones (when there are any)."""
+        data: dict[str, object] = {
             "bounds": [round(v, 9) for v in self.bounds],
             "clearance_m": round(self.clearance_m, 9),
             "obstacles": sorted(
                 json.dumps(_rounded(o.to_dict()), sort_keys=True) for o in self.obstacles
             ),
         }
+        if self.zones:
+            data["zones"] = sorted(
+                json.dumps(_rounded(z.to_dict()), sort_keys=True) for z in self.zones
+            )
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 

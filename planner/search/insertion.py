@@ -116,6 +116,7 @@ class Search:
                     settings=self.settings.planner,
                     initial_durations=guess,
                     deadline=self.began + self.settings.time_limit_s,
+                    zones=self.world.zone_map,
                 )
             except SearchLimitError:
                 raise  # the route's wall-time safety net, not a failed offspring
@@ -152,6 +153,7 @@ class Search:
                         goal_heading=self.goal_heading,
                         settings=self.settings.planner,
                         initial_durations=res.trajectory.durations,
+                        zones=self.world.zone_map,
                     )
                     if usable(again) and again.total_time < res.total_time:
                         res = again

@@ -39,15 +39,18 @@ from planner.errors import PlannerError, SearchLimitError
 from planner.geometry.collision import PoseTest, check_trajectory
 from planner.geometry.dubins import Pose3
 from planner.geometry.world import World
+from planner.geometry.zones import ZoneMap
 from planner.search.lattice import LatticePath, LatticePlanner
 from planner.search.lattice_route import Goal, lattice_paths
 from planner.search.lattice_seed import seed_arcs
+from planner.timing.feasibility import check_feasibility
 from planner.timing.leads import end_directions, meet_headings
 from planner.timing.min_time import MinTimeResult, solve_min_time
 from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
+from planner.timing.zone_caps import CAP_MARGIN_M, zone_caps_at
 from planner.vehicle.parameters import Vehicle
 
 
@@ -162,6 +165,7 @@ def timed_points(
     settings: PlannerSettings,
     max_inserts: int = 6,
     tangent_m: float = 0.0,
+    zones: ZoneMap | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
@@ -171,7 +175,13 @@ def timed_points(
     added, a few times at most: the steering limit holds at every speed there, so no time
     scaling could otherwise make the start point feasible.
     """
-    profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings))
+    profile = speed_profile(
+        path.arc_m,
+        path.curvature,
+        vehicle,
+        speed_limit(vehicle, settings),
+        path_zone_caps(path, vehicle, zones),
+    )
     # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
@@ -195,6 +205,33 @@ def timed_points(
             path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
         )
     return fixed, durations, arcs
+
+
+def path_zone_caps(
+    path: LatticePath, vehicle: Vehicle, zones: ZoneMap | None
+) -> NDArray[np.float64] | None:
+    """The speed zones' limit (m/s) at every pose of the path (``inf`` outside them), with the
+    margin of the solve's samples; None without zones."""
+    if not zones:
+        return None
+    return zone_caps_at(zones, vehicle, path.poses, CAP_MARGIN_M)
+
+
+def zone_edge_arcs(
+    path: LatticePath, caps: NDArray[np.float64] | None, before_m: float = 0.6
+) -> NDArray[np.float64]:
+    """Arc lengths (m) where the path's zone limit changes, and ``before_m`` on the faster side:
+    passing positions there let the spline brake to a zone's limit at its edge and hold it."""
+    if caps is None:
+        return np.zeros(0)
+    change = np.flatnonzero(caps[1:] != caps[:-1])
+    out: list[float] = []
+    for i in change:
+        slower_ahead = caps[i + 1] < caps[i]
+        edge = float(path.arc_m[i] if slower_ahead else path.arc_m[i + 1])
+        out.extend([edge, edge - before_m if slower_ahead else edge + before_m])
+    arcs = np.array(out)
+    return arcs[(arcs > 0.0) & (arcs < path.length_m)]
 
 
 def insert_arc(
@@ -276,6 +313,7 @@ def _solve(
     goal_heading: float | None,
     settings: PlannerSettings,
     deadline: float | None = None,
+    zones: ZoneMap | None = None,
 ) -> MinTimeResult | str:
     try:
         return solve_min_time(
@@ -286,6 +324,7 @@ def _solve(
             settings=settings,
             initial_durations=durations,
             deadline=deadline,
+            zones=zones,
         )
     except SearchLimitError:
         raise
@@ -315,12 +354,23 @@ def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:
 
 
 def _seed(
-    path: LatticePath, spacing_m: float, lead: float, cfg: PipelineSettings
+    path: LatticePath,
+    spacing_m: float,
+    lead: float,
+    cfg: PipelineSettings,
+    edges: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Arc lengths of passing positions with two lead positions at each end (the lead fix
-    moves them)."""
+    moves them), and at the speed zones' ``edges`` (m of arc)."""
+    edges = np.zeros(0) if edges is None else edges
     spacing = min(spacing_m, path.length_m / 6.0)
-    return seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
+    arcs = seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
+    # the zone edges, away from the leads and from the other positions
+    for edge in edges:
+        if 3.0 * lead < edge < path.length_m - 3.0 * lead:
+            if np.min(np.abs(arcs - edge)) >= 0.3:
+                arcs = np.sort(np.append(arcs, edge))
+    return arcs
 
 
 def _input_interval(traj: Trajectory, inputs: NDArray[np.float64], t: float) -> int:
@@ -406,10 +456,28 @@ def _moved(
         )
         if moved is None or moved.trajectory is None:
             break
+        if world.zone_map and not _within_zones(moved, vehicle, world, settings):
+            break  # (moving the positions times them without the zones' limits)
         hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
         if not hit.collides:
             return replace(route, points=moved.trajectory.points, min_time=moved), tries
     return route, tries
+
+
+def _within_zones(
+    result: MinTimeResult, vehicle: Vehicle, world: World, settings: PlannerSettings
+) -> bool:
+    """Whether a moved route keeps the speed zones' limits (the dense check with the zones)."""
+    assert result.trajectory is not None
+    report = check_feasibility(
+        result.trajectory,
+        vehicle,
+        spacing_m=settings.spacing_m,
+        creep_speed_mps=settings.creep_speed_mps,
+        tolerance=settings.feasibility_tolerance,
+        zones=world.zone_map,
+    )
+    return report.worst["speed"] <= 1.0 + settings.feasibility_tolerance
 
 
 def _time_path(
@@ -434,16 +502,25 @@ def _time_path(
     solves = repairs = 0
     last = "no try"
     best: PipelineRoute | None = None
+    zones = world.zone_map
+    edges = zone_edge_arcs(path, path_zone_caps(path, vehicle, zones))
     for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
-        arcs = _seed(path, spacing, lead, cfg)
+        arcs = _seed(path, spacing, lead, cfg, edges)
         for _ in range(cfg.max_repairs + 1):
             fixed, durations, arcs = timed_points(
-                path, arcs, vehicle, th0, lead_th1, planner_settings, tangent_m=2.0 * lead
+                path,
+                arcs,
+                vehicle,
+                th0,
+                lead_th1,
+                planner_settings,
+                tangent_m=2.0 * lead,
+                zones=zones,
             )
             if not _heads_forward(fixed, durations, th0, lead_th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"
                 break
-            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline)
+            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline, zones)
             solves += 1
             if isinstance(res, str) or not feasible(res):
                 last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"

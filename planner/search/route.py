@@ -382,6 +382,7 @@ def _result(search: Search, status: str, best: MinTimeResult | None, message: st
             start_heading=search.start[2],
             goal_heading=search.goal_heading,
             spacing_m=search.settings.spacing_m,
+            zones=search.world.zone_map,
         )
         if not feas.feasible:
             status, message = "failed", f"dense feasibility check failed: {feas.violated()}"

@@ -5,7 +5,8 @@ end included, and the single-track model is evaluated at every sample. The worst
 is reported, 1.0 being exactly at the limit:
 
 - ``steering``: |δ| / δ_max, only where V ≥ creep speed
-- ``speed``: V / v_max
+- ``speed``: V / v_max, or V over the lowest limit of the speed zones the footprint touches
+  (:mod:`planner.geometry.zones`, the body heading ψ of the sample) where that is lower
 - ``drive``: max(F_xR, 0) / F_max(V)
 - ``friction_front``, ``friction_rear``: √(F_x² + F_y²) / (μ_t F_z), F_y counted only where
   V ≥ creep speed
@@ -35,6 +36,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError
+from planner.geometry.collision import Footprint
+from planner.geometry.zones import ZoneMap
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.dynamics import DEFAULT_CREEP_SPEED_MPS, evaluate_dynamics
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
@@ -154,6 +157,7 @@ def check_feasibility(
     tolerance: float = 0.01,
     heading_tolerance_rad: float = DEFAULT_HEADING_TOLERANCE_RAD,
     creep_zone_m: float = DEFAULT_CREEP_ZONE_M,
+    zones: ZoneMap | None = None,
 ) -> FeasibilityReport:
     """Check ``traj`` against every limit of ``vehicle`` at least every ``spacing_m`` of travel.
 
@@ -175,6 +179,9 @@ def check_feasibility(
         A heading error up to this passes (rad).
     creep_zone_m : float
         Below the creep speed only within this travel (m) from the start and from the goal.
+    zones : ZoneMap, optional
+        Speed zones: the speed limit of a sample is the lowest of v_max and the limits of the
+        zones its footprint touches.
 
     Raises
     ------
@@ -191,11 +198,16 @@ def check_feasibility(
     pos = traj.evaluate(t)
     travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos, axis=0).T))])
     middle = (travelled > creep_zone_m) & (travelled < travelled[-1] - creep_zone_m)
+    top = np.full(t.size, vehicle.max_speed_mps)
+    if zones:
+        psi = np.where(np.isfinite(s.psi), s.psi, s.theta)
+        poses = np.column_stack([s.x, s.y, psi])
+        top = np.minimum(top, zones.caps(Footprint.of(vehicle), poses))
     uses = {
         "steering": np.where(
             s.lateral_valid, np.abs(s.delta) / vehicle.max_steering_angle_rad, 0.0
         ),
-        "speed": s.speed / vehicle.max_speed_mps,
+        "speed": s.speed / top,
         "drive": np.maximum(s.fx_rear, 0.0) / s.drive_limit,
         "friction_front": s.friction_use_front,
         "friction_rear": s.friction_use_rear,

@@ -38,6 +38,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError, TrajectoryInputError
+from planner.geometry.zones import ZoneMap
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
 from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
@@ -56,6 +57,7 @@ from planner.timing.sqp import (
     worst_rows,
 )
 from planner.timing.trajectory import Trajectory
+from planner.timing.zone_caps import sample_caps
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 STATUSES = ("ok", "infeasible", "failed")
@@ -183,6 +185,7 @@ def solve_min_time(
     settings: PlannerSettings | None = None,
     initial_durations: npt.ArrayLike | None = None,
     deadline: float | None = None,
+    zones: ZoneMap | None = None,
 ) -> MinTimeResult:
     """Minimum-time interval times through ``points`` for ``vehicle``.
 
@@ -203,6 +206,10 @@ def solve_min_time(
     deadline : float, optional
         A ``time.perf_counter()`` value: past it, :class:`SearchLimitError` is raised between SQP
         runs and refinements (a wall-time safety net).
+    zones : ZoneMap, optional
+        Speed zones: every sample's speed limit is the lowest of the zones its footprint meets
+        on the trajectory of the current times (:mod:`planner.timing.zone_caps`), computed again
+        before every refinement's solve; the dense check tests the exact footprint.
 
     Returns
     -------
@@ -241,7 +248,7 @@ def solve_min_time(
         if why:
             outcome = _Outcome(status="infeasible", durations=t0, message=why)
     if not outcome.message:
-        outcome = _solve_and_refine(p, vehicle, theta0, theta1, cfg, t0, v_lim, deadline)
+        outcome = _solve_and_refine(p, vehicle, theta0, theta1, cfg, t0, v_lim, deadline, zones)
     traj = outcome.trajectory
     return MinTimeResult(
         status=outcome.status,
@@ -283,6 +290,7 @@ def _solve_and_refine(
     t0: NDArray[np.float64],
     v_lim: float,
     deadline: float | None = None,
+    zones: ZoneMap | None = None,
 ) -> _Outcome:
     """Solve, check densely, refine where the check fails, solve again from the optimum.
 
@@ -303,8 +311,13 @@ def _solve_and_refine(
         points, durations = padded_to(points, durations, bucket_size(points.shape[0] - 1))
         m = points.shape[0] - 1
         built = build_solver(m, k, theta1 is not None, spec)
+        samples = base_samples(m, k)
+        caps = None
+        if zones:  # the samples' zone limits on the trajectory of these times
+            now = Trajectory.from_points(points, durations)
+            caps = sample_caps(now, samples, vehicle, zones, v_lim)
         par = parameter_vector(
-            points, veh, theta0, theta1, cfg.creep_speed_mps, base_samples(m, k), float(np.sum(t0))
+            points, veh, theta0, theta1, cfg.creep_speed_mps, samples, float(np.sum(t0)), caps
         )
         if refinement == 0:
             start, why = feasible_start(built, par, durations, cfg)
@@ -344,7 +357,7 @@ def _solve_and_refine(
             points, durations = split_at_times(traj, fast, 2.0 * cfg.min_interval_time_s)
             continue
         try:
-            report = dense_check(traj, vehicle, theta0, theta1, cfg)
+            report = dense_check(traj, vehicle, theta0, theta1, cfg, zones)
         except PlannerError as exc:  # e.g. the iterate reaches the critical speed between samples
             out.trajectory = traj
             out.message = f"the dense check rejects the optimum: {exc}"
@@ -381,10 +394,11 @@ def dense_check(
     start_heading: float,
     goal_heading: float | None,
     cfg: PlannerSettings,
+    zones: ZoneMap | None = None,
 ) -> FeasibilityReport:
     """The dense feasibility check of a solve's trajectory with the settings' spacing, creep
-    speed and tolerances (raises :class:`PlannerError` where the dynamics refuse it, e.g. at
-    the critical speed between samples)."""
+    speed and tolerances, and the speed zones (raises :class:`PlannerError` where the dynamics
+    refuse it, e.g. at the critical speed between samples)."""
     return check_feasibility(
         traj,
         vehicle,
@@ -394,6 +408,7 @@ def dense_check(
         creep_speed_mps=cfg.creep_speed_mps,
         tolerance=cfg.feasibility_tolerance,
         heading_tolerance_rad=cfg.heading_tolerance_rad,
+        zones=zones,
     )
 
 

@@ -62,6 +62,7 @@ from planner.timing.nlp_rows import (
     JERK_KINDS,
     LATERAL_KINDS,
     N_VEHICLE,
+    SPEED_LIMIT_INDEX,
     creep_crossing,
     interval_derivatives,
     sample_rows,
@@ -136,9 +137,16 @@ def parameter_vector(
     creep_speed_mps: float,
     samples: NDArray[np.float64],
     time_scale_s: float,
+    speed_caps: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
-    """Pack the NLP parameters (see :func:`build_solver` for the layout)."""
+    """Pack the NLP parameters (see :func:`build_solver` for the layout).
+
+    ``speed_caps`` (m, k) is the speed limit of every sample (m/s, speed zones); default the
+    vehicle vector's speed limit everywhere.
+    """
     goal = [] if goal_heading is None else [math.cos(goal_heading), math.sin(goal_heading)]
+    if speed_caps is None:
+        speed_caps = np.full(samples.shape, vehicle_vec[SPEED_LIMIT_INDEX])
     return np.concatenate(
         [
             points.ravel(),
@@ -147,6 +155,7 @@ def parameter_vector(
             goal,
             [creep_speed_mps, 1.0 / time_scale_s],
             samples.ravel(),
+            np.asarray(speed_caps, dtype=float).reshape(samples.shape).ravel(),
         ]
     )
 
@@ -227,7 +236,8 @@ def _spline_functions(m: int, move: bool = False) -> tuple[Any, Any]:
 
 @cache
 def _interval_function(k: int) -> Any:
-    """(coefficients (6), lo, hi, sample positions (k), vehicle) → rows (6k), ∂rows/∂(c, lo, hi).
+    """(coefficients (6), lo, hi, sample positions (k), speed caps (k), vehicle) → rows (6k),
+    ∂rows/∂(c, lo, hi).
 
     The k samples of one interval at τ = lo + s (hi − lo), rows kind by kind (LATERAL_KINDS), each
     over the k samples. Built once per k and mapped over the intervals of every solver size, so
@@ -237,12 +247,13 @@ def _interval_function(k: int) -> Any:
     coef = ca.SX.sym("coef", _N_COEF)
     lo, hi = ca.SX.sym("lo"), ca.SX.sym("hi")
     s = ca.SX.sym("s", k)
+    cap = ca.SX.sym("cap", k)
     veh = ca.SX.sym("veh", N_VEHICLE + 1)
     vel, acc, jerk = interval_derivatives(coef[0:2].T, coef[2:4].T, coef[4:6].T, lo + s * (hi - lo))
-    rows = ca.vertcat(*sample_rows(vel, acc, jerk, vehicle_dict(veh), True))
+    rows = ca.vertcat(*sample_rows(vel, acc, jerk, vehicle_dict(veh), True, cap=cap))
     return ca.Function(
         "interval_rows",
-        [coef, lo, hi, s, veh],
+        [coef, lo, hi, s, cap, veh],
         [rows, ca.jacobian(rows, ca.vertcat(coef, lo, hi))],
     )
 
@@ -295,14 +306,15 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     Parameter vector layout: points (m+1, 2) row-major; the vehicle vector (N_VEHICLE); cos, sin of
     the start heading; cos, sin of the goal heading (only if ``has_goal``); creep speed (m/s);
     1/time scale (1/s, objective scaling); sample positions (m, k) in [0, 1] row-major, each
-    interval's positions spanning its sampled stretch (above creep in the first and last).
+    interval's positions spanning its sampled stretch (above creep in the first and last); the
+    speed limit of every sample (m, k) row-major (m/s: the vehicle's, or a speed zone's).
 
     The problem is an MX graph of the symbolic spline (O(m)) and per-interval row functions
     mapped over the intervals; the Jacobian of the sample rows is assembled by the chain rule,
     that of the few other rows by CasADi's forward mode.
     """
     t = ca.MX.sym("t", m)
-    n_p = 2 * (m + 1) + N_VEHICLE + 2 + (2 if has_goal else 0) + 2 + m * k
+    n_p = 2 * (m + 1) + N_VEHICLE + 2 + (2 if has_goal else 0) + 2 + 2 * m * k
     p = ca.MX.sym("p", n_p)
     pos = 0
     pts = ca.reshape(p[pos : pos + 2 * (m + 1)], 2, m + 1).T
@@ -320,6 +332,8 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     inv_scale_index = pos + 1
     pos += 2
     sam = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): column j holds interval j's positions
+    pos += m * k
+    caps = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): the samples' speed limits
 
     n_off = 2 * (m - 1) if move else 0
     off = ca.MX.sym("off", n_off)
@@ -384,7 +398,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     chain = chain_fn(t, pts, creep)  # (8, m·n_z)
     lo, hi = stretch[0, :], stretch[1, :]
     n_rows = len(LATERAL_KINDS)
-    interval_rows, interval_jac = _interval_function(k).map(m)(coef, lo, hi, sam, veh)
+    interval_rows, interval_jac = _interval_function(k).map(m)(coef, lo, hi, sam, caps, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
     jac_parts = [ca.jacobian(g_small, z), _chained(interval_jac, chain, n_rows * k, n_z, m)]
     for j in range(m):
@@ -393,7 +407,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         jerk_rows = [LATERAL_KINDS.index(kind) for kind in JERK_KINDS]
         ones = ca.DM.ones(1, m - 1)
         knot_rows, knot_jac = _interval_function(1).map(m - 1)(
-            coef[:, 0 : m - 1], lo[0 : m - 1], hi[0 : m - 1], ones, veh
+            coef[:, 0 : m - 1], lo[0 : m - 1], hi[0 : m - 1], ones, caps[k - 1, 0 : m - 1], veh
         )
         g_parts.append(ca.vec(knot_rows[jerk_rows, :]))
         knot_chain = chain[:, 0 : n_z * (m - 1)]

@@ -49,6 +49,7 @@ _VEHICLE_KEYS = (
     "brake_front",
 )
 N_VEHICLE = len(_VEHICLE_KEYS)
+SPEED_LIMIT_INDEX = _VEHICLE_KEYS.index("speed_limit")
 
 _EPS_V = 1e-6  # m/s: regularises V = sqrt(V² + ε²) where it is only used away from V = 0
 _EPS_D = 1e-4  # m/s²: regularises the norms of the accelerations at rest
@@ -150,12 +151,19 @@ def creep_crossing(acc0: Any, jerk_half: Any, creep: Any, cap: Any) -> Any:
 
 
 def sample_rows(
-    vel: Any, acc: Any, jerk: Any, veh: dict[str, Any], lateral: bool, rest_dir: Any = None
+    vel: Any,
+    acc: Any,
+    jerk: Any,
+    veh: dict[str, Any],
+    lateral: bool,
+    rest_dir: Any = None,
+    cap: Any = None,
 ) -> list[Any]:
     """Scaled constraint rows (each an SX column over the samples) for the given derivatives.
 
     ``vel``, ``acc``, ``jerk`` are (n, 2) SX. If ``rest_dir`` (n, 2) is given the samples are at
     rest and that is the direction of motion (θ); only the longitudinal rows are then meaningful.
+    ``cap`` (n, 1) is each sample's speed limit (m/s; a speed zone's), else the vehicle's.
     """
     g = GRAVITY_MPS2
     m, mu, mur = veh["mass"], veh["friction"], veh["rolling"]
@@ -207,7 +215,7 @@ def sample_rows(
         fr = fr + fy_r**2
         ff = ff + fy_f**2
     rows = [
-        v2 / veh["speed_limit"] ** 2 - 1.0,
+        v2 / (veh["speed_limit"] if cap is None else cap) ** 2 - 1.0,
         drive / (_DRIVE_SHARE * veh["force_max"]) - 1.0,
         drive * speed / (_DRIVE_SHARE * veh["power"]) - 1.0,
         fr / fric_scale,

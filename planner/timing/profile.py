@@ -46,7 +46,7 @@ class SpeedProfile:
     time_s : ndarray, shape (n,)
         Time at which each sample is reached (s), from 0.
     cap_mps : ndarray, shape (n,)
-        Pointwise speed cap (v_max or the cornering speed, m/s).
+        Pointwise speed cap (v_max, the cornering speed or a speed zone's limit, m/s).
     """
 
     arc_m: NDArray[np.float64]
@@ -151,6 +151,7 @@ def speed_profile(
     curvature: NDArray[np.float64],
     vehicle: Vehicle,
     speed_limit_mps: float | None = None,
+    cap_mps: NDArray[np.float64] | None = None,
 ) -> SpeedProfile:
     """Fastest rest-to-rest quasi-steady speed profile along a path (see the module docstring).
 
@@ -164,6 +165,8 @@ def speed_profile(
         The vehicle, payload included.
     speed_limit_mps : float, optional
         Speed cap (default the vehicle's v_max).
+    cap_mps : ndarray, shape (n,), optional
+        A further speed cap at every sample (m/s; speed zones, ``inf`` where there is none).
     """
     s = np.asarray(arc_m, dtype=float)
     kappa = np.asarray(curvature, dtype=float)
@@ -175,6 +178,11 @@ def speed_profile(
     lim = _Limits(vehicle, vehicle.max_speed_mps if speed_limit_mps is None else speed_limit_mps)
     n = s.size
     cap = np.array([min(lim.v_lim, lim.cornering_speed(float(k))) for k in kappa])
+    if cap_mps is not None:
+        extra = np.asarray(cap_mps, dtype=float)
+        if extra.shape != s.shape or np.any(~(extra > 0.0)):
+            raise ValueError("cap_mps must be positive, one per sample")
+        cap = np.minimum(cap, extra)
     cap[0] = cap[-1] = 0.0
     fwd = np.empty(n)
     fwd[0] = 0.0

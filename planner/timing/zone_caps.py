@@ -1,0 +1,98 @@
+"""The speed limit of speed zones along a trajectory, for the minimum-time NLP and the checks.
+
+The NLP samples each interval at fixed shares of its time, so where a sample lies depends on the
+interval times: its speed limit is a parameter of the solve, computed here from the trajectory
+of the current times, and computed again after every solve (the dense check decides). Two
+margins keep the optimum of one solve inside the zones' limits between its samples:
+
+- a sample carries the lowest limit met anywhere between its two neighbouring samples, so the
+  samples on both sides of a zone's edge hold the zone's limit (the speed is monotone across an
+  edge the vehicle brakes for, so it stays below the limit in between);
+- the footprint is grown by ``margin_m`` for this test (the samples move a little when the times
+  change).
+
+The dense check (:func:`planner.timing.feasibility.check_feasibility`) tests the exact footprint.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.geometry.collision import Footprint
+from planner.geometry.zones import ZoneMap
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import Vehicle
+
+#: Travel between the poses whose zone limits are looked up (m).
+CAP_SPACING_M = 0.05
+#: Growth of the footprint for the samples' limits (m).
+CAP_MARGIN_M = 0.05
+
+
+def trajectory_poses(traj: Trajectory, times: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Poses (n, 3): CG x, y (m) and the direction of motion (rad) at ``times`` (s).
+
+    The body heading differs from the direction of motion by the sideslip (a few milliradians
+    in a drivable bend); at rest the direction is that of the acceleration (its opposite at the
+    stop), as in the dynamics.
+    """
+    pos = traj.evaluate(times)
+    vel = traj.evaluate(times, 1)
+    acc = traj.evaluate(times, 2)
+    still = np.hypot(vel[:, 0], vel[:, 1]) < 1e-9
+    sign = np.where(times > 0.5 * traj.total_time, -1.0, 1.0)[:, None]
+    direction = np.where(still[:, None], sign * acc, vel)
+    return np.column_stack([pos, np.arctan2(direction[:, 1], direction[:, 0])])
+
+
+def zone_caps_at(
+    zones: ZoneMap, vehicle: Vehicle, poses: NDArray[np.float64], grow_m: float = 0.0
+) -> NDArray[np.float64]:
+    """Zone speed limit (m/s) at each pose (n, 3: x, y, heading), ``inf`` outside every zone."""
+    return zones.caps(Footprint.of(vehicle), poses, grow_m)
+
+
+def sample_caps(
+    traj: Trajectory,
+    samples: NDArray[np.float64],
+    vehicle: Vehicle,
+    zones: ZoneMap,
+    speed_limit_mps: float,
+    spacing_m: float = CAP_SPACING_M,
+    margin_m: float = CAP_MARGIN_M,
+) -> NDArray[np.float64]:
+    """The speed limit (m/s) of every NLP sample, shape (m, k) like ``samples``.
+
+    ``samples`` (m, k) are the normalised sample positions of each interval of ``traj`` (the
+    shares of its time); the limit is ``speed_limit_mps`` where no zone is near (see the module
+    docstring for the margins).
+    """
+    m, k = samples.shape
+    out = np.full((m, k), float(speed_limit_mps))
+    if not zones:
+        return out
+    dense = traj.dense_times(spacing_m)
+    caps = zone_caps_at(zones, vehicle, trajectory_poses(traj, dense), margin_m)
+    if not np.any(np.isfinite(caps)):
+        return out
+    at = traj.knot_times[:m, None] + samples * traj.durations[:m, None]
+    flat = at.ravel()
+    order = np.argsort(flat, kind="stable")
+    times = flat[order]
+    n = times.size
+    # lowest limit met between consecutive samples (the dense poses between them and one beyond)
+    lo = np.clip(np.searchsorted(dense, times[:-1], side="left") - 1, 0, dense.size - 1)
+    hi = np.clip(np.searchsorted(dense, times[1:], side="right") + 1, 1, dense.size)
+    gaps = np.array([caps[a:b].min() if b > a else math.inf for a, b in zip(lo, hi, strict=True)])
+    per_sample = np.full(n, math.inf)
+    if n > 1:
+        per_sample[:-1] = gaps
+        per_sample[1:] = np.minimum(per_sample[1:], gaps)
+    else:
+        per_sample[0] = caps.min()
+    result = np.empty(n)
+    result[order] = np.minimum(per_sample, speed_limit_mps)
+    return result.reshape(m, k)
