@@ -4,10 +4,10 @@ A layout file holds the floor ``bounds``, named ``obstacles`` (a ``polygon`` or 
 each), named speed ``zones`` (a ``polygon`` or a ``circle`` and a ``max_speed_mps`` each; see
 :mod:`planner.geometry.zones`) and named ``stations`` (a docked ``pose`` and a ``kind``).
 Every mistake is an :class:`InputFileError` naming the file and the item: unknown keys, wrong
-types, a
-self-intersecting polygon, duplicate names, a station whose docked footprint hits an obstacle or
-leaves the floor, two stations whose docked footprints come closer than the clearance (plus the
-keep-out margin) so that an AGV docked at one blocks the other.
+types, a self-intersecting polygon, duplicate names, a zone limit below 0.3 m/s, a station whose
+docked footprint hits an obstacle or leaves the floor, two stations whose docked footprints come
+closer than the clearance (plus the keep-out margin) so that an AGV docked at one blocks the
+other.
 
 Routes keep clear of other stations (``station_keep_out``, on by default): a trip from station A
 to station B is planned in :meth:`Layout.route_world`, the layout's obstacles plus the docked

@@ -187,6 +187,16 @@ def _run_layout(args: argparse.Namespace) -> int:
     return 0
 
 
+def _zones_met(trajectory: Any, vehicle: Any, layout: Any) -> list[dict[str, Any]]:
+    """The layout's speed zones the route's footprint touches, in order, with their limits."""
+    from planner.timing.zone_caps import zones_met
+
+    world = layout.world()
+    limits = {z.name: z.max_speed_mps for z in world.zones}
+    names = zones_met(trajectory, vehicle, world.zone_map)
+    return [{"name": name, "max_speed_mps": limits[name]} for name in names]
+
+
 def _kept_out(layout: Any, origin: str, destination: str) -> list[str]:
     """The stations a layout route kept clear of (none unless both ends are stations)."""
     if not layout.keep_out or origin not in layout.stations or destination not in layout.stations:
@@ -280,6 +290,8 @@ def write_outputs(
     from planner.vehicle.dynamics import evaluate_dynamics, traction_energy_j
 
     energy = traction_energy_j(trajectory, vehicle)
+    if layout is not None:  # the speed zones the route met, with their limits
+        extra = {**extra, "zones": _zones_met(trajectory, vehicle, layout)}
     doc = trajectory_document(
         trajectory,
         vehicle,

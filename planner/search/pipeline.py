@@ -50,7 +50,6 @@ from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
-from planner.timing.zone_caps import CAP_MARGIN_M, zone_caps_at
 from planner.vehicle.parameters import Vehicle
 
 
@@ -165,7 +164,6 @@ def timed_points(
     settings: PlannerSettings,
     max_inserts: int = 6,
     tangent_m: float = 0.0,
-    zones: ZoneMap | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
@@ -175,13 +173,11 @@ def timed_points(
     added, a few times at most: the steering limit holds at every speed there, so no time
     scaling could otherwise make the start point feasible.
     """
-    profile = speed_profile(
-        path.arc_m,
-        path.curvature,
-        vehicle,
-        speed_limit(vehicle, settings),
-        path_zone_caps(path, vehicle, zones),
-    )
+    # Without the speed zones: a spline through times that jump between a slow zone and a fast
+    # stretch swings off its positions, often so far that no time scaling meets the steering
+    # limit (measured on the cell with zones at its docks). The solve's start scaling brings
+    # these times within the zones' limits, and the solve speeds up what it can.
+    profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings))
     # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
@@ -205,33 +201,6 @@ def timed_points(
             path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
         )
     return fixed, durations, arcs
-
-
-def path_zone_caps(
-    path: LatticePath, vehicle: Vehicle, zones: ZoneMap | None
-) -> NDArray[np.float64] | None:
-    """The speed zones' limit (m/s) at every pose of the path (``inf`` outside them), with the
-    margin of the solve's samples; None without zones."""
-    if not zones:
-        return None
-    return zone_caps_at(zones, vehicle, path.poses, CAP_MARGIN_M)
-
-
-def zone_edge_arcs(
-    path: LatticePath, caps: NDArray[np.float64] | None, before_m: float = 0.6
-) -> NDArray[np.float64]:
-    """Arc lengths (m) where the path's zone limit changes, and ``before_m`` on the faster side:
-    passing positions there let the spline brake to a zone's limit at its edge and hold it."""
-    if caps is None:
-        return np.zeros(0)
-    change = np.flatnonzero(caps[1:] != caps[:-1])
-    out: list[float] = []
-    for i in change:
-        slower_ahead = caps[i + 1] < caps[i]
-        edge = float(path.arc_m[i] if slower_ahead else path.arc_m[i + 1])
-        out.extend([edge, edge - before_m if slower_ahead else edge + before_m])
-    arcs = np.array(out)
-    return arcs[(arcs > 0.0) & (arcs < path.length_m)]
 
 
 def insert_arc(
@@ -354,23 +323,12 @@ def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:
 
 
 def _seed(
-    path: LatticePath,
-    spacing_m: float,
-    lead: float,
-    cfg: PipelineSettings,
-    edges: NDArray[np.float64] | None = None,
+    path: LatticePath, spacing_m: float, lead: float, cfg: PipelineSettings
 ) -> NDArray[np.float64]:
     """Arc lengths of passing positions with two lead positions at each end (the lead fix
-    moves them), and at the speed zones' ``edges`` (m of arc)."""
-    edges = np.zeros(0) if edges is None else edges
+    moves them)."""
     spacing = min(spacing_m, path.length_m / 6.0)
-    arcs = seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
-    # the zone edges, away from the leads and from the other positions
-    for edge in edges:
-        if 3.0 * lead < edge < path.length_m - 3.0 * lead:
-            if np.min(np.abs(arcs - edge)) >= 0.3:
-                arcs = np.sort(np.append(arcs, edge))
-    return arcs
+    return seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
 
 
 def _input_interval(traj: Trajectory, inputs: NDArray[np.float64], t: float) -> int:
@@ -503,9 +461,8 @@ def _time_path(
     last = "no try"
     best: PipelineRoute | None = None
     zones = world.zone_map
-    edges = zone_edge_arcs(path, path_zone_caps(path, vehicle, zones))
     for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
-        arcs = _seed(path, spacing, lead, cfg, edges)
+        arcs = _seed(path, spacing, lead, cfg)
         for _ in range(cfg.max_repairs + 1):
             fixed, durations, arcs = timed_points(
                 path,
@@ -515,7 +472,6 @@ def _time_path(
                 lead_th1,
                 planner_settings,
                 tangent_m=2.0 * lead,
-                zones=zones,
             )
             if not _heads_forward(fixed, durations, th0, lead_th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"

@@ -96,3 +96,16 @@ def sample_caps(
     result = np.empty(n)
     result[order] = np.minimum(per_sample, speed_limit_mps)
     return result.reshape(m, k)
+
+
+def zones_met(
+    traj: Trajectory, vehicle: Vehicle, zones: ZoneMap, spacing_m: float = 0.01
+) -> list[str]:
+    """Names of the zones the footprint touches along ``traj`` (sampled every ``spacing_m`` of
+    travel, body heading ψ), in order of first contact."""
+    if not zones:
+        return []
+    from planner.geometry.collision import trajectory_poses as body_poses
+
+    _, poses = body_poses(traj, vehicle, spacing_m)
+    return zones.met(Footprint.of(vehicle), poses)
