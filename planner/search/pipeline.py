@@ -44,12 +44,14 @@ from planner.search.lattice import LatticePath, LatticePlanner
 from planner.search.lattice_route import Goal, lattice_paths
 from planner.search.lattice_seed import seed_arcs
 from planner.timing.feasibility import check_feasibility
+from planner.timing.guess import base_samples
 from planner.timing.leads import end_directions, meet_headings
 from planner.timing.min_time import MinTimeResult, solve_min_time
 from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
+from planner.timing.zone_caps import sample_caps, slowed_for_zones
 from planner.vehicle.parameters import Vehicle
 
 
@@ -164,6 +166,7 @@ def timed_points(
     settings: PlannerSettings,
     max_inserts: int = 6,
     tangent_m: float = 0.0,
+    zones: ZoneMap | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
@@ -173,19 +176,32 @@ def timed_points(
     added, a few times at most: the steering limit holds at every speed there, so no time
     scaling could otherwise make the start point feasible.
     """
-    # Without the speed zones: a spline through times that jump between a slow zone and a fast
-    # stretch swings off its positions, often so far that no time scaling meets the steering
-    # limit (measured on the cell with zones at its docks). The solve's start scaling brings
-    # these times within the zones' limits, and the solve speeds up what it can.
+    # The profile leaves the speed zones out: a spline through times that jump between a slow
+    # zone and a fast stretch swings off its positions, often so far that no time scaling meets
+    # the steering limit (5 of 8 cell routes with zones at the docks found no start). The times
+    # are slowed locally instead, where the spline's samples exceed a zone's limit, before the
+    # tight bends are looked for (a slowed spline bends differently).
     profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings))
     # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
-    for _ in range(max_inserts + 1):
+
+    def timed(arcs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
-        fixed = meet_headings(
-            path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
-        )
+        positions = path_positions(path, arcs, tangent_m)
+        fixed = meet_headings(positions, durations, start_heading, goal_heading)
+        if zones:
+            samples = base_samples(durations.size, settings.samples_per_interval)
+            traj = Trajectory.from_points(fixed, durations)
+            caps = sample_caps(traj, samples, vehicle, zones, speed_limit(vehicle, settings))
+            slowed = slowed_for_zones(fixed, durations, samples, caps)
+            if not np.array_equal(slowed, durations):
+                durations = slowed
+                fixed = meet_headings(positions, durations, start_heading, goal_heading)
+        return fixed, durations
+
+    for _ in range(max_inserts + 1):
+        fixed, durations = timed(arcs)
         more = arcs
         for j, xy in _tight_bends(fixed, durations, kappa_max):
             # the bend's interval, on the arcs of this round (earlier inserts shift indices)
@@ -196,10 +212,7 @@ def timed_points(
             break
         arcs = more
     else:  # out of inserts: the positions and times of the last arcs
-        durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
-        fixed = meet_headings(
-            path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
-        )
+        fixed, durations = timed(arcs)
     return fixed, durations, arcs
 
 
@@ -472,6 +485,7 @@ def _time_path(
                 lead_th1,
                 planner_settings,
                 tangent_m=2.0 * lead,
+                zones=zones,
             )
             if not _heads_forward(fixed, durations, th0, lead_th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"

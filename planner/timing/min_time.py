@@ -57,7 +57,7 @@ from planner.timing.sqp import (
     worst_rows,
 )
 from planner.timing.trajectory import Trajectory
-from planner.timing.zone_caps import sample_caps
+from planner.timing.zone_caps import sample_caps, slowed_for_zones
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
 STATUSES = ("ok", "infeasible", "failed")
@@ -320,6 +320,8 @@ def _solve_and_refine(
             points, veh, theta0, theta1, cfg.creep_speed_mps, samples, float(np.sum(t0)), caps
         )
         if refinement == 0:
+            if caps is not None:  # slowed where the zones need it, not everywhere
+                durations = slowed_for_zones(points, durations, samples, caps)
             start, why = feasible_start(built, par, durations, cfg)
             if why:
                 out.status, out.message = "infeasible", why

@@ -109,3 +109,37 @@ def zones_met(
 
     _, poses = body_poses(traj, vehicle, spacing_m)
     return zones.met(Footprint.of(vehicle), poses)
+
+
+def slowed_for_zones(
+    points: NDArray[np.float64],
+    durations: NDArray[np.float64],
+    samples: NDArray[np.float64],
+    caps: NDArray[np.float64],
+    ratio: float = 1.25,
+    rounds: int = 4,
+) -> NDArray[np.float64]:
+    """Interval times slowed where the samples exceed their speed limits ``caps`` (m, k).
+
+    Each interval is slowed by the factor its fastest sample needs, and its neighbours by at
+    least that factor over ``ratio`` per interval (a spline through times that jump swings off
+    its positions): a start the minimum-time solve can speed up from, rather than one slowed
+    uniformly (the rest of the route would crawl). Repeated ``rounds`` times, as slowing an
+    interval changes the spline's speeds nearby.
+    """
+    t = np.asarray(durations, dtype=float).copy()
+    m = t.size
+    for _ in range(rounds):
+        traj = Trajectory.from_points(points, t)
+        at = traj.knot_times[:m, None] + samples * t[:, None]
+        speed = np.hypot(*traj.evaluate(at.ravel(), 1).T).reshape(m, -1)
+        need = np.max(speed / caps, axis=1)
+        if np.all(need <= 1.0):
+            break
+        factor = np.maximum(need, 1.0)
+        for j in range(1, m):
+            factor[j] = max(factor[j], factor[j - 1] / ratio)
+        for j in range(m - 2, -1, -1):
+            factor[j] = max(factor[j], factor[j + 1] / ratio)
+        t = t * factor
+    return t
