@@ -1,5 +1,5 @@
-"""Geometry of the floor and the vehicle body: obstacles, footprints, collision tests, Dubins
-paths."""
+"""Geometry of the floor and the vehicle body: obstacles, speed zones, footprints, collision
+tests, Dubins paths."""
 
 from planner.geometry.collision import (
     CollisionReport,
@@ -9,13 +9,16 @@ from planner.geometry.collision import (
     pose_obstacles,
 )
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.geometry.zones import SpeedZone, ZoneMap
 
 __all__ = [
     "CircleObstacle",
     "CollisionReport",
     "Footprint",
     "PolygonObstacle",
+    "SpeedZone",
     "World",
+    "ZoneMap",
     "check_trajectory",
     "pose_collisions",
     "pose_obstacles",

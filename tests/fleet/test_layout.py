@@ -152,3 +152,71 @@ def test_resolve_station_or_coordinates() -> None:
         layout.resolve("nowhere")
     with pytest.raises(InputFileError):
         layout.resolve("3,4")
+
+
+ZONES = [
+    {"name": "dock", "max_speed_mps": 1.0, "polygon": [[2, 6], [7, 6], [7, 10], [2, 10]]},
+    {"name": "walk", "max_speed_mps": 1.5, "circle": {"center": [15, 8], "radius": 1.5}},
+]
+
+
+def test_zones_load_into_the_world() -> None:
+    layout = parse_layout(_with(zones=copy.deepcopy(ZONES)), "z.yaml")
+    world = layout.world()
+    assert [z.name for z in world.zones] == ["dock", "walk"]
+    assert [z.kind for z in world.zones] == ["polygon", "circle"]
+    assert world.zones[1].max_speed_mps == 1.5
+    # every trip's world holds the zones too
+    assert layout.route_world("s1", "s1", Vehicle()).zones == world.zones
+
+
+@pytest.mark.parametrize(
+    ("change", "key", "reason"),
+    [
+        ({"max_speed_mps": 0}, "zones[0] (dock).max_speed_mps", "greater than 0"),
+        ({"max_speed_mps": -2.0}, "zones[0] (dock).max_speed_mps", "greater than 0"),
+        ({"max_speed_mps": 0.1}, "zones[0] (dock).max_speed_mps", "creep speed"),
+        ({"limit": 1.0}, "zones[0] (dock)", "limit"),
+        ({"polygon": [[2, 6], [7, 10], [7, 6], [2, 10]]}, "zones[0] (dock)", "intersects itself"),
+        ({"circle": {"center": [1, 1], "radius": 1}}, "zones[0] (dock)", "exactly one"),
+        ({"name": "walk"}, "zones[1] (walk)", "duplicate zone name"),
+    ],
+)
+def test_bad_zones_name_the_zone(
+    tmp_path: Path, change: dict[str, Any], key: str, reason: str
+) -> None:
+    zones = copy.deepcopy(ZONES)
+    zones[0].update(change)
+    err = _error(_with(zones=zones), tmp_path)
+    assert err.key.startswith(key), err
+    assert reason in str(err), err
+
+
+def test_a_zone_limit_above_every_vehicle_speed_is_fine() -> None:
+    zones = copy.deepcopy(ZONES)
+    zones[0]["max_speed_mps"] = 50.0
+    assert parse_layout(_with(zones=zones)).zones[0].max_speed_mps == 50.0
+
+
+def test_route_cache_key_changes_with_a_zone_not_with_its_name() -> None:
+    from fleet.routes import geometry_hash
+
+    def world(zones: list[dict[str, Any]]) -> World:
+        return parse_layout(_with(zones=zones)).world()
+
+    base = geometry_hash(world(copy.deepcopy(ZONES)))
+    assert geometry_hash(world([])) != base
+    for path, value in (
+        (("max_speed_mps",), 0.8),
+        (("polygon",), [[2, 6], [7.5, 6], [7, 10], [2, 10]]),
+    ):
+        zones = copy.deepcopy(ZONES)
+        zones[0][path[0]] = value
+        assert geometry_hash(world(zones)) != base, path
+    zones = copy.deepcopy(ZONES)
+    zones[1]["circle"]["radius"] = 1.2
+    assert geometry_hash(world(zones)) != base
+    renamed = copy.deepcopy(ZONES)
+    renamed[0]["name"] = "dock-7"
+    assert geometry_hash(world(renamed)) == base
+    assert geometry_hash(world(list(reversed(copy.deepcopy(ZONES))))) == base

@@ -1,0 +1,227 @@
+"""Speed zones: the footprint rule, the minimum-time solve against a closed form, the dense
+check, monotonicity and the route search."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from shapely.geometry import Polygon
+
+from planner.errors import WorldError
+from planner.geometry.collision import Footprint
+from planner.geometry.world import World
+from planner.geometry.zones import SpeedZone, ZoneMap
+from planner.search.route import plan_route
+from planner.timing.feasibility import check_feasibility
+from planner.timing.min_time import dense_check, solve_min_time
+from planner.timing.settings import PlannerSettings
+from planner.timing.trajectory import Trajectory
+from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
+
+
+def _box(name: str, limit: float, x0: float, y0: float, x1: float, y1: float) -> SpeedZone:
+    return SpeedZone(name, limit, vertices=((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+
+
+# --- the footprint rule ---------------------------------------------------------------------
+def test_caps_follow_the_footprint_against_shapely() -> None:
+    vehicle = rbk()
+    fp = Footprint.of(vehicle)
+    zones = ZoneMap(
+        (
+            _box("slow", 1.0, 10, 0, 14, 3),
+            _box("slower-inside", 0.5, 11, 0, 12, 1),
+            SpeedZone("round", 1.5, center=(20.0, 5.0), radius=1.0),
+        )
+    )
+    rng = np.random.default_rng(3)
+    poses = np.column_stack(
+        [rng.uniform(5, 25, 400), rng.uniform(-3, 8, 400), rng.uniform(-math.pi, math.pi, 400)]
+    )
+    caps = zones.caps(fp, poses)
+    shapes = [(z.geometry(quad_segs=256), z.max_speed_mps) for z in zones.zones]
+    for pose, cap in zip(poses, caps, strict=True):
+        body = Polygon(fp.corners(*pose)[0])
+        expected = min([v for shape, v in shapes if body.intersects(shape)], default=math.inf)
+        # (the 256-segment circle lies inside the true one: a pose touching only the rim differs)
+        assert cap == expected or body.distance(shapes[2][0]) < 1e-3
+
+
+def test_any_part_of_the_footprint_counts() -> None:
+    vehicle = rbk()
+    fp = Footprint.of(vehicle)
+    zones = ZoneMap((_box("dock", 1.0, 10, -5, 12, 5),))
+    front = fp.front_m
+    # heading east: the front reaches the zone's west edge when the CG is front_m before it
+    caps = zones.caps(fp, np.array([[10 - front - 0.01, 0, 0], [10 - front + 0.01, 0, 0]]))
+    assert caps.tolist() == [math.inf, 1.0]
+    # the rear keeps the limit until it has left the east edge
+    caps = zones.caps(fp, np.array([[12 + fp.rear_m - 0.01, 0, 0], [12 + fp.rear_m + 0.01, 0, 0]]))
+    assert caps.tolist() == [1.0, math.inf]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "reason"),
+    [
+        ({"max_speed_mps": 0.0, "vertices": ((0, 0), (1, 0), (0, 1))}, "positive"),
+        ({"max_speed_mps": -1.0, "center": (0, 0), "radius": 1.0}, "positive"),
+        ({"max_speed_mps": 1.0, "vertices": ((0, 0), (1, 1), (1, 0), (0, 1))}, "intersects"),
+        ({"max_speed_mps": 1.0, "center": (0, 0), "radius": 0.0}, "radius"),
+        ({"max_speed_mps": 1.0}, "exactly one"),
+    ],
+)
+def test_bad_zones_name_the_zone(kwargs: dict[str, object], reason: str) -> None:
+    with pytest.raises(WorldError, match=f"zone 'z'.*{reason}"):
+        SpeedZone("z", **kwargs)  # type: ignore[arg-type]
+
+
+def test_duplicate_zone_names() -> None:
+    with pytest.raises(WorldError, match="zone 'a': duplicate"):
+        World((0, 0, 10, 10), zones=(_box("a", 1, 0, 0, 1, 1), _box("a", 2, 2, 2, 3, 3)))
+
+
+# --- a straight route through one zone against the closed form --------------------------------
+def _straight_closed_form(vehicle: Vehicle, length: float, e0: float, e1: float, limit: float):
+    """Rest-to-rest time (s) on a straight line of ``length`` (m) whose speed is at most
+    ``limit`` for CG positions in [e0, e1]: full drive (1361 N, then 3.3 kW, less the rolling
+    resistance) up to where full braking (the front axle's friction limit with load transfer)
+    reaches the limit at e0, the limit held to e1, full drive again and full braking to rest."""
+    g, m = GRAVITY_MPS2, vehicle.total_mass_kg
+    drag = vehicle.rolling_resistance_coefficient * m * g
+    force, power = vehicle.max_drive_force_n, vehicle.drive_power_w
+    mu = vehicle.friction_coefficient + vehicle.rolling_resistance_coefficient
+    wb, h = vehicle.wheelbase_m, vehicle.cg_height_m
+    share = vehicle.brake_share_front
+    dec = min(
+        mu * vehicle.cg_to_rear_axle_m * g / wb / (share - mu * h / wb),
+        mu * vehicle.cg_to_front_axle_m * g / wb / ((1 - share) + mu * h / wb),
+    )
+    acc0, v_base, c = (force - drag) / m, power / force, power / drag
+
+    def accelerate(v0: float, v1: float) -> tuple[float, float]:
+        s = t = 0.0
+        if v0 < v_base:
+            w = min(v1, v_base)
+            s, t, v0 = (w * w - v0 * v0) / (2 * acc0), (w - v0) / acc0, w
+        if v1 > v0:  # m v dv/dt = P − R v
+            i1 = lambda x: -x - c * math.log(c - x)  # noqa: E731
+            i2 = lambda x: -x * x / 2 - c * x - c * c * math.log(c - x)  # noqa: E731
+            t += m / drag * (i1(v1) - i1(v0))
+            s += m / drag * (i2(v1) - i2(v0))
+        return s, t
+
+    def leg(dist: float, va: float, vb: float) -> float:
+        peak = brentq(
+            lambda p: accelerate(va, p)[0] + (p * p - vb * vb) / (2 * dec) - dist,
+            max(va, vb),
+            vehicle.max_speed_mps,
+        )
+        return accelerate(va, peak)[1] + (peak - vb) / dec
+
+    return leg(e0, 0.0, limit) + (e1 - e0) / limit + leg(length - e1, limit, 0.0)
+
+
+def test_straight_route_through_a_zone_matches_the_closed_form() -> None:
+    vehicle = rbk()
+    fp = Footprint.of(vehicle)
+    zones = ZoneMap((_box("walkway", 1.0, 12, -3, 18, 3),))
+    e0, e1 = 12 - fp.front_m, 18 + fp.rear_m  # CG positions where the footprint meets the zone
+    # passing positions every metre, and denser where the speed changes at the zone's edges
+    xs = sorted(
+        {*np.linspace(0.0, 30.0, 31).tolist(), 9.0, 9.5, 9.75, 10.0, 10.2, 19.3, 19.6, 20.5}
+    )
+    points = np.column_stack([xs, np.zeros(len(xs))])
+    res = solve_min_time(points, vehicle, start_heading=0.0, goal_heading=0.0, zones=zones)
+    assert res.ok, res.message
+    closed = _straight_closed_form(vehicle, 30.0, e0, e1, 1.0)
+    # no trajectory beats the closed form; the spline (continuous acceleration) comes close
+    assert closed * (1 - 1e-3) <= res.total_time <= 1.03 * closed
+    traj = res.trajectory
+    assert traj is not None
+    t = np.linspace(0.0, traj.total_time, 20001)
+    x = traj.evaluate(t)[:, 0]
+    speed = np.hypot(*traj.evaluate(t, 1).T)
+    inside = (x >= e0) & (x <= e1)
+    tol = PlannerSettings().feasibility_tolerance
+    assert speed[inside].max() <= 1.0 + tol  # slowed before the zone, not inside it
+    assert t[inside][-1] - t[inside][0] >= (e1 - e0) / (1.0 + tol)
+    assert speed.max() > 4.0  # and fast outside it
+
+
+# --- the dense check ----------------------------------------------------------------------------
+def _straight(vehicle: Vehicle) -> Trajectory:
+    points = np.column_stack([np.linspace(0.0, 20.0, 6), np.zeros(6)])
+    res = solve_min_time(points, vehicle, start_heading=0.0, goal_heading=0.0)
+    assert res.ok and res.trajectory is not None
+    return res.trajectory
+
+
+def test_dense_check_fails_a_trajectory_one_percent_over_a_zone_limit() -> None:
+    vehicle = rbk()
+    traj = _straight(vehicle)
+    t = np.linspace(0.0, traj.total_time, 5001)
+    x = traj.evaluate(t)[:, 0]
+    speed = np.hypot(*traj.evaluate(t, 1).T)
+    fp = Footprint.of(vehicle)
+    # a zone from x = 10 to 10.5: the footprint meets it for CG positions in [10 − front,
+    # 10.5 + rear]; the fastest speed there
+    inside = (x >= 10.0 - fp.front_m) & (x <= 10.5 + fp.rear_m)
+    top = float(speed[inside].max())
+    cfg = PlannerSettings()
+    for limit, ok in ((top / 1.01, False), (top, True)):
+        zone = ZoneMap((_box("z", limit, 10, -3, 10.5, 3),))
+        report = dense_check(traj, vehicle, 0.0, 0.0, cfg, zone)
+        assert report.feasible is ok
+        assert report.worst["speed"] == pytest.approx(top / limit, rel=2e-3)
+        assert ("speed" in report.violated()) is not ok
+    # without zones the same trajectory is feasible, and a zone beside the path changes nothing
+    far = ZoneMap((_box("beside", 0.5, 0, 0.7, 20, 3),))
+    assert check_feasibility(traj, vehicle, zones=far).feasible
+    assert not check_feasibility(
+        traj, vehicle, zones=ZoneMap((_box("b", 0.5, 0, 0.6, 20, 3),))
+    ).feasible
+
+
+def test_overlapping_zones_take_the_lowest_limit() -> None:
+    fp = Footprint.of(rbk())
+    both = ZoneMap((_box("wide", 2.0, 0, -5, 20, 5), _box("dock", 1.0, 8, -5, 10, 5)))
+    poses = np.column_stack([np.linspace(0, 20, 81), np.zeros(81), np.zeros(81)])
+    caps = both.caps(fp, poses)
+    dock_only = ZoneMap((_box("dock", 1.0, 8, -5, 10, 5),)).caps(fp, poses)
+    assert np.all(caps == np.minimum(dock_only, 2.0))
+
+
+# --- monotone -----------------------------------------------------------------------------------
+def test_adding_a_zone_or_lowering_its_limit_never_makes_a_route_faster() -> None:
+    vehicle = rbk()
+    points = np.column_stack([np.linspace(0.0, 24.0, 13), np.zeros(13)])
+    times = []
+    for zones in (
+        None,
+        ZoneMap((_box("a", 3.0, 10, -2, 14, 2),)),
+        ZoneMap((_box("a", 1.5, 10, -2, 14, 2),)),
+        ZoneMap((_box("a", 1.5, 10, -2, 14, 2), _box("b", 2.0, 4, -2, 6, 2))),
+    ):
+        res = solve_min_time(points, vehicle, start_heading=0.0, goal_heading=0.0, zones=zones)
+        assert res.ok, res.message
+        times.append(res.total_time)
+    assert times == sorted(times)
+    assert times[1] > times[0] and times[2] > times[1]
+
+
+# --- the route search ---------------------------------------------------------------------------
+def test_route_search_keeps_the_zone_limit() -> None:
+    vehicle = rbk()
+    base = World((0, 0, 40, 12))
+    zoned = World((0, 0, 40, 12), zones=(_box("crossing", 1.5, 18, 0, 21, 12),))
+    start, goal = (3.0, 6.0, 0.0), (37.0, 6.0, 0.0)
+    free = plan_route(base, vehicle, start, goal)
+    slow = plan_route(zoned, vehicle, start, goal)
+    assert free.ok and slow.ok, (free.message, slow.message)
+    assert slow.trajectory is not None
+    report = check_feasibility(slow.trajectory, vehicle, zones=zoned.zone_map)
+    assert report.feasible, report.violated()
+    assert slow.total_time > free.total_time + 1.0
