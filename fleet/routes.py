@@ -25,6 +25,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
+import numpy as np
+
 from fleet.errors import FleetError
 
 if TYPE_CHECKING:
@@ -321,11 +323,11 @@ def build_route_table(
         scenario.layout.check_stations(vehicle)  # every type fits its stations and their gaps
     constant = scenario.spec.travel_model == "constant_speed"
     if constant and cache_path is None:
-        distances = _shortest_distances(scenario, specs, progress)
+        paths = _shortest_paths(scenario, specs, progress)
     else:
-        distances = _cached_distances(scenario, specs, _cache_file(cache_path))
-    cs = scenario.spec.constant_speed
-    naive = {s: trapezoid_time_s(distances[s], cs.speed_mps, cs.acceleration_mps2) for s in specs}
+        paths = _cached_paths(scenario, specs, _cache_file(cache_path))
+    distances = {s: d for s, (d, _) in paths.items()}
+    naive = {s: _naive_time_s(scenario, s, *paths[s]) for s in specs}
     if constant:
         routes = tuple(
             Route(s, naive[s], distances[s], math.nan, naive[s], "ok", 0.0) for s in specs
@@ -350,10 +352,32 @@ def _cache_file(cache_path: Path | str | None) -> Path:
     return path
 
 
-def _cached_distances(
+def _naive_time_s(
+    scenario: Scenario, spec: RouteSpec, distance_m: float, points: list[list[float]] | None
+) -> float:
+    """The constant-speed model's time of a trip: the trapezoid over its shortest path, slowed
+    to the speed zones' limits where the footprint meets them (:mod:`fleet.constant_speed`)."""
+    cs = scenario.spec.constant_speed
+    world = scenario.layout.world()
+    if not world.zones or points is None:
+        return trapezoid_time_s(distance_m, cs.speed_mps, cs.acceleration_mps2)
+    from fleet.constant_speed import zone_stretches, zoned_time_s
+
+    a = scenario.layout.stations[spec.from_station].pose
+    path = np.asarray(points, dtype=float)
+    if math.dist(path[0], a[:2]) > math.dist(path[-1], a[:2]):
+        path = path[::-1]  # (one path serves both directions of a pair)
+    vehicle = scenario.vehicles[spec.vehicle_type]
+    stretches = zone_stretches(path, vehicle, world.zone_map)
+    if not stretches:
+        return trapezoid_time_s(distance_m, cs.speed_mps, cs.acceleration_mps2)
+    return zoned_time_s(distance_m, stretches, cs.speed_mps, cs.acceleration_mps2)
+
+
+def _cached_paths(
     scenario: Scenario, specs: list[RouteSpec], cache_path: Path
-) -> dict[RouteSpec, float]:
-    """:func:`_shortest_distances` through the route cache (keyed like the routes)."""
+) -> dict[RouteSpec, tuple[float, list[list[float]] | None]]:
+    """:func:`_shortest_paths` through the route cache (keyed like the routes)."""
     from planner.route_cache import RouteCache, route_key
 
     world_hash = geometry_hash(scenario.layout.world())
@@ -371,20 +395,27 @@ def _cached_distances(
         )
     cache = RouteCache(cache_path)
     found = cache.get_many(set(keys.values()))
-    missing = [s for s in specs if keys[s] not in found]
-    computed = _shortest_distances(scenario, missing) if missing else {}
+    missing = [s for s in specs if keys[s] not in found or "points" not in found[keys[s]]]
+    computed = _shortest_paths(scenario, missing) if missing else {}
     if computed:
-        cache.put_many({keys[s]: {"distance_m": d} for s, d in computed.items()})
-    return {
-        s: float(computed[s]) if s in computed else float(found[keys[s]]["distance_m"])
-        for s in specs
-    }
+        cache.put_many(
+            {keys[s]: {"distance_m": d, "points": pts} for s, (d, pts) in computed.items()}
+        )
+    out: dict[RouteSpec, tuple[float, list[list[float]] | None]] = {}
+    for s in specs:
+        if s in computed:
+            out[s] = computed[s]
+        else:
+            value = found[keys[s]]
+            out[s] = (float(value["distance_m"]), value["points"])
+    return out
 
 
-def _shortest_distances(
+def _shortest_paths(
     scenario: Scenario, specs: list[RouteSpec], progress: Progress | None = None
-) -> dict[RouteSpec, float]:
-    """Length (m) of the shortest collision-free CG path of every trip (disc of the half width).
+) -> dict[RouteSpec, tuple[float, list[list[float]] | None]]:
+    """Length (m) and bend points of the shortest collision-free CG path of every trip (disc
+    of the half width).
 
     The naive model's path: among the static obstacles only (the docked footprints of the other
     stations are not kept out; one roadmap serves every trip).
@@ -394,8 +425,8 @@ def _shortest_distances(
 
     world = scenario.layout.world()
     roadmaps = {vt: lower_bound_roadmap(world, v) for vt, v in scenario.vehicles.items()}
-    out: dict[RouteSpec, float] = {}
-    memo: dict[tuple[str, ...], float] = {}
+    out: dict[RouteSpec, tuple[float, list[list[float]] | None]] = {}
+    memo: dict[tuple[str, ...], tuple[float, list[list[float]] | None]] = {}
     n_pairs = len({(s.vehicle_type, *sorted((s.from_station, s.to_station))) for s in specs})
     for s in specs:
         # The disc's shortest path is symmetric: plan each unordered pair once.
@@ -404,7 +435,8 @@ def _shortest_distances(
             a = scenario.layout.stations[s.from_station].pose
             b = scenario.layout.stations[s.to_station].pose
             try:
-                memo[key] = float(roadmaps[s.vehicle_type].shortest_path(a[:2], b[:2]).length_m)
+                path = roadmaps[s.vehicle_type].shortest_path(a[:2], b[:2])
+                memo[key] = (float(path.length_m), np.asarray(path.points, dtype=float).tolist())
             except PlannerError as exc:
                 _raise_unreachable(scenario, s, f"no collision-free path ({exc})")
             if progress is not None:

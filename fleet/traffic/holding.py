@@ -144,9 +144,9 @@ def with_legs(
         RouteSpec,
         RouteTable,
         _cache_file,
-        _cached_distances,
+        _cached_paths,
+        _naive_time_s,
         _plan_dynamic,
-        trapezoid_time_s,
     )
 
     spec = scenario.spec.traffic
@@ -179,11 +179,8 @@ def with_legs(
     if not holds:
         return table
     leg_list = list(legs)
-    distances = _cached_distances(scenario, leg_list, _cache_file(cache_path))
-    cs = scenario.spec.constant_speed
-    naive = {
-        s: trapezoid_time_s(distances[s], cs.speed_mps, cs.acceleration_mps2) for s in leg_list
-    }
+    paths = _cached_paths(scenario, leg_list, _cache_file(cache_path))
+    naive = {s: _naive_time_s(scenario, s, *paths[s]) for s in leg_list}
     planned = _plan_dynamic(scenario, leg_list, naive, cache_path, workers, progress)
     return RouteTable(
         (*table.routes, *planned.routes),
