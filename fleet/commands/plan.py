@@ -307,8 +307,18 @@ def write_outputs(
         from fleet.figures.trajectory import trajectory_page
 
         samples = evaluate_dynamics(trajectory, vehicle, trajectory.dense_times(0.05))
+        zone_limit = None
+        if layout is not None and layout.zones:
+            from planner.timing.zone_caps import zone_limits_along
+
+            zone_limit = zone_limits_along(samples, vehicle, layout.world().zone_map)
         html = trajectory_page(
-            trajectory, samples, vehicle, title=f"Route {start[:2]} -> {goal[:2]}", layout=layout
+            trajectory,
+            samples,
+            vehicle,
+            title=f"Route {start[:2]} -> {goal[:2]}",
+            layout=layout,
+            zone_limit_mps=zone_limit,
         )
         args.html.parent.mkdir(parents=True, exist_ok=True)
         args.html.write_text(html, encoding="utf-8")

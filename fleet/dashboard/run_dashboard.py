@@ -209,6 +209,8 @@ def write_route_pages(
         Route key -> page path relative to the folder holding ``out_dir``.
     """
     from fleet.figures.trajectory import trajectory_page
+    from planner.geometry.zones import ZoneMap
+    from planner.timing.zone_caps import zone_limits_along
     from planner.vehicle.dynamics import evaluate_dynamics
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -222,6 +224,7 @@ def write_route_pages(
             vehicle = folder.vehicle.with_payload(key[2])
         traj = route.trajectory
         samples = evaluate_dynamics(traj, vehicle, traj.dense_times(spacing_m))
+        zones = getattr(layout, "zones", ())
         page = trajectory_page(
             traj,
             samples,
@@ -229,6 +232,7 @@ def write_route_pages(
             title=f"Route {key[0]} → {key[1]}, {key[2]:g} kg",
             layout=layout,
             plotlyjs_src=f"../{PLOTLYJS_FILE}",
+            zone_limit_mps=zone_limits_along(samples, vehicle, ZoneMap(zones)) if zones else None,
         )
         name = route_page_name(key)
         (out_dir / name).write_text(page, encoding="utf-8")

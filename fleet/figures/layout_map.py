@@ -16,7 +16,15 @@ import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
 
-from fleet.figures.style import FLOOR_LINE, OBSTACLE_FILL, OBSTACLE_LINE, PALETTE, base_layout
+from fleet.figures.style import (
+    FLOOR_LINE,
+    OBSTACLE_FILL,
+    OBSTACLE_LINE,
+    PALETTE,
+    ZONE_FILL,
+    ZONE_LINE,
+    base_layout,
+)
 
 # Vertices used to draw a circular obstacle (display only; the collision checks use the circle).
 CIRCLE_DRAW_VERTICES = 48
@@ -115,6 +123,52 @@ def obstacle_ring(obstacle: Any) -> NDArray[np.float64]:
     )
 
 
+def add_zones(fig: go.Figure, zones: Sequence[Any], **subplot: Any) -> None:
+    """Add the speed zones (polygons with ``vertices`` or circles with ``center`` and
+    ``radius``, each with ``name`` and ``max_speed_mps``) as one shaded trace; none: nothing."""
+    if not zones:
+        return
+    rings = []
+    labels: list[str | None] = []
+    for zone in zones:
+        ring = obstacle_ring(zone) if zone.vertices else obstacle_ring(_Circle(zone))
+        rings.append(ring)
+        closed = 0 if np.array_equal(ring[0], ring[-1]) else 1
+        text = f"{zone.name}: {zone.max_speed_mps:g} m/s"
+        labels.extend([text] * (len(ring) + closed) + [None])
+    xs, ys = _rings_trace_xy(rings)
+    fig.add_trace(
+        go.Scatter(
+            x=xs,
+            y=ys,
+            mode="lines",
+            fill="toself",
+            fillcolor=ZONE_FILL,
+            line={"color": ZONE_LINE, "width": 1, "dash": "dot"},
+            name="speed zones",
+            text=labels,
+            hoveron="fills+points",
+            hovertemplate="%{text}<extra></extra>",
+        ),
+        **subplot,
+    )
+
+
+@dataclass(frozen=True)
+class _Circle:
+    """A circular zone seen as a circle obstacle (for its outline)."""
+
+    zone: Any
+
+    @property
+    def center(self) -> Any:
+        return self.zone.center
+
+    @property
+    def radius(self) -> float:
+        return float(self.zone.radius)
+
+
 def add_floor(
     fig: go.Figure,
     layout: LayoutLike,
@@ -123,7 +177,7 @@ def add_floor(
     arrow_length_m: float = 1.2,
     **subplot: Any,
 ) -> None:
-    """Add the floor edge, the obstacles and the stations to ``fig``.
+    """Add the floor edge, the speed zones, the obstacles and the stations to ``fig``.
 
     Parameters
     ----------
@@ -152,6 +206,7 @@ def add_floor(
         ),
         **subplot,
     )
+    add_zones(fig, getattr(layout, "zones", ()), **subplot)
     names: list[str | None] = []
     rings = []
     for obstacle in layout.obstacles:

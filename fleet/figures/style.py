@@ -24,6 +24,8 @@ LIMIT_LINE: dict[str, Any] = {"color": "#444", "dash": "dash", "width": 1.5}
 
 OBSTACLE_FILL = "rgba(90, 90, 90, 0.55)"
 OBSTACLE_LINE = "#333"
+ZONE_FILL = "rgba(255, 190, 60, 0.22)"
+ZONE_LINE = "rgba(220, 140, 0, 0.9)"
 FLOOR_LINE = "#222"
 
 

@@ -111,7 +111,10 @@ def path_figure(trajectory: Trajectory, samples: DynamicsSamples) -> go.Figure:
 
 
 def speed_figure(
-    samples: DynamicsSamples, vehicle: Vehicle, knot_times: NDArray[np.float64] | None = None
+    samples: DynamicsSamples,
+    vehicle: Vehicle,
+    knot_times: NDArray[np.float64] | None = None,
+    zone_limit_mps: NDArray[np.float64] | None = None,
 ) -> go.Figure:
     """Speed V(t) against the speed limit (paper fig. 7, 10, 15a, 16).
 
@@ -123,12 +126,27 @@ def speed_figure(
         Gives ``max_speed_mps``.
     knot_times : ndarray, shape (m+1,), optional
         Times of the passing positions (s), drawn as dotted vertical lines.
+    zone_limit_mps : ndarray, shape (n,), optional
+        The speed zones' limit at every sample (m/s, ``inf`` outside them), drawn as the speed
+        limit along the path where it is below v_max.
     """
     fig = _time_figure("Speed", "speed V (m/s)")
     fig.add_trace(
         go.Scatter(x=samples.t, y=samples.speed, mode="lines", name="V", line={"color": PALETTE[0]})
     )
     _limit(fig, samples.t, vehicle.max_speed_mps, "v_max")
+    if zone_limit_mps is not None and np.any(np.isfinite(zone_limit_mps)):
+        limit = np.minimum(np.asarray(zone_limit_mps, dtype=float), vehicle.max_speed_mps)
+        fig.add_trace(
+            go.Scatter(
+                x=samples.t,
+                y=limit,
+                mode="lines",
+                name="zone limit",
+                line={"color": "#dc8c00", "width": 1.5, "shape": "hv"},
+                hoverinfo="name+y",
+            )
+        )
     if knot_times is not None:
         for tk in np.asarray(knot_times, dtype=float)[1:-1]:
             fig.add_vline(x=float(tk), line={"color": "#bbb", "dash": "dot", "width": 1})
@@ -326,12 +344,16 @@ def drive_force_figure(samples: DynamicsSamples, vehicle: Vehicle, n_curve: int 
 
 
 def trajectory_figures(
-    trajectory: Trajectory, samples: DynamicsSamples, vehicle: Vehicle
+    trajectory: Trajectory,
+    samples: DynamicsSamples,
+    vehicle: Vehicle,
+    zone_limit_mps: NDArray[np.float64] | None = None,
 ) -> list[tuple[str, str, go.Figure]]:
     """All figures of one trajectory as (key, heading, figure), in the page's order."""
+    speed = speed_figure(samples, vehicle, trajectory.knot_times, zone_limit_mps)
     return [
         ("path", "Path and passing positions", path_figure(trajectory, samples)),
-        ("speed", "Speed", speed_figure(samples, vehicle, trajectory.knot_times)),
+        ("speed", "Speed", speed),
         ("torque", "Wheel torques", torque_figure(samples)),
         ("steering", "Steering angle", steering_figure(samples, vehicle)),
         ("friction", "Friction-circle use per axle", friction_figure(samples)),
@@ -350,6 +372,7 @@ def trajectory_page(
     footprint_spacing_m: float = 3.0,
     subtitle: str = "",
     plotlyjs_src: str | None = None,
+    zone_limit_mps: NDArray[np.float64] | None = None,
 ) -> str:
     """The route page of ``fleet plan``: the paper's figures for one trajectory, as HTML.
 
@@ -372,6 +395,8 @@ def trajectory_page(
         A line under the title; by default the total time, length and payload.
     plotlyjs_src : str, optional
         Load plotly.js from this URL instead of inlining it (see :func:`render_page`).
+    zone_limit_mps : ndarray, shape (n,), optional
+        The speed zones' limit at every sample (m/s, ``inf`` outside), for the speed figure.
 
     Returns
     -------
@@ -404,7 +429,7 @@ def trajectory_page(
                 f"every {footprint_spacing_m:g} m of travel.",
             )
         )
-    for key, heading, fig in trajectory_figures(trajectory, samples, vehicle):
+    for key, heading, fig in trajectory_figures(trajectory, samples, vehicle, zone_limit_mps):
         sections.append(PageSection(key, heading, fig))
     if not subtitle:
         subtitle = (

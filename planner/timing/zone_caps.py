@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from planner.geometry.collision import Footprint
 from planner.geometry.zones import ZoneMap
 from planner.timing.trajectory import Trajectory
+from planner.vehicle.dynamics import DynamicsSamples
 from planner.vehicle.parameters import Vehicle
 
 #: Travel between the poses whose zone limits are looked up (m).
@@ -143,3 +144,11 @@ def slowed_for_zones(
             factor[j] = max(factor[j], factor[j + 1] / ratio)
         t = t * factor
     return t
+
+
+def zone_limits_along(
+    samples: DynamicsSamples, vehicle: Vehicle, zones: ZoneMap
+) -> NDArray[np.float64]:
+    """The zones' speed limit (m/s) at every dynamics sample (body heading ψ), ``inf`` outside."""
+    psi = np.where(np.isfinite(samples.psi), samples.psi, samples.theta)
+    return zone_caps_at(zones, vehicle, np.column_stack([samples.x, samples.y, psi]))
