@@ -33,7 +33,7 @@ def _with(**changes: Any) -> dict[str, Any]:
     return data
 
 
-@pytest.mark.parametrize("name", ["fmc-cell", "paper-site", "warehouse"])
+@pytest.mark.parametrize("name", ["fmc-cell", "fmc-cell-zones", "paper-site", "warehouse"])
 def test_shipped_layouts_load_and_every_station_is_free(name: str) -> None:
     layout = load_layout(LAYOUTS / f"{name}.yaml")
     assert layout.name == name
