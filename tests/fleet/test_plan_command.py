@@ -179,3 +179,39 @@ def test_bad_input_is_a_clear_error_without_traceback(
     err = capsys.readouterr().err
     assert code == 2 and doc == {}
     assert fragment in err and "Traceback" not in err
+
+
+def test_layout_route_lists_the_zones_it_meets(tmp_path: Path) -> None:
+    """A straight corridor crossed by one zone, beside another: the JSON names only the first,
+    the route keeps its limit (recomputed from the JSON's coefficients), the page draws it."""
+    import yaml
+
+    layout = {
+        "name": "corridor",
+        "bounds": [0, 0, 40, 12],
+        "zones": [
+            {
+                "name": "crossing",
+                "max_speed_mps": 1.5,
+                "polygon": [[18, 0], [21, 0], [21, 12], [18, 12]],
+            },
+            {"name": "far", "max_speed_mps": 0.5, "circle": {"center": [30, 11], "radius": 0.5}},
+        ],
+        "stations": [
+            {"name": "A", "pose": [3, 6, 0.0], "kind": "waypoint"},
+            {"name": "B", "pose": [37, 6, 0.0], "kind": "waypoint"},
+        ],
+    }
+    (tmp_path / "layout.yaml").write_text(yaml.safe_dump(layout))
+    code, doc = _run_plan(
+        tmp_path, "--layout", str(tmp_path / "layout.yaml"), "--from", "A", "--to", "B"
+    )
+    assert code == 0
+    assert doc["zones"] == [{"name": "crossing", "max_speed_mps": 1.5}]
+    s = _samples(doc)
+    x, speed = s["x"][0], np.hypot(s["x"][1], s["y"][1])
+    vehicle = doc["vehicle"]
+    front = vehicle["length_m"] - vehicle["cg_to_rear_end_m"]
+    inside = (x >= 18 - front) & (x <= 21 + vehicle["cg_to_rear_end_m"])
+    assert speed[inside].max() <= 1.5 * 1.01
+    assert "zone limit" in (tmp_path / "plan.html").read_text()
