@@ -164,6 +164,7 @@ def plan_pair(
     from planner.search.route import RouteSettings, plan_route
     from planner.timing.feasibility import check_feasibility
     from planner.timing.profile import speed_profile
+    from planner.timing.zone_caps import zone_caps_at
     from planner.vehicle.parameters import rbk
 
     path, a, b, payload, method, (time_limit, move), warm = task
@@ -206,12 +207,18 @@ def plan_pair(
         # The dense check again, here, with docs/model.md's creep rule: a route that crawls between
         # its first and last 0.3 m of travel counts, whatever the planner's own check said.
         feas = check_feasibility(
-            traj, vehicle, start_heading=stations[a].pose[2], goal_heading=stations[b].pose[2]
+            traj,
+            vehicle,
+            start_heading=stations[a].pose[2],
+            goal_heading=stations[b].pose[2],
+            zones=world.zone_map,
         )
         baseline = math.nan
         if r.seed_path is not None:
             p = r.seed_path
-            baseline = speed_profile(p.arc_m, p.curvature, vehicle).total_time_s
+            # the same limits, the speed zones' included (the footprint along the path)
+            caps = zone_caps_at(world.zone_map, vehicle, p.poses) if world.zones else None
+            baseline = speed_profile(p.arc_m, p.curvature, vehicle, None, caps).total_time_s
         row.update(
             route_s=r.total_time,
             ratio=r.total_time / bound,
