@@ -3,6 +3,9 @@
 # experiments/zones.yaml` beside `fleet run experiments/default.yaml` shows what the zones cost.
 name: fmc-default-zones
 layout: ../layouts/fmc-cell-zones.yaml
+# Routes through speed zones cost several times the compute of routes without: a wider safety
+# net than the default 20 s per route (it does not change which route a search returns).
+route_settings: {time_limit_s: 120}
 fleet:
   agvs: {rbk: 6}
   # Ten homes (the first six used by six AGVs), so every fleet size of the studies and benchmarks

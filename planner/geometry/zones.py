@@ -14,6 +14,7 @@ re-evaluated wherever a trajectory is checked.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -207,7 +208,5 @@ class ZoneMap:
 
     def shape_dicts(self) -> list[dict[str, object]]:
         """The zones without their names (what a route depends on), sorted."""
-        import json
-
         shapes = [{k: v for k, v in z.to_dict().items() if k != "name"} for z in self.zones]
         return sorted(shapes, key=lambda d: json.dumps(d, sort_keys=True))
