@@ -1,7 +1,7 @@
 # The cell of fmc-cell.yaml with the speed zones of a shop floor where people work beside the
 # AGVs (see the zones below). Everything else is the same as fmc-cell.yaml.
 name: fmc-cell-zones
-description: The fmc-cell with speed zones at its docks and on a walkway
+description: The fmc-cell with speed zones at its conveyor docks and on a walkway
 bounds: [0, 0, 60, 37]
 clearance_m: 0.1
 obstacles:
@@ -21,23 +21,11 @@ obstacles:
   - {name: column-n1, kind: pillar, circle: {center: [20, 32], radius: 0.3}}
   - {name: column-n2, kind: pillar, circle: {center: [30, 32], radius: 0.3}}
 # Speed zones: an AGV keeps to a zone's limit while any part of its footprint is inside.
-# 1.0 m/s in the dock box of every machine and conveyor station, where an operator loads and
-# unloads beside the AGV (the face's width, 1.7 m deep: the docked footprint and 0.085 m, so
-# that a route passing a docked AGV at the clearance stays out of the box); 1.5 m/s on the
-# pedestrian walkway across the cell between the machines and the parking area.
+# 1.0 m/s in the dock box of the two conveyor stations, where operators load raw parts and take
+# finished ones beside the AGV (the conveyor's width, 1.7 m deep: the docked footprint and
+# 0.085 m, so that a route passing a docked AGV at the clearance stays out of the box); 1.5 m/s
+# on the pedestrian walkway across the cell between the machines and the parking area.
 zones:
-  - {name: M1-in-dock, max_speed_mps: 1.0, polygon: [[13, 21.8], [17, 21.8], [17, 23.5], [13, 23.5]]}
-  - {name: M1-out-dock, max_speed_mps: 1.0, polygon: [[13, 27], [17, 27], [17, 28.7], [13, 28.7]]}
-  - {name: M2-in-dock, max_speed_mps: 1.0, polygon: [[23, 21.8], [27, 21.8], [27, 23.5], [23, 23.5]]}
-  - {name: M2-out-dock, max_speed_mps: 1.0, polygon: [[23, 27], [27, 27], [27, 28.7], [23, 28.7]]}
-  - {name: M3-in-dock, max_speed_mps: 1.0, polygon: [[33, 21.8], [37, 21.8], [37, 23.5], [33, 23.5]]}
-  - {name: M3-out-dock, max_speed_mps: 1.0, polygon: [[33, 27], [37, 27], [37, 28.7], [33, 28.7]]}
-  - {name: M4-in-dock, max_speed_mps: 1.0, polygon: [[13, 13.5], [17, 13.5], [17, 15.2], [13, 15.2]]}
-  - {name: M4-out-dock, max_speed_mps: 1.0, polygon: [[13, 8.3], [17, 8.3], [17, 10], [13, 10]]}
-  - {name: M5-in-dock, max_speed_mps: 1.0, polygon: [[23, 13.5], [27, 13.5], [27, 15.2], [23, 15.2]]}
-  - {name: M5-out-dock, max_speed_mps: 1.0, polygon: [[23, 8.3], [27, 8.3], [27, 10], [23, 10]]}
-  - {name: M6-in-dock, max_speed_mps: 1.0, polygon: [[33, 13.5], [37, 13.5], [37, 15.2], [33, 15.2]]}
-  - {name: M6-out-dock, max_speed_mps: 1.0, polygon: [[33, 8.3], [37, 8.3], [37, 10], [33, 10]]}
   - {name: conveyor-in-dock, max_speed_mps: 1.0, polygon: [[1.5, 19], [3.2, 19], [3.2, 24], [1.5, 24]]}
   - {name: conveyor-out-dock, max_speed_mps: 1.0, polygon: [[6, 33.8], [12.5, 33.8], [12.5, 35.5], [6, 35.5]]}
   - {name: walkway, max_speed_mps: 1.5, polygon: [[43, 0], [45, 0], [45, 37], [43, 37]]}
