@@ -39,15 +39,19 @@ from planner.errors import PlannerError, SearchLimitError
 from planner.geometry.collision import PoseTest, check_trajectory
 from planner.geometry.dubins import Pose3
 from planner.geometry.world import World
+from planner.geometry.zones import ZoneMap
 from planner.search.lattice import LatticePath, LatticePlanner
 from planner.search.lattice_route import Goal, lattice_paths
 from planner.search.lattice_seed import seed_arcs
+from planner.timing.feasibility import check_feasibility
+from planner.timing.guess import base_samples
 from planner.timing.leads import end_directions, meet_headings
 from planner.timing.min_time import MinTimeResult, solve_min_time
 from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
+from planner.timing.zone_caps import sample_caps, slowed_for_zones
 from planner.vehicle.parameters import Vehicle
 
 
@@ -162,6 +166,7 @@ def timed_points(
     settings: PlannerSettings,
     max_inserts: int = 6,
     tangent_m: float = 0.0,
+    zones: ZoneMap | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
@@ -171,15 +176,32 @@ def timed_points(
     added, a few times at most: the steering limit holds at every speed there, so no time
     scaling could otherwise make the start point feasible.
     """
+    # The profile leaves the speed zones out: a spline through times that jump between a slow
+    # zone and a fast stretch swings off its positions, often so far that no time scaling meets
+    # the steering limit (5 of 8 cell routes with zones at the docks found no start). The times
+    # are slowed locally instead, where the spline's samples exceed a zone's limit, before the
+    # tight bends are looked for (a slowed spline bends differently).
     profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings))
     # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
-    for _ in range(max_inserts + 1):
+
+    def timed(arcs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
-        fixed = meet_headings(
-            path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
-        )
+        positions = path_positions(path, arcs, tangent_m)
+        fixed = meet_headings(positions, durations, start_heading, goal_heading)
+        if zones:
+            samples = base_samples(durations.size, settings.samples_per_interval)
+            traj = Trajectory.from_points(fixed, durations)
+            caps = sample_caps(traj, samples, vehicle, zones, speed_limit(vehicle, settings))
+            slowed = slowed_for_zones(fixed, durations, samples, caps)
+            if not np.array_equal(slowed, durations):
+                durations = slowed
+                fixed = meet_headings(positions, durations, start_heading, goal_heading)
+        return fixed, durations
+
+    for _ in range(max_inserts + 1):
+        fixed, durations = timed(arcs)
         more = arcs
         for j, xy in _tight_bends(fixed, durations, kappa_max):
             # the bend's interval, on the arcs of this round (earlier inserts shift indices)
@@ -190,10 +212,7 @@ def timed_points(
             break
         arcs = more
     else:  # out of inserts: the positions and times of the last arcs
-        durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
-        fixed = meet_headings(
-            path_positions(path, arcs, tangent_m), durations, start_heading, goal_heading
-        )
+        fixed, durations = timed(arcs)
     return fixed, durations, arcs
 
 
@@ -276,6 +295,7 @@ def _solve(
     goal_heading: float | None,
     settings: PlannerSettings,
     deadline: float | None = None,
+    zones: ZoneMap | None = None,
 ) -> MinTimeResult | str:
     try:
         return solve_min_time(
@@ -286,6 +306,7 @@ def _solve(
             settings=settings,
             initial_durations=durations,
             deadline=deadline,
+            zones=zones,
         )
     except SearchLimitError:
         raise
@@ -406,10 +427,28 @@ def _moved(
         )
         if moved is None or moved.trajectory is None:
             break
+        if world.zone_map and not _within_zones(moved, vehicle, world, settings):
+            break  # (moving the positions times them without the zones' limits)
         hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
         if not hit.collides:
             return replace(route, points=moved.trajectory.points, min_time=moved), tries
     return route, tries
+
+
+def _within_zones(
+    result: MinTimeResult, vehicle: Vehicle, world: World, settings: PlannerSettings
+) -> bool:
+    """Whether a moved route keeps the speed zones' limits (the dense check with the zones)."""
+    assert result.trajectory is not None
+    report = check_feasibility(
+        result.trajectory,
+        vehicle,
+        spacing_m=settings.spacing_m,
+        creep_speed_mps=settings.creep_speed_mps,
+        tolerance=settings.feasibility_tolerance,
+        zones=world.zone_map,
+    )
+    return report.worst["speed"] <= 1.0 + settings.feasibility_tolerance
 
 
 def _time_path(
@@ -434,16 +473,24 @@ def _time_path(
     solves = repairs = 0
     last = "no try"
     best: PipelineRoute | None = None
+    zones = world.zone_map
     for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
         arcs = _seed(path, spacing, lead, cfg)
         for _ in range(cfg.max_repairs + 1):
             fixed, durations, arcs = timed_points(
-                path, arcs, vehicle, th0, lead_th1, planner_settings, tangent_m=2.0 * lead
+                path,
+                arcs,
+                vehicle,
+                th0,
+                lead_th1,
+                planner_settings,
+                tangent_m=2.0 * lead,
+                zones=zones,
             )
             if not _heads_forward(fixed, durations, th0, lead_th1):
                 last = "the lead positions cannot make the spline leave and arrive forward"
                 break
-            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline)
+            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline, zones)
             solves += 1
             if isinstance(res, str) or not feasible(res):
                 last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"
