@@ -236,8 +236,9 @@ def lattice_paths(
     deadline: float | None = None,
 ) -> Iterator[LatticePath]:
     """The lattice paths of the radii in turn, widest first, each searched only when asked for
-    (raises the last search's error if none is found). Every search stops at ``deadline`` (a
-    ``time.perf_counter()`` value), the route's wall-time safety net."""
+    (raises the last search's error if none is found); with ``settings.shortcuts``, each
+    radius's path with its shortcuts first, then as the search found it. Every search stops at
+    ``deadline`` (a ``time.perf_counter()`` value), the route's wall-time safety net."""
     check_docking(planner, start, goal)
     error: PlannerError | None = None
     found = False
@@ -263,7 +264,11 @@ def lattice_paths(
             continue
         found = True
         if settings.shortcuts:
-            path = shortcut_path(search, path, keep_m=settings.straight_m)
+            # The shortcut path first; where its timing fails (a Dubins junction of opposite
+            # arcs the spline cannot follow), the search's own path.
+            short = shortcut_path(search, path, keep_m=settings.straight_m)
+            if short is not path:
+                yield short
         yield path
     if not found:
         assert error is not None, "radius_factors must not be empty"

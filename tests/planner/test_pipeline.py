@@ -155,3 +155,17 @@ def test_a_bend_that_needs_walking_pace_is_slowed_locally_not_the_whole_route() 
     assert r.ok, r.message
     traj = r.require()
     _assert_passes_the_dense_checks(traj, world, vehicle, start, goal)
+
+
+def test_a_route_whose_shortcut_path_cannot_be_timed_is_timed_on_the_search_path() -> None:
+    """Cell charge-1 -> load with 500 kg: the shortcuts of its lattice path leave a junction the
+    spline cannot follow at any time scaling; the search's own path is then timed. The route
+    passes the dense checks of docs/model.md."""
+    layout = load_layout(CELL)
+    vehicle = rbk().with_payload(500.0)
+    world = layout.route_world("charge-1", "load", rbk())
+    start, goal = layout.stations["charge-1"].pose, layout.stations["load"].pose
+    settings = RouteSettings(time_limit_s=3600.0)  # the budgets decide, not the wall time
+    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
+    assert r.ok, r.message
+    _assert_passes_the_dense_checks(r.require(), world, vehicle, start, goal)
