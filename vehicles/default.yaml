@@ -1,5 +1,5 @@
-# Vehicle types by name. Every key is a parameter of MODEL.md in SI units; a key left out takes the
-# RBK default. `rbk` is the paper's robot (the values MODEL.md marks as assumed are documented there).
+# Vehicle types by name. Every key is a vehicle parameter of docs/formats.md in SI units; a key left
+# out takes the RBK default. `rbk` is the paper's robot (docs/formats.md marks the assumed values).
 vehicles:
   rbk: {}
   rbk-wet-floor:
