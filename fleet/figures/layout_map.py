@@ -112,9 +112,22 @@ def _rings_trace_xy(
     return xs, ys
 
 
+def _labelled_rings(
+    rings: Sequence[tuple[NDArray[np.float64], str]],
+) -> tuple[list[float | None], list[float | None], list[str | None]]:
+    """:func:`_rings_trace_xy` of the rings, and each ring's label at each of its points."""
+    labels: list[str | None] = []
+    for ring, label in rings:
+        closed = 0 if np.array_equal(ring[0], ring[-1]) else 1
+        labels.extend([label] * (len(ring) + closed) + [None])
+    xs, ys = _rings_trace_xy(ring for ring, _ in rings)
+    return xs, ys, labels
+
+
 def obstacle_ring(obstacle: Any) -> NDArray[np.float64]:
-    """Outline of an obstacle as an (k, 2) array: a polygon's vertices or a circle's outline."""
-    if hasattr(obstacle, "vertices"):
+    """Outline of an obstacle or a zone as an (k, 2) array: a polygon's vertices or a circle's
+    outline (a circle has a ``center``; a polygon zone's is None)."""
+    if getattr(obstacle, "center", None) is None:
         return np.asarray(obstacle.vertices, dtype=float)
     cx, cy = obstacle.center
     angle = np.linspace(0.0, 2.0 * math.pi, CIRCLE_DRAW_VERTICES + 1)
@@ -128,15 +141,9 @@ def add_zones(fig: go.Figure, zones: Sequence[Any], **subplot: Any) -> None:
     ``radius``, each with ``name`` and ``max_speed_mps``) as one shaded trace; none: nothing."""
     if not zones:
         return
-    rings = []
-    labels: list[str | None] = []
-    for zone in zones:
-        ring = obstacle_ring(zone) if zone.vertices else obstacle_ring(_Circle(zone))
-        rings.append(ring)
-        closed = 0 if np.array_equal(ring[0], ring[-1]) else 1
-        text = f"{zone.name}: {zone.max_speed_mps:g} m/s"
-        labels.extend([text] * (len(ring) + closed) + [None])
-    xs, ys = _rings_trace_xy(rings)
+    xs, ys, labels = _labelled_rings(
+        [(obstacle_ring(zone), f"{zone.name}: {zone.max_speed_mps:g} m/s") for zone in zones]
+    )
     fig.add_trace(
         go.Scatter(
             x=xs,
@@ -152,21 +159,6 @@ def add_zones(fig: go.Figure, zones: Sequence[Any], **subplot: Any) -> None:
         ),
         **subplot,
     )
-
-
-@dataclass(frozen=True)
-class _Circle:
-    """A circular zone seen as a circle obstacle (for its outline)."""
-
-    zone: Any
-
-    @property
-    def center(self) -> Any:
-        return self.zone.center
-
-    @property
-    def radius(self) -> float:
-        return float(self.zone.radius)
 
 
 def add_floor(
@@ -207,14 +199,7 @@ def add_floor(
         **subplot,
     )
     add_zones(fig, getattr(layout, "zones", ()), **subplot)
-    names: list[str | None] = []
-    rings = []
-    for obstacle in layout.obstacles:
-        ring = obstacle_ring(obstacle)
-        rings.append(ring)
-        closed = 0 if np.array_equal(ring[0], ring[-1]) else 1
-        names.extend([obstacle.name] * (len(ring) + closed) + [None])
-    xs, ys = _rings_trace_xy(rings)
+    xs, ys, names = _labelled_rings([(obstacle_ring(o), o.name) for o in layout.obstacles])
     fig.add_trace(
         go.Scatter(
             x=xs,

@@ -20,6 +20,7 @@ from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from planner.errors import WorldError
+from planner.geometry.shapes import disc, simple_polygon
 from planner.geometry.zones import SpeedZone, ZoneMap
 
 Bounds = tuple[float, float, float, float]
@@ -41,19 +42,9 @@ class PolygonObstacle:
     vertices: tuple[tuple[float, float], ...]
 
     def __post_init__(self) -> None:
-        verts = tuple((float(x), float(y)) for x, y in self.vertices)
-        if len(verts) >= 2 and verts[0] == verts[-1]:
-            verts = verts[:-1]
-        object.__setattr__(self, "vertices", verts)
-        if len(verts) < 3:
-            raise WorldError(f"obstacle '{self.name}': a polygon needs at least 3 vertices")
-        if not all(math.isfinite(c) for v in verts for c in v):
-            raise WorldError(f"obstacle '{self.name}': vertices must be finite numbers")
-        poly = Polygon(verts)
-        if not poly.exterior.is_simple:
-            raise WorldError(f"obstacle '{self.name}': the polygon intersects itself")
-        if poly.area <= 0.0:
-            raise WorldError(f"obstacle '{self.name}': the polygon has zero area")
+        object.__setattr__(
+            self, "vertices", simple_polygon(f"obstacle '{self.name}'", self.vertices)
+        )
 
     @property
     def kind(self) -> str:
@@ -93,13 +84,9 @@ class CircleObstacle:
     radius: float
 
     def __post_init__(self) -> None:
-        cx, cy = (float(c) for c in self.center)
-        object.__setattr__(self, "center", (cx, cy))
-        object.__setattr__(self, "radius", float(self.radius))
-        if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(self.radius)):
-            raise WorldError(f"obstacle '{self.name}': centre and radius must be finite numbers")
-        if self.radius <= 0.0:
-            raise WorldError(f"obstacle '{self.name}': radius must be positive")
+        center, radius = disc(f"obstacle '{self.name}'", self.center, self.radius)
+        object.__setattr__(self, "center", center)
+        object.__setattr__(self, "radius", radius)
 
     @property
     def kind(self) -> str:

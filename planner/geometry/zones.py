@@ -27,6 +27,7 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planner.errors import WorldError
+from planner.geometry.shapes import disc, simple_polygon
 
 if TYPE_CHECKING:  # (the collision module imports the world, which holds the zones)
     from planner.geometry.collision import Footprint
@@ -64,27 +65,11 @@ class SpeedZone:
         if (len(self.vertices) == 0) == (self.center is None):
             raise WorldError(f"zone '{self.name}': give exactly one of a polygon or a circle")
         if self.center is not None:
-            cx, cy = (float(c) for c in self.center)
-            object.__setattr__(self, "center", (cx, cy))
-            object.__setattr__(self, "radius", float(self.radius))
-            if not all(math.isfinite(v) for v in (cx, cy, self.radius)):
-                raise WorldError(f"zone '{self.name}': centre and radius must be finite numbers")
-            if self.radius <= 0.0:
-                raise WorldError(f"zone '{self.name}': radius must be positive")
+            center, radius = disc(f"zone '{self.name}'", self.center, self.radius)
+            object.__setattr__(self, "center", center)
+            object.__setattr__(self, "radius", radius)
             return
-        verts = tuple((float(x), float(y)) for x, y in self.vertices)
-        if len(verts) >= 2 and verts[0] == verts[-1]:
-            verts = verts[:-1]
-        object.__setattr__(self, "vertices", verts)
-        if len(verts) < 3:
-            raise WorldError(f"zone '{self.name}': a polygon needs at least 3 vertices")
-        if not all(math.isfinite(c) for v in verts for c in v):
-            raise WorldError(f"zone '{self.name}': vertices must be finite numbers")
-        poly = Polygon(verts)
-        if not poly.exterior.is_simple:
-            raise WorldError(f"zone '{self.name}': the polygon intersects itself")
-        if poly.area <= 0.0:
-            raise WorldError(f"zone '{self.name}': the polygon has zero area")
+        object.__setattr__(self, "vertices", simple_polygon(f"zone '{self.name}'", self.vertices))
 
     @property
     def kind(self) -> str:

@@ -1,11 +1,11 @@
 """Lattice paths for the route pipeline: the docking check, the searches of the radii in
-turn, straight leads at the docks, repair positions.
+turn, straight leads at the docks, shortcuts.
 
 :func:`plan_with_straight_leads` gives the lattice path that leaves and arrives along short
 straights (a rest-to-rest cubic starts and stops with zero curvature). Where the spline cuts a
-corner into an obstacle, :func:`repair_points` adds the lattice path's position nearest the first
-colliding configuration (the paper's insertion idea, with the collision-free lattice path as the
-only candidate).
+corner into an obstacle, the pipeline adds the lattice path's position nearest the first
+colliding configuration (:func:`planner.search.pipeline.insert_arc`: the paper's insertion idea,
+with the collision-free lattice path as the only candidate).
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from numpy.typing import NDArray
 from planner.errors import PlannerError, SearchLimitError, UnreachableGoalError
 from planner.geometry.dubins import Pose3
 from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
-from planner.search.lattice_seed import arc_positions, insert_nearest
 from planner.search.lattice_shortcut import shortcut_path
 
 if TYPE_CHECKING:
@@ -111,37 +110,6 @@ def _straight(pose: Pose3, length_m: float, step_m: float) -> NDArray[np.float64
     s = np.linspace(0.0, length_m, n)
     c, sn = math.cos(pose[2]), math.sin(pose[2])
     return np.column_stack([pose[0] + s * c, pose[1] + s * sn, np.full(n, float(pose[2]))])
-
-
-def repair_points(
-    path: LatticePath, points: NDArray[np.float64], xy: tuple[float, float], min_gap_m: float = 0.3
-) -> NDArray[np.float64] | None:
-    """``points`` with lattice path positions added where the spline hit an obstacle near ``xy``.
-
-    The path position nearest ``xy`` (:func:`planner.search.lattice_seed.insert_nearest`); when
-    that is already a passing position, the path positions halfway along the two intervals next
-    to it (the spline then follows the collision-free path more closely there). None when no
-    interval there is longer than ``2 min_gap_m`` (m).
-    """
-    more = insert_nearest(path, points, xy, min_gap_m)
-    if more is not None:
-        return more
-    pos = path.poses[:, :2]
-    arcs = arc_positions(path, points)
-    hit_arc = float(arc_positions(path, np.array([xy]))[0])
-    j = int(np.argmin(np.abs(arcs - hit_arc)))
-    halves = [
-        0.5 * (arcs[i] + arcs[i + 1])
-        for i in (j - 1, j)
-        if 0 <= i < len(arcs) - 1 and arcs[i + 1] - arcs[i] > 2.0 * min_gap_m
-    ]
-    if not halves:
-        return None
-    added = np.column_stack(
-        [np.interp(halves, path.arc_m, pos[:, 0]), np.interp(halves, path.arc_m, pos[:, 1])]
-    )
-    order = np.argsort(np.concatenate([arcs, halves]), kind="stable")
-    return np.asarray(np.vstack([points, added])[order], dtype=float)
 
 
 def straight_lead_path(

@@ -1,5 +1,6 @@
 """Passing positions along a lattice path: spacing on straights, denser in turns, lead
-positions next to the ends, and positions added where a spline strays from the path."""
+positions next to the ends (the positions added where a spline strays from the path are
+:func:`planner.search.pipeline.insert_arc`'s)."""
 
 from __future__ import annotations
 
@@ -70,29 +71,3 @@ def seed_arcs(
     """Arc lengths (m) of the :func:`seed_points` positions along ``path`` (increasing)."""
     keep = _seed_indices(path, spacing_m, max_turn_rad, lead_m, leads)
     return np.asarray(path.arc_m[keep], dtype=float)
-
-
-def arc_positions(path: LatticePath, points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Arc length (m) along ``path`` of the path sample nearest each of ``points`` (n, 2)."""
-    pos = path.poses[:, :2]
-    return np.array(
-        [path.arc_m[int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - y)))] for x, y in points]
-    )
-
-
-def insert_nearest(
-    path: LatticePath, points: NDArray[np.float64], xy: tuple[float, float], min_gap_m: float = 0.3
-) -> NDArray[np.float64] | None:
-    """``points`` (m+1, 2) with the path position nearest ``xy`` inserted in arc-length order.
-
-    The passing positions must lie on ``path`` (as from :func:`seed_points`). Returns None when the
-    nearest position is within ``min_gap_m`` of an existing one (nothing new to insert).
-    """
-    pos = path.poses[:, :2]
-    j = int(np.argmin(np.hypot(pos[:, 0] - xy[0], pos[:, 1] - xy[1])))
-    arc_pts = arc_positions(path, points)
-    if np.min(np.abs(arc_pts - path.arc_m[j])) < min_gap_m:
-        return None
-    at = int(np.searchsorted(arc_pts, path.arc_m[j]))
-    at = min(max(at, 1), len(points) - 1)
-    return np.insert(np.asarray(points, dtype=float), at, pos[j], axis=0)

@@ -17,9 +17,9 @@ from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import dubins_paths, shortest_dubins
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.search.lattice import LatticePlanner, LatticeSettings
-from planner.search.lattice_seed import insert_nearest, seed_points
+from planner.search.lattice_seed import seed_arcs, seed_points
 from planner.search.lower_bound import lower_bound
-from planner.search.pipeline import route_through_lattice
+from planner.search.pipeline import insert_arc, route_through_lattice
 from planner.timing.feasibility import check_feasibility
 from planner.timing.min_time import PlannerSettings
 from planner.vehicle.parameters import Vehicle
@@ -99,10 +99,12 @@ def test_lattice_path_is_free_pose_to_pose_and_never_too_tight() -> None:
     # Seed points lie on the path, start and goal included; insertion keeps arc order.
     pts = seed_points(path, 4.0)
     assert np.allclose(pts[0], p[0, :2]) and np.allclose(pts[-1], p[-1, :2])
-    more = insert_nearest(path, pts, (float(p[len(p) // 3, 0]), float(p[len(p) // 3, 1])))
+    arcs = seed_arcs(path, 4.0)
+    k = len(p) // 3
+    j = min(int(np.searchsorted(arcs, path.arc_m[k], side="right")) - 1, len(arcs) - 2)
+    more = insert_arc(path, arcs, j, (float(p[k, 0]), float(p[k, 1])))
     if more is not None:
-        arc = [path.arc_m[int(np.argmin(np.hypot(*(p[:, :2] - q).T)))] for q in more]
-        assert np.all(np.diff(arc) > 0)
+        assert np.all(np.diff(more) > 0)
 
 
 def test_enclosed_goal_is_a_clear_error_without_hanging() -> None:
