@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from planner.errors import PlannerError, SearchLimitError, UnreachableGoalError
 from planner.geometry.dubins import Pose3
+from planner.search.eased_path import eased_path, turns_near_ends
 from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
 from planner.search.lattice_shortcut import shortcut_path
 
@@ -231,13 +232,43 @@ def lattice_paths(
             error = exc
             continue
         found = True
-        if settings.shortcuts:
-            # The shortcut path first; where its timing fails (a Dubins junction of opposite
-            # arcs the spline cannot follow), the search's own path.
-            short = shortcut_path(search, path, keep_m=settings.straight_m)
-            if short is not path:
-                yield short
-        yield path
+        yield from _candidates(search, path, settings)
     if not found:
         assert error is not None, "radius_factors must not be empty"
         raise error
+
+
+def _candidates(
+    search: LatticePlanner, path: LatticePath, settings: PipelineSettings
+) -> Iterator[LatticePath]:
+    """The paths of one radius's search to time, in turn, each made only when asked for.
+
+    With ``settings.shortcuts`` the shortcut path first; where its timing fails (a Dubins
+    junction of opposite arcs the spline cannot follow), the search's own path. Where neither
+    is timed (a bend the spline overshoots beyond the steering limit), a curvature-continuous
+    copy that starts and stops straight (before a tighter radius, which bends tighter still);
+    that copy first where the path turns at a dock (no room for a straight approach): a spline
+    that must start and stop straight cannot follow an arc into the dock.
+    """
+    short = shortcut_path(search, path, keep_m=settings.straight_m) if settings.shortcuts else path
+
+    def eased() -> LatticePath | None:
+        if settings.eased_share <= 0.0:
+            return None
+        vehicle = search.vehicle
+        kappa = settings.eased_share * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
+        clear = search.world.clearance_m
+        return eased_path(short, kappa, lambda p, k: search.collides(p, k, clear))
+
+    # (the spline's leads span twice the lead spacing: a turn within it is a turn at the dock)
+    first = turns_near_ends(short, 2.0 * settings.lead_m)
+    smooth = eased() if first else None
+    if smooth is not None:
+        yield smooth
+    if short is not path:
+        yield short
+    yield path
+    if not first:
+        smooth = eased()
+        if smooth is not None:
+            yield smooth

@@ -110,6 +110,9 @@ class LatticePath:
         Search expansions used.
     compute_time_s : float
         Wall time of the query (s).
+    eased : bool
+        Whether the curvature is continuous, zero at both ends (:mod:`planner.search.eased_path`)
+        rather than the search's straights and arcs.
     """
 
     poses: NDArray[np.float64]
@@ -117,6 +120,7 @@ class LatticePath:
     arc_m: NDArray[np.float64]
     expansions: int
     compute_time_s: float
+    eased: bool = False
 
     @property
     def length_m(self) -> float:

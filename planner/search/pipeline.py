@@ -88,6 +88,13 @@ class PipelineSettings:
     shortcuts : bool
         Whether stretches of the lattice path are replaced by shorter free Dubins paths
         (:mod:`planner.search.lattice_shortcut`).
+    eased_share : float
+        Where a radius's lattice path finds no feasible timing, its curvature-continuous copy
+        (:mod:`planner.search.eased_path`) is timed, with its curvature within this share of
+        the steering limit δ_max / L (0 switches it off).
+    eased_lead_m, eased_max_turn_rad : float
+        The lead spacing and the turn between passing positions on such a path: its ends
+        turn until close to the docks, and the spline follows its bends closely.
     """
 
     radius_factors: tuple[float, ...] = (1.6, 1.3)
@@ -102,6 +109,9 @@ class PipelineSettings:
     heuristic_weight: float = 3.0
     move_points: bool = False
     shortcuts: bool = True
+    eased_share: float = 0.93
+    eased_lead_m: float = 0.2
+    eased_max_turn_rad: float = 0.35
 
 
 @dataclass(frozen=True)
@@ -324,7 +334,10 @@ def feasible(r: MinTimeResult) -> bool:
 def lead_length(path: LatticePath, cfg: PipelineSettings) -> float:
     """The lead spacing (m): ``lead_m`` where the path leaves and arrives along straights of
     twice that; half of it where it turns at once (a dock that can only be reached on an arc):
-    the first and last intervals of the spline are straight, on the tangent there."""
+    the first and last intervals of the spline are straight, on the tangent there. An eased
+    path (curvature-continuous, turning until close to its ends) has ``eased_lead_m``."""
+    if path.eased:
+        return min(cfg.eased_lead_m, path.length_m / 7.0)
     lead = min(cfg.lead_m, path.length_m / 7.0)
     for ends in (
         path.curvature[path.arc_m <= 2.0 * lead],
@@ -341,7 +354,8 @@ def _seed(
     """Arc lengths of passing positions with two lead positions at each end (the lead fix
     moves them)."""
     spacing = min(spacing_m, path.length_m / 6.0)
-    return seed_arcs(path, spacing, cfg.max_turn_rad, lead, leads=2)
+    turn = cfg.eased_max_turn_rad if path.eased else cfg.max_turn_rad
+    return seed_arcs(path, spacing, turn, lead, leads=2)
 
 
 def _input_interval(traj: Trajectory, inputs: NDArray[np.float64], t: float) -> int:
