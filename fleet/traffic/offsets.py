@@ -12,9 +12,10 @@ test, so its answers, and with them every wait of a run, stay exactly what they 
 Both sets come from coarse samples of the two motions (:meth:`Motion.coarse`): every time in a
 sample's span lies within ``g`` of footprint motion of it. Footprints grown by ``g`` hold the
 footprint over the whole span (a superset: ``maybe``); footprints shrunk by ``g`` lie inside it
-over the whole span, so where the shrunk ones of spans ``i`` and ``j`` meet, the footprints meet
-at every pair of times of the two spans, and at an offset that keeps them together for ``h`` s
-or longer one of the exact test's samples falls among those times (``sure``). The goal the
+over the whole span, so where the shrunk one of span ``i`` meets those of a run of consecutive
+spans ``j..j'`` of the other, the footprints meet at every pair of times of span ``i`` and of the
+run, and at an offset that keeps them together for ``h`` s or longer one of the exact test's
+samples falls among those times (``sure``). The goal the
 candidate holds after arriving is met at an offset iff the other still meets it afterwards: a
 threshold on the offset, from the cached samples of the other meeting it.
 """
@@ -28,7 +29,8 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from fleet.traffic.spacetime import box_overlap, footprints_intersect
+from fleet.traffic.rects import Rects, rects_intersect
+from fleet.traffic.spacetime import box_overlap
 from planner.geometry.collision import Footprint
 
 if TYPE_CHECKING:
@@ -74,6 +76,18 @@ def _merged(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[list[floa
     return lo[start].tolist(), ends.tolist()
 
 
+def _runs(
+    i: NDArray[np.intp], j: NDArray[np.intp]
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    """Pairs (i, j) sorted by i, then j, as runs of consecutive j with the same i: each run's
+    i, first j and last j."""
+    head = np.ones(i.size, dtype=bool)
+    head[1:] = (i[1:] != i[:-1]) | (j[1:] != j[:-1] + 1)
+    first = np.flatnonzero(head)
+    last = np.append(first[1:] - 1, i.size - 1) if first.size else first
+    return i[first], j[first], j[last]
+
+
 @dataclass(frozen=True, eq=False)
 class PairOffsets:
     """Offsets ``δ = dep − s`` of a pair of motions at which the exact test's answer is known.
@@ -85,13 +99,13 @@ class PairOffsets:
     sure_lo, sure_hi : list of float
         Sorted disjoint closed intervals (s): inside them a conflict.
     witness_lo, witness_reach : ndarray, shape (w,)
-        The pairs of spans the ``sure`` intervals are the union of: their intervals' starts
-        (sorted) and the running maximum of their ends.
+        The pairs (a span of the candidate, a run of spans of the other) the ``sure`` intervals
+        are the union of: their intervals' starts (sorted) and the running maximum of their ends.
     witness_arg : ndarray of int, shape (w,)
         For each w, the pair (of the first ``w + 1``) whose end is ``witness_reach[w]``.
     witness_a0, witness_b0 : ndarray, shape (w,)
-        Starts of each pair's two spans (own times, s): at offset δ in the pair's interval the
-        footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
+        Starts of each pair's span and run (own times, s): at offset δ in the pair's interval
+        the footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
     held_tau : float
         The last own time (s) of the other at which it meets the candidate's goal held
         (-inf: never, or the goal is not held): they meet iff ``δ <= held_tau − duration``.
@@ -148,20 +162,26 @@ class PairOffsets:
         kb = np.flatnonzero(cb.reaching(np.any(near, axis=0)))
         ii, jj = np.nonzero(box_overlap(ca.boxes[ka], cb.boxes[kb]))
         ii, jj = ka[ii], kb[jj]
-        meet = footprints_intersect(ca.big, ca.poses[ii], cb.big, cb.poses[jj])
+        meet = rects_intersect(ca.big, ii, cb.big, jj)
         ii, jj = ii[meet], jj[meet]
         sa, sb = ca.spans, cb.spans
         # Spans i (own times of a) and j (of b) hold (τ, τ + δ) for δ in [b0 − a1, b1 − a0].
-        maybe_lo, maybe_hi = _merged(sb[jj, 0] - sa[ii, 1] - _EPS, sb[jj, 1] - sa[ii, 0] + _EPS)
+        # The pairs come by i, then j: the intervals of a run of consecutive j with the same i
+        # overlap one another (b's spans are contiguous), so the run is one interval.
+        i, j, j_end = _runs(ii, jj)
+        maybe_lo, maybe_hi = _merged(sb[j, 0] - sa[i, 1] - _EPS, sb[j_end, 1] - sa[i, 0] + _EPS)
         lo = hi = a0 = b0 = np.zeros(0)
         if ca.small is not None and cb.small is not None and ii.size:
-            sure = footprints_intersect(ca.small, ca.poses[ii], cb.small, cb.poses[jj])
-            i, j = ii[sure], jj[sure]
-            # Together for at least the exact test's sample spacing (and some slack).
+            sure = rects_intersect(ca.small, ii, cb.small, jj)
+            # The shrunk footprints meet over a run of consecutive spans j.. of b (with the same
+            # span i of a): the footprints meet at every (τ, τ + δ) with τ in span i and τ + δ
+            # in the run's spans, together for at least the exact test's sample spacing when δ is
+            # in [h + b0 − a1, b1 − a0 − h] (b0, b1: the run's start and end; some slack in h).
+            i, j, j_end = _runs(ii[sure], jj[sure])
             h = spacing_m / max(a.interior_rate_mps, b.interior_rate_mps, 1e-9) + _EPS
             lo = h + sb[j, 0] - sa[i, 1]
-            hi = sb[j, 1] - sa[i, 0] - h
-            keep = (lo <= hi) & (sa[i, 1] - sa[i, 0] >= h) & (sb[j, 1] - sb[j, 0] >= h)
+            hi = sb[j_end, 1] - sa[i, 0] - h
+            keep = (lo <= hi) & (sa[i, 1] - sa[i, 0] >= h) & (sb[j_end, 1] - sb[j, 0] >= h)
             order = np.argsort(lo[keep], kind="stable")
             lo, hi = lo[keep][order], hi[keep][order]
             a0, b0 = sa[i[keep][order], 0], sb[j[keep][order], 0]
@@ -187,12 +207,12 @@ class PairOffsets:
 class _Coarse:
     """A motion's coarse samples with their footprints grown and shrunk by the samples' reach."""
 
-    motion: Motion
     spans: NDArray[np.float64]  # (k, 2) own times each sample stands for
-    poses: NDArray[np.float64]  # (k, 3)
-    big: Footprint
-    small: Footprint | None
+    big: Rects
+    small: Rects | None
     boxes: NDArray[np.float64]  # (k, 4) boxes of the grown footprints
+    first_chunk: NDArray[np.intp]  # (k,) the first chunk each sample's span reaches
+    stop_chunk: NDArray[np.intp]  # (k,) one past the last (at least first_chunk)
 
     @classmethod
     def of(cls, m: Motion) -> _Coarse:
@@ -204,14 +224,21 @@ class _Coarse:
             big = _resized(m.footprint, g + _EPS)
             assert big is not None
             small = _resized(m.footprint, -g - _EPS)
-            hit = m._cache[key] = cls(m, spans, poses, big, small, _box_of(big, poses))
+            ct = m.chunk_t
+            first = np.searchsorted(ct[:, 1], spans[:, 0], side="left")
+            last = np.searchsorted(ct[:, 0], spans[:, 1], side="right") - 1
+            hit = m._cache[key] = cls(
+                spans,
+                Rects.of(big, poses),
+                None if small is None else Rects.of(small, poses),
+                _box_of(big, poses),
+                first,
+                np.maximum(last + 1, first),
+            )
         return cast("_Coarse", hit)
 
     def reaching(self, chunks: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """Which samples' spans reach one of the motion's ``chunks`` (a mask over its chunks)."""
-        ct = self.motion.chunk_t
-        first = np.searchsorted(ct[:, 1], self.spans[:, 0], side="left")
-        last = np.searchsorted(ct[:, 0], self.spans[:, 1], side="right") - 1
         count = np.concatenate(([0], np.cumsum(chunks)))
-        out: NDArray[np.bool_] = count[np.maximum(last + 1, first)] > count[first]
+        out: NDArray[np.bool_] = count[self.stop_chunk] > count[self.first_chunk]
         return out

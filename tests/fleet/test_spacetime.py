@@ -238,6 +238,26 @@ def test_footprints_intersect_matches_shapely() -> None:
     assert np.array_equal(got, want)
 
 
+def test_rects_intersect_matches_shapely_on_every_pair() -> None:
+    from fleet.traffic.rects import Rects, rects_intersect
+    from fleet.traffic.spacetime import footprints_intersect
+
+    # Prepared once per pose, gathered per pair: shapely's answer on every pair of two pose
+    # sets, and bit for bit the answer of the per-pair test.
+    rng = np.random.default_rng(11)
+    fa, fb = grown_footprint(VEH, 0.1), grown_footprint(VEH, 0.3)
+    pa = np.column_stack((rng.uniform(-3, 3, 40), rng.uniform(-3, 3, 40), rng.uniform(-4, 4, 40)))
+    pb = np.column_stack((rng.uniform(-3, 3, 30), rng.uniform(-3, 3, 30), rng.uniform(-4, 4, 30)))
+    ia, ib = (g.ravel() for g in np.meshgrid(np.arange(40), np.arange(30), indexing="ij"))
+    got = rects_intersect(Rects.of(fa, pa), ia, Rects.of(fb, pb), ib)
+    ra = shapely.polygons(fa.corners(pa[:, 0], pa[:, 1], pa[:, 2]))
+    rb = shapely.polygons(fb.corners(pb[:, 0], pb[:, 1], pb[:, 2]))
+    want = shapely.intersects(ra[ia], rb[ib])
+    assert 200 < want.sum() < 1000  # both outcomes well represented
+    assert np.array_equal(got, want)
+    assert np.array_equal(got, footprints_intersect(fa, pa[ia], fb, pb[ib]))
+
+
 def test_may_conflict_is_conservative() -> None:
     from fleet.traffic.departures import may_conflict
 
