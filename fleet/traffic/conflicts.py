@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fleet.traffic.offsets import PairOffsets
+from fleet.traffic.rects import rect_meets
 from fleet.traffic.spacetime import (
     Conflict,
     Motion,
@@ -108,7 +109,12 @@ def _standing_hits(m: Motion, s: Standing, chunks: NDArray[np.intp]) -> NDArray[
     """Own times (s) of the samples in ``chunks`` at which ``m`` intersects the standing one."""
     if chunks.size == 0:
         return _EMPTY
-    sel = np.unique(np.concatenate([np.arange(a, b + 1) for a, b in m.chunk_idx[chunks]]))
+    # The samples of those chunks (sorted, once each): chunk c holds samples lo..hi.
+    ranges = m.chunk_idx[chunks]
+    cover = np.zeros(m.t.size + 1, dtype=np.intp)
+    np.add.at(cover, ranges[:, 0], 1)
+    np.add.at(cover, ranges[:, 1] + 1, -1)
+    sel = np.flatnonzero(np.cumsum(cover[:-1]) > 0)
     radius = m.footprint.bounding_radius_m + s.footprint.bounding_radius_m
     near = sel[np.sum((m.centers[sel] - s.center) ** 2, axis=1) <= radius * radius]
     if near.size == 0:
@@ -203,10 +209,7 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
     if hit is None:
         chunks = np.flatnonzero(box_overlap(m.chunk_boxes, s.box[None, :])[:, 0])
         tau = _standing_hits(m, s, chunks)
-        end = footprints_intersect(
-            m.footprint, np.array([m.end_pose]), s.footprint, np.array([s.pose])
-        )
-        hit = (tau, bool(end[0]))
+        hit = (tau, rect_meets(m.goal.rect, s.rect))
         m._cache[key] = hit
     return hit
 

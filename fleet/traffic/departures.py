@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fleet.traffic.conflicts import _EMPTY, _first_conflicts, _merge, _Pairs, _standing_tau
+from fleet.traffic.rects import Rects, rects_intersect
 from fleet.traffic.spacetime import (
     Conflict,
     Departure,
@@ -24,7 +25,6 @@ from fleet.traffic.spacetime import (
     Placed,
     Standing,
     box_overlap,
-    footprints_intersect,
 )
 from planner.errors import PlannerError
 from planner.geometry.collision import Footprint
@@ -73,6 +73,19 @@ def _grown(fp: Footprint, g: float) -> Footprint:
     return Footprint(front_m=fp.front_m + g, rear_m=fp.rear_m + g, half_width_m=fp.half_width_m + g)
 
 
+def _coarse_rects(
+    m: Motion, coarse_m: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], Rects]:
+    """The coarse samples' times and spans (:meth:`Motion.coarse`), and the footprint grown by
+    their reach at each (cached per motion and spacing)."""
+    key = ("coarse rects", coarse_m)
+    hit = m._cache.get(key)
+    if hit is None:
+        t, spans, g = m.coarse(coarse_m)
+        hit = m._cache[key] = (t, spans, Rects.of(_grown(m.footprint, g), m.poses_at(t)))
+    return hit
+
+
 def _pair_bad(cand: Motion, other: Motion, hold_goal: bool, coarse_m: float) -> NDArray[np.float64]:
     """Departure offsets (merged open intervals, relative to the other's start) that may conflict.
 
@@ -92,9 +105,8 @@ def _pair_bad(cand: Motion, other: Motion, hold_goal: bool, coarse_m: float) -> 
     lo_list: list[NDArray[np.float64]] = []
     hi_list: list[NDArray[np.float64]] = []
     if near.any():
-        ta, sa, g_a = cand.coarse(coarse_m)
-        tb, sb, g_b = other.coarse(coarse_m)
-        ga, gb = _grown(cand.footprint, g_a), _grown(other.footprint, g_b)
+        ta, sa, ra = _coarse_rects(cand, coarse_m)
+        tb, sb, rb = _coarse_rects(other, coarse_m)
         # A coarse sample stands for a span of time that may reach into the neighbouring chunks.
         grow = near.copy()
         grow[1:] |= near[:-1]
@@ -105,11 +117,16 @@ def _pair_bad(cand: Motion, other: Motion, hold_goal: bool, coarse_m: float) -> 
         ca = np.minimum((ta / cand.chunk_s).astype(np.intp), near.shape[0] - 1)
         cb = np.minimum((tb / other.chunk_s).astype(np.intp), near.shape[1] - 1)
         si, sj = np.nonzero(near[ca][:, cb])
-        meet = footprints_intersect(ga, cand.poses_at(ta[si]), gb, other.poses_at(tb[sj]))
+        meet = rects_intersect(ra, si, rb, sj)
         si, sj = si[meet], sj[meet]
-        # τ in the candidate's span i and t in the other's span j: d = t − τ.
-        lo_list.append(sb[sj, 0] - sa[si, 1] - 1e-6)
-        hi_list.append(sb[sj, 1] - sa[si, 0] + 1e-6)
+        # τ in the candidate's span i and t in the other's span j: d = t − τ. The intervals of
+        # consecutive spans j with the same i overlap (the spans are contiguous): one per run.
+        head = np.ones(si.size, dtype=bool)
+        head[1:] = (si[1:] != si[:-1]) | (sj[1:] != sj[:-1] + 1)
+        first = np.flatnonzero(head)
+        last = np.append(first[1:] - 1, si.size - 1) if first.size else first
+        lo_list.append(sb[sj[first], 0] - sa[si[first], 1] - 1e-6)
+        hi_list.append(sb[sj[last], 1] - sa[si[first], 0] + 1e-6)
     if hold_goal:
         # The candidate holds its goal from d + T on: bad while the other still meets it after.
         tau = _standing_tau(other, cand.goal)[0]

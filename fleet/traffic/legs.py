@@ -14,18 +14,16 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from fleet.errors import FleetError
-from fleet.traffic.conflicts import conflict_free, first_conflict
+from fleet.traffic.conflicts import _standing_tau, conflict_free
 from fleet.traffic.departures import earliest_conflict_free_departure
 from fleet.traffic.holding import next_legs
 from fleet.traffic.prefilter import SweptBoxes, may_meet
+from fleet.traffic.rects import rect_meets
 from fleet.traffic.spacetime import (
     Motion,
     Placed,
     Standing,
-    footprints_intersect,
 )
 
 if TYPE_CHECKING:
@@ -188,11 +186,7 @@ class LegTests:
         key = ("goal", id(motion), s.key)
         hit = self._meets_cache.get(key)
         if hit is None:
-            goal = motion.goal
-            found = footprints_intersect(
-                goal.footprint, np.array([goal.pose]), s.footprint, np.array([s.pose])
-            )
-            hit = self._meets_cache[key] = bool(found[0])
+            hit = self._meets_cache[key] = rect_meets(motion.goal.rect, s.rect)
         return hit
 
     def _meets(self, motion: Motion, s: Standing) -> bool:
@@ -200,7 +194,8 @@ class LegTests:
         key = (id(motion), s.key)
         hit = self._meets_cache.get(key)
         if hit is None:
-            probe = Standing(s.footprint, s.pose, 0.0, math.inf, s.owner)
-            found = first_conflict(Placed(motion, 0.0), (), [probe], spacing_m=self.spec.spacing_m)
-            hit = self._meets_cache[key] = found is not None
+            # What first_conflict finds against the pose held from 0 on: a sample of the motion
+            # meeting it, or its goal held after arrival meeting it.
+            tau, end_hit = _standing_tau(motion, s)
+            hit = self._meets_cache[key] = bool(tau.size) or end_hit
         return hit

@@ -54,3 +54,37 @@ def rects_intersect(
     sep |= np.abs(dy * cxb - dx * syb) > wb + la * s + wa * c
     out: NDArray[np.bool_] = ~sep
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class Rect:
+    """Footprint ``footprint`` at one pose, as plain floats (a test of one pair costs no array)."""
+
+    footprint: Footprint
+    cx: float
+    cy: float
+    cos: float
+    sin: float
+
+    @classmethod
+    def at(cls, footprint: Footprint, pose: tuple[float, float, float]) -> Rect:
+        # The cosine and sine from numpy on a one-pose array, as footprints_intersect has them.
+        r = Rects.of(footprint, np.array([pose], dtype=float))
+        return cls(footprint, float(r.cx[0]), float(r.cy[0]), float(r.cos[0]), float(r.sin[0]))
+
+
+def rect_meets(a: Rect, b: Rect) -> bool:
+    """Whether the two rectangles meet (touching counts): :func:`rects_intersect` on one pair."""
+    cxa, sya, cxb, syb = a.cos, a.sin, b.cos, b.sin
+    dx = b.cx - a.cx
+    dy = b.cy - a.cy
+    c = abs(cxa * cxb + sya * syb)
+    s = abs(cxa * syb - sya * cxb)
+    fa, fb = a.footprint, b.footprint
+    la, wa, lb, wb = fa.half_length_m, fa.half_width_m, fb.half_length_m, fb.half_width_m
+    return not (
+        abs(dx * cxa + dy * sya) > la + lb * c + wb * s
+        or abs(dy * cxa - dx * sya) > wa + lb * s + wb * c
+        or abs(dx * cxb + dy * syb) > lb + la * c + wa * s
+        or abs(dy * cxb - dx * syb) > wb + la * s + wa * c
+    )

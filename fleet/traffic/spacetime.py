@@ -24,6 +24,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from fleet.traffic.rects import Rect
 from planner.errors import PlannerError
 from planner.geometry.collision import Footprint, trajectory_poses
 
@@ -381,6 +382,11 @@ class Standing:
         """Corners (4, 2) of the held footprint."""
         x, y, psi = self.pose
         return self.footprint.corners([x], [y], [psi])[0]
+
+    @cached_property
+    def rect(self) -> Rect:
+        """The held footprint prepared for :func:`fleet.traffic.rects.rect_meets`."""
+        return Rect.at(self.footprint, self.pose)
 
     @cached_property
     def polygon(self) -> shapely.Polygon:

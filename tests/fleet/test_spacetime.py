@@ -258,6 +258,24 @@ def test_rects_intersect_matches_shapely_on_every_pair() -> None:
     assert np.array_equal(got, footprints_intersect(fa, pa[ia], fb, pb[ib]))
 
 
+def test_rect_meets_one_pair_as_the_array_tests() -> None:
+    from fleet.traffic.rects import Rect, rect_meets
+    from fleet.traffic.spacetime import footprints_intersect
+
+    rng = np.random.default_rng(13)
+    fa, fb = grown_footprint(VEH, 0.0), grown_footprint(VEH, 0.4)
+    hits = 0
+    for _ in range(300):
+        pa = (*rng.uniform(-3, 3, 2), rng.uniform(-4, 4))
+        pb = (*rng.uniform(-3, 3, 2), rng.uniform(-4, 4))
+        got = rect_meets(Rect.at(fa, pa), Rect.at(fb, pb))
+        want = shapely.polygons(fa.corners(*pa)[0]).intersects(shapely.polygons(fb.corners(*pb)[0]))
+        assert got == want
+        assert got == bool(footprints_intersect(fa, np.array([pa]), fb, np.array([pb]))[0])
+        hits += got
+    assert 50 < hits < 250
+
+
 def test_may_conflict_is_conservative() -> None:
     from fleet.traffic.departures import may_conflict
 
