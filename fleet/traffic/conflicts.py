@@ -49,12 +49,15 @@ def _windows_conflict(
     windows: NDArray[np.float64],
     spacing_m: float,
     earliest: bool = True,
+    within: NDArray[np.float64] | None = None,
 ) -> float | None:
     """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect.
 
     With ``earliest=False`` any time at which they do (None when they never do, as without it):
     every ``_STRIDE``-th sample is tested before the others, and a conflict that lasts longer
-    than a few samples is found there.
+    than a few samples is found there. ``within`` (sorted disjoint closed intervals (m, 2) of
+    absolute times, outside which the footprints are known not to meet) keeps only the samples
+    inside them: the same samples, so the same answer whether there is a conflict.
     """
     # Uniform samples spaced by the footprints' speed away from their fast steps, plus the
     # pieces of those steps (:meth:`Motion.fast_times`): no point of either footprint moves more
@@ -75,6 +78,10 @@ def _windows_conflict(
     extra = extra[(k >= 0) & (extra <= w1[kk])]
     if extra.size:
         tt = np.union1d(tt, extra)
+    if within is not None:
+        k = np.maximum(np.searchsorted(within[:, 0], tt, side="right") - 1, 0)
+        tt = tt[(tt >= within[k, 0]) & (tt <= within[k, 1])] if within.size else tt[:0]
+        return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
     if earliest or tt.size <= 2 * _STRIDE:
         return _samples_conflict(a, sa, b, sb, tt)
     quick = np.zeros(tt.size, dtype=bool)
@@ -165,10 +172,18 @@ def _pairs(cand: Motion, other: Placed, hold_goal: bool) -> _Pairs:
 
 
 def _moving_conflict(
-    cand: Motion, dep: float, pairs: _Pairs, spacing_m: float, earliest: bool = True
+    cand: Motion,
+    dep: float,
+    pairs: _Pairs,
+    spacing_m: float,
+    earliest: bool = True,
+    within: NDArray[np.float64] | None = None,
 ) -> float | None:
     """Exact check of the candidate departing at ``dep`` against one committed motion: the time
-    of the first conflict (with ``earliest=False``: of any conflict), None when there is none."""
+    of the first conflict (with ``earliest=False``: of any conflict), None when there is none.
+
+    ``within``: as in :func:`_windows_conflict`, for the candidate moving (its goal held after
+    arrival is tested in full)."""
     c0 = pairs.cand_chunk[:, 0] + dep
     c1 = pairs.cand_chunk[:, 1] + dep
     w0 = np.maximum(c0, pairs.other_t[:, 0])
@@ -182,7 +197,7 @@ def _moving_conflict(
     if moving.any():
         windows = _merge(w0[moving], w1[moving])
         first = _windows_conflict(
-            cand, dep, other.motion, other.start_s, windows, spacing_m, earliest
+            cand, dep, other.motion, other.start_s, windows, spacing_m, earliest, within
         )
         if first is not None and not earliest:
             return first
@@ -300,19 +315,22 @@ def _first_conflicts(
     for k, other in enumerate(committed):
         if other.end_s < dep or other.start_s > end:
             continue
+        within = None
         if stop_first:
-            known = _offsets(cand, other.motion, hold_goal, spacing_m).conflict(dep, other.start_s)
+            offsets = _offsets(cand, other.motion, hold_goal, spacing_m)
+            known = offsets.conflict(dep, other.start_s)
             if known is None:
                 continue
             if known is not False:
                 out.append(Conflict(float(known), other.owner, "moving"))
                 return out
+            within = offsets.moving_windows(dep - other.start_s) + dep
         pr = pairs.get(k) if pairs is not None else None
         if pr is None:
             pr = _pairs(cand, other, hold_goal)
             if pairs is not None:
                 pairs[k] = pr
-        t = _moving_conflict(cand, dep, pr, spacing_m, earliest=not stop_first)
+        t = _moving_conflict(cand, dep, pr, spacing_m, earliest=not stop_first, within=within)
         if t is not None:
             out.append(Conflict(t, other.owner, "moving"))
             if stop_first:

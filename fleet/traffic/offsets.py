@@ -106,6 +106,10 @@ class PairOffsets:
     witness_a0, witness_b0 : ndarray, shape (w,)
         Starts of each pair's span and run (own times, s): at offset δ in the pair's interval
         the footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
+    runs : ndarray, shape (r, 6)
+        The pairs (a span of the candidate, a run of spans of the other) whose grown footprints
+        meet, the ``maybe`` intervals' union: each one's interval of offsets (lo, hi), the span
+        (a0, a1) and the run (b0, b1), own times (s).
     held_tau : float
         The last own time (s) of the other at which it meets the candidate's goal held
         (-inf: never, or the goal is not held): they meet iff ``δ <= held_tau − duration``.
@@ -122,6 +126,7 @@ class PairOffsets:
     witness_arg: NDArray[np.intp]
     witness_a0: NDArray[np.float64]
     witness_b0: NDArray[np.float64]
+    runs: NDArray[np.float64]
     held_tau: float
     duration: float
 
@@ -147,6 +152,17 @@ class PairOffsets:
             return False
         return None
 
+    def moving_windows(self, d: float) -> NDArray[np.float64]:
+        """Own times of the candidate (sorted disjoint closed intervals (k, 2), s) outside which
+        its moving footprint cannot meet the other's at offset ``d`` (s): the footprints meet
+        at (τ, τ + d) only if the grown ones of the spans holding τ and τ + d do."""
+        r = self.runs
+        sel = r[(r[:, 0] <= d) & (d <= r[:, 1])]
+        lo = np.maximum(sel[:, 2], sel[:, 4] - d) - _EPS
+        hi = np.minimum(sel[:, 3], sel[:, 5] - d) + _EPS
+        starts, ends = _merged(lo, hi)
+        return np.column_stack((starts, ends)) if starts else np.zeros((0, 2))
+
     @classmethod
     def of(cls, a: Motion, b: Motion, held_tau: float | None, spacing_m: float) -> PairOffsets:
         """The sets of candidate ``a`` against ``b``.
@@ -169,7 +185,17 @@ class PairOffsets:
         # The pairs come by i, then j: the intervals of a run of consecutive j with the same i
         # overlap one another (b's spans are contiguous), so the run is one interval.
         i, j, j_end = _runs(ii, jj)
-        maybe_lo, maybe_hi = _merged(sb[j, 0] - sa[i, 1] - _EPS, sb[j_end, 1] - sa[i, 0] + _EPS)
+        runs = np.column_stack(
+            (
+                sb[j, 0] - sa[i, 1] - _EPS,
+                sb[j_end, 1] - sa[i, 0] + _EPS,
+                sa[i, 0],
+                sa[i, 1],
+                sb[j, 0],
+                sb[j_end, 1],
+            )
+        )
+        maybe_lo, maybe_hi = _merged(runs[:, 0], runs[:, 1])
         lo = hi = a0 = b0 = np.zeros(0)
         if ca.small is not None and cb.small is not None and ii.size:
             sure = rects_intersect(ca.small, ii, cb.small, jj)
@@ -198,6 +224,7 @@ class PairOffsets:
             arg,
             a0,
             b0,
+            runs,
             -math.inf if held_tau is None else held_tau,
             a.duration,
         )

@@ -93,6 +93,10 @@ def test_verdicts_agree_with_the_exact_test_at_every_offset(hold_goal: bool, see
             Placed(a, float(d), "A"), [Placed(b, 0.0, "B")], hold_goal=hold_goal, spacing_m=SPACING
         )
         verdict = pair.conflict(float(d), 0.0)
+        if exact is not None and not hold_goal:
+            # The earliest conflict lies in the candidate's times left to the exact test.
+            tau = exact.time_s - float(d)
+            assert any(lo <= tau <= hi for lo, hi in pair.moving_windows(float(d))), d
         if verdict is None:
             counts["free"] += 1
             assert exact is None, d
