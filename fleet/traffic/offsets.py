@@ -170,6 +170,75 @@ class PairOffsets:
         ``held_tau``: the last own time (s) of ``b`` at which it meets ``a``'s goal held (None:
         the goal is not held, or ``b`` never meets it); ``spacing_m`` as in the exact test.
         """
+        sets = _PairSets.cached(a, b, spacing_m)
+        lo, hi = sets.lo, sets.hi
+        reach = np.maximum.accumulate(hi) if hi.size else hi
+        arg = np.maximum.accumulate(np.where(hi == reach, np.arange(hi.size), 0))
+        sure_lo, sure_hi = _merged(lo, hi)
+        return cls(
+            sets.maybe_lo,
+            sets.maybe_hi,
+            sure_lo,
+            sure_hi,
+            lo,
+            reach,
+            arg,
+            sets.a0,
+            sets.b0,
+            sets.runs,
+            -math.inf if held_tau is None else held_tau,
+            a.duration,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class _PairSets:
+    """The offsets of a pair of motions, the candidate's goal aside (see :class:`PairOffsets`):
+    the ``maybe`` intervals, the ``sure`` pairs sorted by start (lo, hi, a0, b0) and the runs.
+
+    Symmetric: the candidate ``b`` against ``a`` meets at offset −δ where ``a`` against ``b``
+    meets at δ, in the same pairs of spans; so the sets of (b, a) are those of (a, b) negated,
+    with the roles of span and run swapped (the arguments hold either way round).
+    """
+
+    maybe_lo: list[float]
+    maybe_hi: list[float]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    a0: NDArray[np.float64]
+    b0: NDArray[np.float64]
+    runs: NDArray[np.float64]
+
+    @classmethod
+    def cached(cls, a: Motion, b: Motion, spacing_m: float) -> _PairSets:
+        """The sets of (a, b): cached per pair, worked out from those of (b, a) when known."""
+        hit = a._cache.get(("pair sets", id(b), spacing_m))
+        if hit is not None and hit[0] is b:
+            return cast("_PairSets", hit[1])
+        back = b._cache.get(("pair sets", id(a), spacing_m))
+        if back is not None and back[0] is a:
+            sets = cast("_PairSets", back[1]).reversed()
+        else:
+            sets = cls.of(a, b, spacing_m)
+        a._cache[("pair sets", id(b), spacing_m)] = (b, sets)
+        return sets
+
+    def reversed(self) -> _PairSets:
+        """The sets of the other way round."""
+        order = np.argsort(-self.hi, kind="stable")
+        r = self.runs
+        return _PairSets(
+            [-v for v in reversed(self.maybe_hi)],
+            [-v for v in reversed(self.maybe_lo)],
+            -self.hi[order],
+            -self.lo[order],
+            self.b0[order],
+            self.a0[order],
+            np.column_stack((-r[:, 1], -r[:, 0], r[:, 4], r[:, 5], r[:, 2], r[:, 3])),
+        )
+
+    @classmethod
+    def of(cls, a: Motion, b: Motion, spacing_m: float) -> _PairSets:
         ca, cb = _Coarse.of(a), _Coarse.of(b)
         # Footprints meet only where their chunk boxes do: only samples whose spans reach such a
         # chunk can meet (the pairs of the others are left out, not merely filtered).
@@ -211,23 +280,7 @@ class PairOffsets:
             order = np.argsort(lo[keep], kind="stable")
             lo, hi = lo[keep][order], hi[keep][order]
             a0, b0 = sa[i[keep][order], 0], sb[j[keep][order], 0]
-        reach = np.maximum.accumulate(hi) if hi.size else hi
-        arg = np.maximum.accumulate(np.where(hi == reach, np.arange(hi.size), 0))
-        sure_lo, sure_hi = _merged(lo, hi)
-        return cls(
-            maybe_lo,
-            maybe_hi,
-            sure_lo,
-            sure_hi,
-            lo,
-            reach,
-            arg,
-            a0,
-            b0,
-            runs,
-            -math.inf if held_tau is None else held_tau,
-            a.duration,
-        )
+        return cls(maybe_lo, maybe_hi, lo, hi, a0, b0, runs)
 
 
 @dataclass(frozen=True, eq=False)

@@ -120,3 +120,33 @@ def test_conflict_free_keeps_its_answers() -> None:
         other = [Placed(b, 0.0, "B")]
         free = conflict_free(placed, other, hold_goal=False, spacing_m=SPACING)
         assert free == (first_conflict(placed, other, hold_goal=False, spacing_m=SPACING) is None)
+
+
+def test_the_other_way_round_from_the_negated_sets() -> None:
+    # The sets of (b, a) come from those of (a, b): the maybe set equals the one worked out
+    # directly, and the verdicts agree with the exact test at every offset.
+    from fleet.traffic.offsets import _PairSets
+
+    a = planned([[0.0, 10.0], [10.0, 10.3], [20.0, 10.0]], [5.0, 5.0], 0.15)
+    b = planned([[10.4, 0.0], [10.0, 10.0], [10.5, 20.0]], [5.0, 5.0], 0.15)
+    PairOffsets.of(a, b, None, SPACING)
+    back = PairOffsets.of(b, a, None, SPACING)
+    direct = _PairSets.of(b, a, SPACING)
+    assert back.maybe_lo == direct.maybe_lo and back.maybe_hi == direct.maybe_hi
+    counts = {"free": 0, "sure": 0}
+    for d in np.arange(-15.0, 15.0, 0.05):
+        exact = first_conflict(
+            Placed(b, float(d), "B"), [Placed(a, 0.0, "A")], hold_goal=False, spacing_m=SPACING
+        )
+        verdict = back.conflict(float(d), 0.0)
+        if verdict is None:
+            counts["free"] += 1
+            assert exact is None, d
+        elif verdict is not False:
+            counts["sure"] += 1
+            assert exact is not None, d
+            assert _meet_at(b, float(d), a, 0.0, float(verdict)), d
+        if exact is not None:
+            tau = exact.time_s - float(d)
+            assert any(lo <= tau <= hi for lo, hi in back.moving_windows(float(d))), d
+    assert counts["free"] > 0 and counts["sure"] > 0
