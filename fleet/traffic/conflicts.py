@@ -222,8 +222,12 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
     key = ("standing", s.key)
     hit = m._cache.get(key)
     if hit is None:
-        chunks = np.flatnonzero(box_overlap(m.chunk_boxes, s.box[None, :])[:, 0])
-        tau = _standing_hits(m, s, chunks)
+        (mx0, my0, mx1, my1), (sx0, sy0, sx1, sy1) = m.box.tolist(), s.box.tolist()
+        if mx0 <= sx1 and sx0 <= mx1 and my0 <= sy1 and sy0 <= my1:
+            chunks = np.flatnonzero(box_overlap(m.chunk_boxes, s.box[None, :])[:, 0])
+            tau = _standing_hits(m, s, chunks)
+        else:  # no chunk box can meet it (the motion's box holds them all)
+            tau = _EMPTY
         hit = (tau, rect_meets(m.goal.rect, s.rect))
         m._cache[key] = hit
     return hit

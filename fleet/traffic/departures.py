@@ -116,7 +116,11 @@ def _pair_bad(cand: Motion, other: Motion, hold_goal: bool, coarse_m: float) -> 
         near[:, :-1] |= grow[:, 1:]
         ca = np.minimum((ta / cand.chunk_s).astype(np.intp), near.shape[0] - 1)
         cb = np.minimum((tb / other.chunk_s).astype(np.intp), near.shape[1] - 1)
-        si, sj = np.nonzero(near[ca][:, cb])
+        # Only the samples in a chunk near one of the other's (the same pairs, in the same order).
+        ka = np.flatnonzero(near.any(axis=1)[ca])
+        kb = np.flatnonzero(near.any(axis=0)[cb])
+        si, sj = np.nonzero(near[ca[ka]][:, cb[kb]])
+        si, sj = ka[si], kb[sj]
         meet = rects_intersect(ra, si, rb, sj)
         si, sj = si[meet], sj[meet]
         # τ in the candidate's span i and t in the other's span j: d = t − τ. The intervals of
