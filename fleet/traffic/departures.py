@@ -117,8 +117,9 @@ def _pair_bad(cand: Motion, other: Motion, hold_goal: bool, coarse_m: float) -> 
         ca = np.minimum((ta / cand.chunk_s).astype(np.intp), near.shape[0] - 1)
         cb = np.minimum((tb / other.chunk_s).astype(np.intp), near.shape[1] - 1)
         # Only the samples in a chunk near one of the other's (the same pairs, in the same order).
-        ka = np.flatnonzero(near.any(axis=1)[ca])
-        kb = np.flatnonzero(near.any(axis=0)[cb])
+        rows = np.any(near, axis=1)
+        cols = np.any(near, axis=0)
+        ka, kb = np.flatnonzero(rows[ca]), np.flatnonzero(cols[cb])
         si, sj = np.nonzero(near[ca[ka]][:, cb[kb]])
         si, sj = ka[si], kb[sj]
         meet = rects_intersect(ra, si, rb, sj)
