@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fleet.traffic.offsets import PairOffsets
+from fleet.traffic.rects import rect_meets
 from fleet.traffic.spacetime import (
     Conflict,
     Motion,
@@ -48,12 +49,15 @@ def _windows_conflict(
     windows: NDArray[np.float64],
     spacing_m: float,
     earliest: bool = True,
+    within: NDArray[np.float64] | None = None,
 ) -> float | None:
     """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect.
 
     With ``earliest=False`` any time at which they do (None when they never do, as without it):
     every ``_STRIDE``-th sample is tested before the others, and a conflict that lasts longer
-    than a few samples is found there.
+    than a few samples is found there. ``within`` (sorted disjoint closed intervals (m, 2) of
+    absolute times, outside which the footprints are known not to meet) keeps only the samples
+    inside them: the same samples, so the same answer whether there is a conflict.
     """
     # Uniform samples spaced by the footprints' speed away from their fast steps, plus the
     # pieces of those steps (:meth:`Motion.fast_times`): no point of either footprint moves more
@@ -74,6 +78,10 @@ def _windows_conflict(
     extra = extra[(k >= 0) & (extra <= w1[kk])]
     if extra.size:
         tt = np.union1d(tt, extra)
+    if within is not None:
+        k = np.maximum(np.searchsorted(within[:, 0], tt, side="right") - 1, 0)
+        tt = tt[(tt >= within[k, 0]) & (tt <= within[k, 1])] if within.size else tt[:0]
+        return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
     if earliest or tt.size <= 2 * _STRIDE:
         return _samples_conflict(a, sa, b, sb, tt)
     quick = np.zeros(tt.size, dtype=bool)
@@ -108,7 +116,12 @@ def _standing_hits(m: Motion, s: Standing, chunks: NDArray[np.intp]) -> NDArray[
     """Own times (s) of the samples in ``chunks`` at which ``m`` intersects the standing one."""
     if chunks.size == 0:
         return _EMPTY
-    sel = np.unique(np.concatenate([np.arange(a, b + 1) for a, b in m.chunk_idx[chunks]]))
+    # The samples of those chunks (sorted, once each): chunk c holds samples lo..hi.
+    ranges = m.chunk_idx[chunks]
+    cover = np.zeros(m.t.size + 1, dtype=np.intp)
+    np.add.at(cover, ranges[:, 0], 1)
+    np.add.at(cover, ranges[:, 1] + 1, -1)
+    sel = np.flatnonzero(np.cumsum(cover[:-1]) > 0)
     radius = m.footprint.bounding_radius_m + s.footprint.bounding_radius_m
     near = sel[np.sum((m.centers[sel] - s.center) ** 2, axis=1) <= radius * radius]
     if near.size == 0:
@@ -159,10 +172,18 @@ def _pairs(cand: Motion, other: Placed, hold_goal: bool) -> _Pairs:
 
 
 def _moving_conflict(
-    cand: Motion, dep: float, pairs: _Pairs, spacing_m: float, earliest: bool = True
+    cand: Motion,
+    dep: float,
+    pairs: _Pairs,
+    spacing_m: float,
+    earliest: bool = True,
+    within: NDArray[np.float64] | None = None,
 ) -> float | None:
     """Exact check of the candidate departing at ``dep`` against one committed motion: the time
-    of the first conflict (with ``earliest=False``: of any conflict), None when there is none."""
+    of the first conflict (with ``earliest=False``: of any conflict), None when there is none.
+
+    ``within``: as in :func:`_windows_conflict`, for the candidate moving (its goal held after
+    arrival is tested in full)."""
     c0 = pairs.cand_chunk[:, 0] + dep
     c1 = pairs.cand_chunk[:, 1] + dep
     w0 = np.maximum(c0, pairs.other_t[:, 0])
@@ -176,7 +197,7 @@ def _moving_conflict(
     if moving.any():
         windows = _merge(w0[moving], w1[moving])
         first = _windows_conflict(
-            cand, dep, other.motion, other.start_s, windows, spacing_m, earliest
+            cand, dep, other.motion, other.start_s, windows, spacing_m, earliest, within
         )
         if first is not None and not earliest:
             return first
@@ -201,12 +222,13 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
     key = ("standing", s.key)
     hit = m._cache.get(key)
     if hit is None:
-        chunks = np.flatnonzero(box_overlap(m.chunk_boxes, s.box[None, :])[:, 0])
-        tau = _standing_hits(m, s, chunks)
-        end = footprints_intersect(
-            m.footprint, np.array([m.end_pose]), s.footprint, np.array([s.pose])
-        )
-        hit = (tau, bool(end[0]))
+        (mx0, my0, mx1, my1), (sx0, sy0, sx1, sy1) = m.box.tolist(), s.box.tolist()
+        if mx0 <= sx1 and sx0 <= mx1 and my0 <= sy1 and sy0 <= my1:
+            chunks = np.flatnonzero(box_overlap(m.chunk_boxes, s.box[None, :])[:, 0])
+            tau = _standing_hits(m, s, chunks)
+        else:  # no chunk box can meet it (the motion's box holds them all)
+            tau = _EMPTY
+        hit = (tau, rect_meets(m.goal.rect, s.rect))
         m._cache[key] = hit
     return hit
 
@@ -297,19 +319,22 @@ def _first_conflicts(
     for k, other in enumerate(committed):
         if other.end_s < dep or other.start_s > end:
             continue
+        within = None
         if stop_first:
-            known = _offsets(cand, other.motion, hold_goal, spacing_m).conflict(dep, other.start_s)
+            offsets = _offsets(cand, other.motion, hold_goal, spacing_m)
+            known = offsets.conflict(dep, other.start_s)
             if known is None:
                 continue
             if known is not False:
                 out.append(Conflict(float(known), other.owner, "moving"))
                 return out
+            within = offsets.moving_windows(dep - other.start_s) + dep
         pr = pairs.get(k) if pairs is not None else None
         if pr is None:
             pr = _pairs(cand, other, hold_goal)
             if pairs is not None:
                 pairs[k] = pr
-        t = _moving_conflict(cand, dep, pr, spacing_m, earliest=not stop_first)
+        t = _moving_conflict(cand, dep, pr, spacing_m, earliest=not stop_first, within=within)
         if t is not None:
             out.append(Conflict(t, other.owner, "moving"))
             if stop_first:
