@@ -114,7 +114,11 @@ def _straight(pose: Pose3, length_m: float, step_m: float) -> NDArray[np.float64
 
 
 def straight_lead_path(
-    planner: LatticePlanner, start: Pose3, goal: Goal, settings: PipelineSettings
+    planner: LatticePlanner,
+    start: Pose3,
+    goal: Goal,
+    settings: PipelineSettings,
+    wider: bool = False,
 ) -> LatticePath:
     """The lattice path leaving and arriving along a straight of ``straight_m``, where it is free.
 
@@ -122,7 +126,10 @@ def straight_lead_path(
     so), so the path should not turn within its first and last metres. Where those straights
     are not free (or the stations are closer than two of them), straights of half the length;
     where neither fits, or the middle search between them finds no way within its smaller
-    budget, the direct pose-to-pose path.
+    budget, the direct pose-to-pose path. For a ``wider`` radius than the last, that direct
+    search gets a sixteenth of the budget after two failed middle searches: where the wider
+    arcs reach the dock at all, they do so within a few dozen expansions (paper site, 1-37),
+    and where they do not, the tighter radius is tried next.
     """
     direct: LatticePath | None = None
     if goal[2] is None:
@@ -155,7 +162,14 @@ def straight_lead_path(
             continue
         if path is not None:
             return path
-    return direct if direct is not None else planner.plan(start, goal)
+    if direct is not None:
+        return direct
+    if wider and failures >= 2:
+        narrowed.settings = replace(
+            planner.settings, max_expansions=max(1, settings.max_expansions // 16)
+        )
+        return narrowed.plan(start, goal)
+    return planner.plan(start, goal)
 
 
 def _ways_out(planner: LatticePlanner, pose: Pose3, sign: float, length_m: float = 1.0) -> bool:
@@ -227,7 +241,7 @@ def lattice_paths(
         )
         search.deadline = deadline
         try:
-            path = straight_lead_path(search, start, goal, settings)
+            path = straight_lead_path(search, start, goal, settings, wider=not last)
         except (NoLatticePathError, SearchLimitError) as exc:
             error = exc
             continue
