@@ -77,6 +77,10 @@ def plan_with_straight_leads(
         free = planner.coarsely_joined(mid_start, (mid_goal[0], mid_goal[1], float(mid_goal[2])))
     if not free:
         return (planner.plan(start, goal) if fallback else None), False
+    if not _leads_reachable(planner, mid_start if out is not None else None, mid_goal, into):
+        if fallback:
+            return planner.plan(start, goal), False
+        raise NoLatticePathError("the straight leads' ends cannot be reached on this radius")
     try:
         mid = planner.plan(mid_start, mid_goal)
     except UnreachableGoalError:
@@ -103,6 +107,27 @@ def plan_with_straight_leads(
         compute_time_s=mid.compute_time_s,
     )
     return path, True
+
+
+def _leads_reachable(
+    planner: LatticePlanner,
+    mid_start: Pose3 | None,
+    mid_goal: tuple[float, float, float | None],
+    into: NDArray[np.float64] | None,
+    reach_m: float = 3.0,
+) -> bool:
+    """Whether the footprint can drive on from the lead-out's end and come to the lead-in's
+    start over ``reach_m`` on a straight or an arc of the search's radius (a quick test that a
+    straight lead leaves no room for this radius's turn before a wall; over every ordered pair
+    of the shipped layouts it fails only where the middle search then finds no way)."""
+    radius = planner.radius_m
+    if mid_start is not None and not _ways_out(planner, mid_start, 1.0, reach_m, radius):
+        return False
+    if into is not None and mid_goal[2] is not None:
+        pose = (mid_goal[0], mid_goal[1], float(mid_goal[2]))
+        if not _ways_out(planner, pose, -1.0, reach_m, radius):
+            return False
+    return True
 
 
 def _straight(pose: Pose3, length_m: float, step_m: float) -> NDArray[np.float64]:
@@ -172,11 +197,18 @@ def straight_lead_path(
     return planner.plan(start, goal)
 
 
-def _ways_out(planner: LatticePlanner, pose: Pose3, sign: float, length_m: float = 1.0) -> bool:
+def _ways_out(
+    planner: LatticePlanner,
+    pose: Pose3,
+    sign: float,
+    length_m: float = 1.0,
+    radius_m: float | None = None,
+) -> bool:
     """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
-    ``pose`` on a straight or on an arc of the tightest radius, either way, without a hit."""
-    s = np.linspace(0.0, length_m, 9)[1:]
-    radius = planner.min_radius_m
+    ``pose`` on a straight or on an arc of ``radius_m`` (default: the tightest radius), either
+    way, without a hit."""
+    s = np.linspace(0.0, length_m, max(9, math.ceil(8.0 * length_m)))[1:]
+    radius = planner.min_radius_m if radius_m is None else radius_m
     for turn in (0.0, 1.0, -1.0):
         th = pose[2] + sign * turn * s / radius
         if turn == 0.0:
