@@ -51,7 +51,7 @@ from planner.timing.move_points import corridor_room, move_points
 from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
-from planner.timing.zone_caps import sample_caps, slowed_for_zones
+from planner.timing.zone_caps import path_caps, sample_caps, slowed_for_zones, zone_guess
 from planner.vehicle.parameters import Vehicle
 
 
@@ -177,34 +177,44 @@ def timed_points(
     max_inserts: int = 6,
     tangent_m: float = 0.0,
     zones: ZoneMap | None = None,
+    zone_profile: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
+
+    With ``zones``, the guess is the profile without them slowed by the factor of the profile
+    that keeps to them, graded per interval (:func:`planner.timing.zone_caps.zone_guess`);
+    with ``zone_profile`` False only where the spline's samples exceed their limits (slower
+    and farther from the optimum, but a different spline: the fallback where the first finds
+    no start). Either way, the intervals whose samples still exceed their limits are slowed.
 
     Where the spline of the guess bends tighter than 0.95 of the turning curvature (it cuts or
     overshoots the path's arcs between sparse positions), the path position nearest the bend is
     added, a few times at most: the steering limit holds at every speed there, so no time
     scaling could otherwise make the start point feasible.
     """
-    # The profile leaves the speed zones out: a spline through times that jump between a slow
-    # zone and a fast stretch swings off its positions, often so far that no time scaling meets
-    # the steering limit (5 of 8 cell routes with zones at the docks found no start). The times
-    # are slowed locally instead, where the spline's samples exceed a zone's limit, before the
-    # tight bends are looked for (a slowed spline bends differently).
-    profile = speed_profile(path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings))
+    v_lim = speed_limit(vehicle, settings)
+    profile = speed_profile(path.arc_m, path.curvature, vehicle, v_lim)
+    caps = path_caps(path.poses, vehicle, zones) if zones else None
+    capped = None
+    if zone_profile and caps is not None and np.any(np.isfinite(caps)):
+        capped = speed_profile(path.arc_m, path.curvature, vehicle, v_lim, caps)
     # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
 
     def timed(arcs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
+        if capped is not None:
+            slow = np.maximum(np.diff(capped.time_at(arcs)), durations)
+            durations = zone_guess(durations, slow)
         positions = path_positions(path, arcs, tangent_m)
         fixed = meet_headings(positions, durations, start_heading, goal_heading)
         if zones:
             samples = base_samples(durations.size, settings.samples_per_interval)
             traj = Trajectory.from_points(fixed, durations)
-            caps = sample_caps(traj, samples, vehicle, zones, speed_limit(vehicle, settings))
-            slowed = slowed_for_zones(fixed, durations, samples, caps)
+            limits = sample_caps(traj, samples, vehicle, zones, v_lim)
+            slowed = slowed_for_zones(fixed, durations, samples, limits)
             if not np.array_equal(slowed, durations):
                 durations = slowed
                 fixed = meet_headings(positions, durations, start_heading, goal_heading)
@@ -506,6 +516,26 @@ def _time_path(
                 break
             res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline, zones)
             solves += 1
+            if zones and (isinstance(res, str) or not feasible(res)):
+                # the other guess of timed_points: a differently slowed spline
+                other = timed_points(
+                    path,
+                    arcs,
+                    vehicle,
+                    th0,
+                    lead_th1,
+                    planner_settings,
+                    tangent_m=2.0 * lead,
+                    zones=zones,
+                    zone_profile=False,
+                )
+                if _heads_forward(other[0], other[1], th0, lead_th1):
+                    again = _solve(
+                        other[0], other[1], vehicle, th0, th1, planner_settings, deadline, zones
+                    )
+                    solves += 1
+                    if not isinstance(again, str) and feasible(again):
+                        res, (fixed, durations, arcs) = again, other
             if isinstance(res, str) or not feasible(res):
                 last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"
                 break

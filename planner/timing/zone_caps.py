@@ -17,14 +17,16 @@ The dense check (:func:`planner.timing.feasibility.check_feasibility`) tests the
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.errors import PlannerError
 from planner.geometry.collision import Footprint
 from planner.geometry.zones import ZoneMap
 from planner.timing.trajectory import Trajectory
-from planner.vehicle.dynamics import DynamicsSamples
+from planner.vehicle.dynamics import DynamicsSamples, evaluate_dynamics
 from planner.vehicle.parameters import Vehicle
 
 #: Travel between the poses whose zone limits are looked up (m).
@@ -33,14 +35,26 @@ CAP_SPACING_M = 0.05
 CAP_MARGIN_M = 0.05
 
 
-def trajectory_poses(traj: Trajectory, times: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Poses (n, 3): CG x, y (m) and the direction of motion (rad) at ``times`` (s).
+def trajectory_poses(
+    traj: Trajectory, vehicle: Vehicle, times: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Poses (n, 3): CG x, y (m) and the body heading ψ (rad) at ``times`` (s), as the dense
+    check tests them.
 
-    The body heading differs from the direction of motion by the sideslip (a few milliradians
-    in a drivable bend); at rest the direction is that of the acceleration (its opposite at the
-    stop), as in the dynamics.
+    ψ differs from the direction of motion by the sideslip, which in a tight bend at low speed
+    turns the body enough to move its rear corners by a decimetre: with the direction of
+    motion the samples' limits miss zones that the dense check then finds, again after every
+    refinement. Where the dynamics refuse the times (the critical speed, on a start far from
+    feasible) the direction of motion instead; at rest the direction of the acceleration (its
+    opposite at the stop).
     """
     pos = traj.evaluate(times)
+    try:
+        dyn = evaluate_dynamics(traj, vehicle, times)
+    except PlannerError:
+        pass
+    else:
+        return np.column_stack([pos, np.where(np.isfinite(dyn.psi), dyn.psi, dyn.theta)])
     vel = traj.evaluate(times, 1)
     acc = traj.evaluate(times, 2)
     still = np.hypot(vel[:, 0], vel[:, 1]) < 1e-9
@@ -50,10 +64,36 @@ def trajectory_poses(traj: Trajectory, times: NDArray[np.float64]) -> NDArray[np
 
 
 def zone_caps_at(
-    zones: ZoneMap, vehicle: Vehicle, poses: NDArray[np.float64], grow_m: float = 0.0
+    zones: ZoneMap,
+    vehicle: Vehicle,
+    poses: NDArray[np.float64],
+    grow_m: float = 0.0,
+    lengthen_m: float = 0.0,
 ) -> NDArray[np.float64]:
-    """Zone speed limit (m/s) at each pose (n, 3: x, y, heading), ``inf`` outside every zone."""
-    return zones.caps(Footprint.of(vehicle), poses, grow_m)
+    """Zone speed limit (m/s) at each pose (n, 3: x, y, heading), ``inf`` outside every zone.
+
+    The footprint is grown by ``grow_m`` on every side and by ``lengthen_m`` more at the front
+    and the rear (m), for margins.
+    """
+    fp = Footprint.of(vehicle)
+    if lengthen_m:
+        fp = replace(fp, front_m=fp.front_m + lengthen_m, rear_m=fp.rear_m + lengthen_m)
+    return zones.caps(fp, poses, grow_m)
+
+
+def path_caps(
+    poses: NDArray[np.float64],
+    vehicle: Vehicle,
+    zones: ZoneMap,
+    grow_m: float = CAP_MARGIN_M,
+) -> NDArray[np.float64]:
+    """The zone speed limit (m/s) at each pose (n, 3: x, y, path heading) of a path, for the
+    time guess's profile, with the samples' margin ``grow_m`` (m).
+
+    Not more: a route that passes a docked AGV at the clearance passes 0.085 m from the
+    shipped dock boxes, and a wider margin would slow its guess there for nothing.
+    """
+    return zone_caps_at(zones, vehicle, poses, grow_m)
 
 
 def sample_caps(
@@ -76,7 +116,7 @@ def sample_caps(
     if not zones:
         return out
     dense = traj.dense_times(spacing_m)
-    caps = zone_caps_at(zones, vehicle, trajectory_poses(traj, dense), margin_m)
+    caps = zone_caps_at(zones, vehicle, trajectory_poses(traj, vehicle, dense), margin_m)
     if not np.any(np.isfinite(caps)):
         return out
     at = traj.knot_times[:m, None] + samples * traj.durations[:m, None]
@@ -137,13 +177,34 @@ def slowed_for_zones(
         need = np.max(speed / caps, axis=1)
         if np.all(need <= 1.0):
             break
-        factor = np.maximum(need, 1.0)
-        for j in range(1, m):
-            factor[j] = max(factor[j], factor[j - 1] / ratio)
-        for j in range(m - 2, -1, -1):
-            factor[j] = max(factor[j], factor[j + 1] / ratio)
-        t = t * factor
+        t = t * graded(need, ratio)
     return t
+
+
+def graded(factor: NDArray[np.float64], ratio: float) -> NDArray[np.float64]:
+    """Slow-down factors (m,), at least 1 and ``factor``, that change by at most ``ratio``
+    from one interval to the next (a spline through times that jump swings off its
+    positions)."""
+    out = np.maximum(np.asarray(factor, dtype=float), 1.0)
+    for j in range(1, out.size):
+        out[j] = max(out[j], out[j - 1] / ratio)
+    for j in range(out.size - 2, -1, -1):
+        out[j] = max(out[j], out[j + 1] / ratio)
+    return out
+
+
+def zone_guess(
+    free: NDArray[np.float64], capped: NDArray[np.float64], ratio: float = 1.25
+) -> NDArray[np.float64]:
+    """Interval times (m,) of the time guess with speed zones.
+
+    ``free`` are the times of the speed profile without the zones, ``capped`` those of the
+    profile that keeps to them (each at least ``free``): the free times slowed by the capped
+    profile's factor, graded by ``ratio`` per interval (:func:`graded`), so the spline slows
+    where and as much as the zones ask without the jumps in time a capped profile has at a
+    zone's edge.
+    """
+    return np.asarray(free, dtype=float) * graded(np.asarray(capped) / np.asarray(free), ratio)
 
 
 def zone_limits_along(
