@@ -117,6 +117,16 @@ class ZoneMap:
         return index, shapely.STRtree(geoms)
 
     @cached_property
+    def _polygon_boxes(self) -> NDArray[np.float64]:
+        """Bounding boxes (k, 4: x_min, y_min, x_max, y_max) of the polygon zones (m)."""
+        index, _ = self._polygons
+        rows = [
+            np.r_[np.min(v, axis=0), np.max(v, axis=0)]
+            for v in (np.array(self.zones[i].vertices) for i in index)
+        ]
+        return np.array(rows, dtype=float).reshape(-1, 4)
+
+    @cached_property
     def _circles(self) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
         index = np.array([i for i, z in enumerate(self.zones) if z.center is not None], dtype=int)
         rows = [[*(self.zones[i].center or ()), self.zones[i].radius] for i in index]
@@ -160,10 +170,28 @@ class ZoneMap:
             which.append(circle_index[j])
         poly_index, tree = self._polygons
         if tree is not None:
-            rects = shapely.polygons(fp.corners(p[:, 0], p[:, 1], p[:, 2]))
-            i, j = tree.query(rects, predicate="intersects")
-            samples.append(i)
-            which.append(poly_index[j])
+            # Only the poses whose footprint's bounding circle reaches a zone's bounding box go
+            # to shapely (building a rectangle per pose costs most of the test; the poses of a
+            # dense check are mostly far from every zone).
+            centers = fp.centers(p[:, 0], p[:, 1], p[:, 2])
+            r = fp.bounding_radius_m
+            box = self._polygon_boxes
+            near = np.any(
+                (centers[:, 0:1] >= box[None, :, 0] - r)
+                & (centers[:, 0:1] <= box[None, :, 2] + r)
+                & (centers[:, 1:2] >= box[None, :, 1] - r)
+                & (centers[:, 1:2] <= box[None, :, 3] + r),
+                axis=1,
+            )
+            close = np.flatnonzero(near)
+            if close.size:
+                q = p[close]
+                rects = shapely.polygons(fp.corners(q[:, 0], q[:, 1], q[:, 2]))
+                i, j = tree.query(rects, predicate="intersects")
+                samples.append(close[i])
+                which.append(poly_index[j])
+        if not samples:
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
         return np.concatenate(samples), np.concatenate(which)
 
     def caps(
