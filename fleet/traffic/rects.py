@@ -44,16 +44,7 @@ def rects_intersect(
     cxa, sya, cxb, syb = a.cos[ia], a.sin[ia], b.cos[ib], b.sin[ib]
     dx = b.cx[ib] - a.cx[ia]
     dy = b.cy[ib] - a.cy[ia]
-    c = np.abs(cxa * cxb + sya * syb)  # |cos Δψ|
-    s = np.abs(cxa * syb - sya * cxb)  # |sin Δψ|
-    fa, fb = a.footprint, b.footprint
-    la, wa, lb, wb = fa.half_length_m, fa.half_width_m, fb.half_length_m, fb.half_width_m
-    sep = np.abs(dx * cxa + dy * sya) > la + lb * c + wb * s
-    sep |= np.abs(dy * cxa - dx * sya) > wa + lb * s + wb * c
-    sep |= np.abs(dx * cxb + dy * syb) > lb + la * c + wa * s
-    sep |= np.abs(dy * cxb - dx * syb) > wb + la * s + wa * c
-    out: NDArray[np.bool_] = ~sep
-    return out
+    return rectangles_meet(a.footprint, b.footprint, dx, dy, cxa, sya, cxb, syb)
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,3 +79,27 @@ def rect_meets(a: Rect, b: Rect) -> bool:
         or abs(dx * cxb + dy * syb) > lb + la * c + wa * s
         or abs(dy * cxb - dx * syb) > wb + la * s + wa * c
     )
+
+
+def rectangles_meet(
+    fa: Footprint,
+    fb: Footprint,
+    dx: NDArray[np.float64],
+    dy: NDArray[np.float64],
+    cxa: NDArray[np.float64],
+    sya: NDArray[np.float64],
+    cxb: NDArray[np.float64],
+    syb: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """The separating-axis test of rectangles ``fa`` and ``fb`` whose centres are ``dx``, ``dy``
+    apart (b's minus a's, m) at headings with cosines and sines ``cxa``, ``sya``, ``cxb``, ``syb``
+    (touching counts as meeting)."""
+    c = np.abs(cxa * cxb + sya * syb)  # |cos Δψ|
+    s = np.abs(cxa * syb - sya * cxb)  # |sin Δψ|
+    la, wa, lb, wb = fa.half_length_m, fa.half_width_m, fb.half_length_m, fb.half_width_m
+    sep = np.abs(dx * cxa + dy * sya) > la + lb * c + wb * s
+    sep |= np.abs(dy * cxa - dx * sya) > wa + lb * s + wb * c
+    sep |= np.abs(dx * cxb + dy * syb) > lb + la * c + wa * s
+    sep |= np.abs(dy * cxb - dx * syb) > wb + la * s + wa * c
+    out: NDArray[np.bool_] = ~sep
+    return out

@@ -24,7 +24,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from fleet.traffic.rects import Rect
+from fleet.traffic.rects import Rect, rectangles_meet
 from planner.errors import PlannerError
 from planner.geometry.collision import Footprint, trajectory_poses
 
@@ -464,12 +464,4 @@ def footprints_intersect(
     cxb, syb = np.cos(pb[:, 2]), np.sin(pb[:, 2])
     dx = (pb[:, 0] + fb.center_offset_m * cxb) - (pa[:, 0] + fa.center_offset_m * cxa)
     dy = (pb[:, 1] + fb.center_offset_m * syb) - (pa[:, 1] + fa.center_offset_m * sya)
-    c = np.abs(cxa * cxb + sya * syb)  # |cos Δψ|
-    s = np.abs(cxa * syb - sya * cxb)  # |sin Δψ|
-    la, wa, lb, wb = fa.half_length_m, fa.half_width_m, fb.half_length_m, fb.half_width_m
-    sep = np.abs(dx * cxa + dy * sya) > la + lb * c + wb * s
-    sep |= np.abs(dy * cxa - dx * sya) > wa + lb * s + wb * c
-    sep |= np.abs(dx * cxb + dy * syb) > lb + la * c + wa * s
-    sep |= np.abs(dy * cxb - dx * syb) > wb + la * s + wa * c
-    out: NDArray[np.bool_] = ~sep
-    return out
+    return rectangles_meet(fa, fb, dx, dy, cxa, sya, cxb, syb)

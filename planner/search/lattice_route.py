@@ -4,8 +4,8 @@ turn, straight leads at the docks, shortcuts.
 :func:`plan_with_straight_leads` gives the lattice path that leaves and arrives along short
 straights (a rest-to-rest cubic starts and stops with zero curvature). Where the spline cuts a
 corner into an obstacle, the pipeline adds the lattice path's position nearest the first
-colliding configuration (:func:`planner.search.pipeline.insert_arc`: the paper's insertion idea,
-with the collision-free lattice path as the only candidate).
+colliding configuration (:func:`planner.search.passing_points.insert_arc`: the paper's
+insertion idea, with the collision-free lattice path as the only candidate).
 """
 
 from __future__ import annotations

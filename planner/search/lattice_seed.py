@@ -1,6 +1,6 @@
 """Passing positions along a lattice path: spacing on straights, denser in turns, lead
 positions next to the ends (the positions added where a spline strays from the path are
-:func:`planner.search.pipeline.insert_arc`'s)."""
+:func:`planner.search.passing_points.insert_arc`'s)."""
 
 from __future__ import annotations
 

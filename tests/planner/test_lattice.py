@@ -19,7 +19,8 @@ from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.search.lattice import LatticePlanner, LatticeSettings
 from planner.search.lattice_seed import seed_arcs, seed_points
 from planner.search.lower_bound import lower_bound
-from planner.search.pipeline import insert_arc, route_through_lattice
+from planner.search.passing_points import insert_arc
+from planner.search.pipeline import route_through_lattice
 from planner.timing.feasibility import check_feasibility
 from planner.timing.min_time import PlannerSettings
 from planner.vehicle.parameters import Vehicle

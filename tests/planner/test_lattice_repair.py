@@ -1,5 +1,5 @@
-"""Collision repair of lattice routes (:func:`planner.search.pipeline.insert_arc`): which lattice
-path positions are added (hand-computed)."""
+"""Collision repair of lattice routes (:func:`planner.search.passing_points.insert_arc`): which
+lattice path positions are added (hand-computed)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.search.lattice import LatticePath
-from planner.search.pipeline import insert_arc
+from planner.search.passing_points import insert_arc
 
 
 def _repaired(
