@@ -415,9 +415,18 @@ def run_dashboard_html(
             f" {motion.straight_line_trips} frame poses lie on trips without a planned "
             "trajectory (constant-speed model) and are drawn on the straight line between stations."
         )
-    floor = run_figs.floor_figure(layout, traffic=traffic, routes=route_lines, playback=motion)
+    floor, frames = run_figs.floor_figure_and_frames(
+        layout, traffic=traffic, routes=route_lines, playback=motion
+    )
     sections.append(
-        PageSection("floor", "The floor", floor, note=floor_note, script=INTERRUPTED_ANIMATION_JS)
+        PageSection(
+            "floor",
+            "The floor",
+            floor,
+            note=floor_note,
+            script=INTERRUPTED_ANIMATION_JS,
+            frames=frames,
+        )
     )
     state_times = _with_mean(rd.state_times(intervals, (warmup, horizon)))
     sections.append(

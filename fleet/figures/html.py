@@ -6,13 +6,16 @@ folder; each figure is a ``<div>`` with a stable id (``fig-<key>``) that tests a
 
 from __future__ import annotations
 
+import base64
 import html
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import plotly.graph_objects as go
+import plotly.io as pio
 from plotly.offline import get_plotlyjs
 
 _CSS = """
@@ -59,6 +62,10 @@ class PageSection:
         Plotly config of the figure (merged over :data:`DEFAULT_CONFIG`).
     script : str
         Trusted JavaScript run after the section's figure and HTML (without ``<script>`` tags).
+    frames : sequence of dict
+        Animation frames of the figure as plain dictionaries (plotly's frame form), written as
+        they are (without plotly's graph objects: see
+        :func:`fleet.figures.run.floor_figure_and_frames`).
     """
 
     key: str
@@ -69,6 +76,7 @@ class PageSection:
     auto_play: bool = False
     config: dict[str, Any] = field(default_factory=dict)
     script: str = ""
+    frames: Sequence[dict[str, Any]] = ()
 
     @property
     def div_id(self) -> str:
@@ -135,15 +143,7 @@ def render_page(
         if section.note:
             parts.append(f'<p class="note">{html.escape(section.note)}</p>')
         if section.figure is not None:
-            parts.append(
-                section.figure.to_html(
-                    full_html=False,
-                    include_plotlyjs=False,
-                    div_id=section.div_id,
-                    auto_play=section.auto_play,
-                    config={**DEFAULT_CONFIG, **section.config},
-                )
-            )
+            parts.append(_figure_html(section))
         if section.html:
             parts.append(section.html)
         if section.script:
@@ -151,6 +151,36 @@ def render_page(
         parts.append("</section>")
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _figure_html(section: PageSection) -> str:
+    """The section's figure as a div, with its plain-dictionary frames when it has any."""
+    assert section.figure is not None
+    options: dict[str, Any] = {
+        "full_html": False,
+        "include_plotlyjs": False,
+        "div_id": section.div_id,
+        "auto_play": section.auto_play,
+        "config": {**DEFAULT_CONFIG, **section.config},
+    }
+    if not section.frames:
+        return str(section.figure.to_html(**options))
+    spec = section.figure.to_dict()  # (its arrays already in plotly.js's typed-array form)
+    spec["frames"] = [_typed_arrays(frame) for frame in section.frames]
+    return str(pio.to_html(spec, validate=False, **options))
+
+
+def _typed_arrays(value: Any) -> Any:
+    """``value`` with its float arrays in plotly.js's typed-array form (base64 of the bytes), as
+    plotly writes the arrays of its graph objects; other values as they are."""
+    if isinstance(value, dict):
+        return {key: _typed_arrays(v) for key, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_typed_arrays(v) for v in value]
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 1:
+        data = np.ascontiguousarray(value)
+        return {"dtype": "f8", "bdata": base64.b64encode(data.tobytes()).decode("ascii")}
+    return value
 
 
 def write_page(path: Path, title: str, sections: Sequence[PageSection], **kwargs: Any) -> Path:

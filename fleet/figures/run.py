@@ -367,6 +367,29 @@ def floor_figure(
     playback : Playback, optional
         AGV poses, states and footprints at the frame times.
     """
+    fig, frames = floor_figure_and_frames(
+        layout, traffic=traffic, routes=routes, playback=playback, title=title, height=height
+    )
+    if frames:
+        fig.frames = [go.Frame(**frame) for frame in frames]
+    return fig
+
+
+def floor_figure_and_frames(
+    layout: LayoutLike,
+    *,
+    traffic: TrafficGrid | None = None,
+    routes: Sequence[MapPath] = (),
+    playback: Playback | None = None,
+    title: str = "The floor",
+    height: int = 720,
+) -> tuple[go.Figure, list[dict[str, Any]]]:
+    """:func:`floor_figure` without its frames, and the frames as plain dictionaries.
+
+    A page writes them as they are (:class:`fleet.figures.html.PageSection`'s ``frames``):
+    plotly's graph objects for the 1,800 frames of a day's playback took seconds to build and
+    check, for data that this module made well-formed.
+    """
     fig = go.Figure()
     fig.update_layout(**base_layout(title, height=height))
     fig.update_layout(
@@ -398,7 +421,7 @@ def floor_figure(
     add_paths(fig, routes)
     equal_aspect(fig, layout.bounds)
     if playback is None or len(playback.times) == 0:
-        return fig
+        return fig, []
 
     def footprint_xy(k: int) -> tuple[np.ndarray, np.ndarray]:
         polys = playback.footprints[k]  # (a, 4, 2)
@@ -443,21 +466,21 @@ def floor_figure(
     for k in range(len(playback.times)):
         fx, fy = footprint_xy(k)
         frames.append(
-            go.Frame(
-                name=f"frame-{k}",
-                traces=animated,
-                data=[
-                    go.Scatter(x=fx, y=fy),
-                    go.Scatter(
-                        x=playback.x[k],
-                        y=playback.y[k],
-                        hovertext=hover(k),
-                        marker={"color": marker_colors(k)},
-                    ),
+            {
+                "data": [
+                    {"type": "scatter", "x": fx, "y": fy},
+                    {
+                        "type": "scatter",
+                        "x": playback.x[k],
+                        "y": playback.y[k],
+                        "hovertext": hover(k),
+                        "marker": {"color": marker_colors(k)},
+                    },
                 ],
-            )
+                "name": f"frame-{k}",
+                "traces": animated,
+            }
         )
-    fig.frames = frames
     for state in sorted(set(playback.states.ravel()) - {""}, key=_state_rank):
         fig.add_trace(  # legend entries for the marker colours (no data)
             go.Scatter(
@@ -542,7 +565,7 @@ def floor_figure(
         ],
         margin={"b": 130},
     )
-    return fig
+    return fig, frames
 
 
 def _state_rank(state: str) -> int:

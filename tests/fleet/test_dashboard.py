@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -16,6 +17,8 @@ from fleet.dashboard import run_data as rd
 from fleet.dashboard.run_dashboard import read_run_folder, write_run_dashboard
 from fleet.dashboard.study_dashboard import study_dashboard_html
 from fleet.errors import InputFileError
+from fleet.figures import run as run_figs
+from fleet.figures.html import PageSection, render_page
 from fleet.figures.study import kpi_ci_figure
 from fleet.layout import load_layout
 from fleet.study.results import summary_table
@@ -261,3 +264,30 @@ def test_queue_buckets_are_time_means_of_the_queue(folder: Path) -> None:
     table = rd.queue_buckets(rd.queue_series(run.events), edges)
     m1 = table[table["station"] == "M1-in"]["mean_length"].tolist()
     assert m1 == pytest.approx([0.0, 30.0 / 60.0, 40.0 / 60.0, 0.0])
+
+
+def test_the_floor_pages_frames_are_those_plotly_writes_for_its_graph_objects(
+    folder: Path,
+) -> None:
+    """The run dashboard writes the playback's frames as plain dictionaries; plotly's own
+    serialisation of the same frames as graph objects (``floor_figure``) is the reference."""
+    run = read_run_folder(folder)
+    stations = {n: station_pose(n) for n in ("park-1", "load", "M1-in", "M1-out", "park-2")}
+    times = np.array([20.0, 45.0, 50.0, 65.0, 207.0])
+    motion = rd.playback(run.intervals, run.events, run.routes, stations, rbk(), times)
+    layout = load_layout(Path(__file__).resolve().parents[2] / "layouts" / "fmc-cell.yaml")
+    fig, frames = run_figs.floor_figure_and_frames(layout, playback=motion)
+    assert not fig.frames and len(frames) == len(times)
+    reference = run_figs.floor_figure(layout, playback=motion)
+
+    def page_frames(section: PageSection) -> list[object]:
+        page = render_page("floor", [section])
+        key = "Plotly.addFrames('fig-floor', "
+        start = page.index(key) + len(key)
+        value, _ = json.JSONDecoder().raw_decode(page[start:])
+        return list(value)
+
+    ours = page_frames(PageSection("floor", "The floor", fig, frames=frames))
+    plotly_s = page_frames(PageSection("floor", "The floor", reference))
+    assert ours == plotly_s
+    assert ours[1]["data"][1]["x"]["dtype"] == "f8"  # typed arrays, as plotly writes them
