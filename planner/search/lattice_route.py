@@ -77,7 +77,11 @@ def plan_with_straight_leads(
         free = planner.coarsely_joined(mid_start, (mid_goal[0], mid_goal[1], float(mid_goal[2])))
     if not free:
         return (planner.plan(start, goal) if fallback else None), False
-    if not _leads_reachable(planner, mid_start if out is not None else None, mid_goal, into):
+    out_end = mid_start if out is not None else None
+    in_start = None
+    if into is not None and mid_goal[2] is not None:
+        in_start = (mid_goal[0], mid_goal[1], float(mid_goal[2]))
+    if not _leads_reachable(planner, out_end, in_start):
         if fallback:
             return planner.plan(start, goal), False
         raise NoLatticePathError("the straight leads' ends cannot be reached on this radius")
@@ -111,23 +115,19 @@ def plan_with_straight_leads(
 
 def _leads_reachable(
     planner: LatticePlanner,
-    mid_start: Pose3 | None,
-    mid_goal: tuple[float, float, float | None],
-    into: NDArray[np.float64] | None,
+    out_end: Pose3 | None,
+    in_start: Pose3 | None,
     reach_m: float = 3.0,
 ) -> bool:
-    """Whether the footprint can drive on from the lead-out's end and come to the lead-in's
-    start over ``reach_m`` on a straight or an arc of the search's radius (a quick test that a
-    straight lead leaves no room for this radius's turn before a wall; over every ordered pair
-    of the shipped layouts it fails only where the middle search then finds no way)."""
+    """Whether the footprint can drive on from the lead-out's end pose and come to the lead-in's
+    start pose (None: no such lead) over ``reach_m`` on a straight or an arc of the search's
+    radius (a quick test that a straight lead leaves no room for this radius's turn before a
+    wall; over every ordered pair of the shipped layouts it fails only where the middle search
+    then finds no way)."""
     radius = planner.radius_m
-    if mid_start is not None and not _ways_out(planner, mid_start, 1.0, reach_m, radius):
+    if out_end is not None and not _ways_out(planner, out_end, 1.0, reach_m, radius):
         return False
-    if into is not None and mid_goal[2] is not None:
-        pose = (mid_goal[0], mid_goal[1], float(mid_goal[2]))
-        if not _ways_out(planner, pose, -1.0, reach_m, radius):
-            return False
-    return True
+    return in_start is None or _ways_out(planner, in_start, -1.0, reach_m, radius)
 
 
 def _straight(pose: Pose3, length_m: float, step_m: float) -> NDArray[np.float64]:
