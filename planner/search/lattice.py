@@ -127,6 +127,13 @@ class LatticePlanner(ClearanceGrid):
         seg = (fp.front_m + fp.rear_m) / k
         self._disc_offsets = np.asarray(-fp.rear_m + seg * (np.arange(k) + 0.5), dtype=float)
         self._disc_radius = math.hypot(seg / 2.0, fp.half_width_m)
+        # Discs of the half-width inside the footprint, for the coarse heading-aware field: at
+        # both ends (the half-width in from them) and between, at most a half-width apart.
+        first, last = -fp.rear_m + fp.half_width_m, fp.front_m - fp.half_width_m
+        n_axis = 1 if last <= first else 1 + math.ceil((last - first) / fp.half_width_m)
+        self._axis_offsets = tuple(
+            float(v) for v in np.linspace(first, last, n_axis) if n_axis > 1
+        ) or (0.5 * (first + last),)
         self._build_distance_grid()
         self._build_footprint_bounds()
         self._build_heuristic_graph()
@@ -238,6 +245,7 @@ class LatticePlanner(ClearanceGrid):
                     self.radius_m,
                     cell_m=s.heading_field_cell_m,
                     n_headings=s.heading_field_bins,
+                    offsets_m=self._axis_offsets,
                 )
                 self._heading_graphs[self.radius_m] = graph
             self._heading_cache[key] = graph.field((gx, gy, gth))

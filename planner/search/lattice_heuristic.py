@@ -11,8 +11,12 @@ goal pose: a cheap estimate that knows which side a goal is entered from.
 The coarse lattice: cells of ``cell_m`` (m), ``n_headings`` heading bins, and from every state four
 moves: one heading bin of turn left or right at radius R (arc length ``R · 2π / n_headings``), and
 straight over that length or over one cell, each ending in the cell and bin it reaches. A state
-is free when its cell centre is at least the vehicle's half-width plus the clearance from every
-obstacle (less half a cell, optimistic).
+is free when the centres of discs of the vehicle's half-width along its body axis (``offsets_m``
+from the CG: the body's length, not just its width), placed at the cell centre and the bin's
+heading, are at least the half-width plus the clearance from every obstacle, less what a pose
+elsewhere in the cell and bin can gain (half a cell, and the chord a disc sweeps over half a bin):
+optimistic, so a state that some free pose lies in is free. Discs of the half-width centred at
+least the half-width from the body's ends lie inside the footprint.
 The field is the backward Dijkstra (scipy's csgraph) from the goal state and its two neighbouring
 heading bins.
 """
@@ -46,6 +50,7 @@ class HeadingGraph:
         radius_m: float,
         cell_m: float = 1.0,
         n_headings: int = 16,
+        offsets_m: tuple[float, ...] = (0.0,),
     ) -> None:
         x0, y0, x1, y1 = bounds
         self.bounds, self.cell_m, self.n_headings = bounds, cell_m, n_headings
@@ -54,8 +59,17 @@ class HeadingGraph:
         cx = x0 + cell_m * (np.arange(nx) + 0.5)
         cy = y0 + cell_m * (np.arange(ny) + 0.5)
         gx, gy = np.meshgrid(cx, cy)
-        free2 = free_distance(gx.ravel(), gy.ravel()).reshape(ny, nx) >= need_m - 0.5 * cell_m
         bin_rad = 2.0 * math.pi / n_headings
+        centre_th = np.arange(n_headings) * bin_rad
+        free3 = np.ones((ny, nx, n_headings), dtype=bool)
+        for offset in offsets_m:
+            px = gx[:, :, None] + offset * np.cos(centre_th)
+            py = gy[:, :, None] + offset * np.sin(centre_th)
+            # a disc centre `offset` from the CG moves by a chord 2·|offset|·sin(bin/4) when the
+            # heading turns by half a bin
+            slack = 0.5 * cell_m + 2.0 * abs(offset) * math.sin(0.25 * bin_rad)
+            d = free_distance(px.ravel(), py.ravel()).reshape(ny, nx, n_headings)
+            free3 &= d >= need_m - slack
         length = radius_m * bin_rad
         # Every move depends on the heading bin only: offsets per bin, broadcast over the cells
         # (iy, ix, k: shapes (ny, 1, 1), (1, nx, 1), (1, 1, nh); arrays in C order of states).
@@ -64,7 +78,7 @@ class HeadingGraph:
         k = np.arange(n_headings).reshape(1, 1, n_headings)
         src = (iy * nx + ix) * n_headings + k  # (ny, nx, nh), C order
         th = k * bin_rad
-        free_here = free2[:, :, None]
+        free_here = free3
         rows, cols, wts = [], [], []
         # Straight moves of one cell as well as of the arc's length: every cell on a straight
         # line to the goal is then reachable along it (the arc-length step alone, rounded to
@@ -81,11 +95,12 @@ class HeadingGraph:
             jk = (k + turn) % n_headings
             jxc, jyc = np.clip(jx, 0, nx - 1), np.clip(jy, 0, ny - 1)
             inside = (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
-            ok = inside & free_here & free2[jyc, jxc]
-            # The move's midpoint must be free too (a move that jumps a thin wall is no move).
+            ok = inside & free_here & free3[jyc, jxc, jk]
+            # The move's midpoint must be free too (a move that jumps a thin wall is no move),
+            # at the heading of either end.
             mx = np.clip(ix + np.rint(0.5 * dx / cell_m).astype(int), 0, nx - 1)
             my = np.clip(iy + np.rint(0.5 * dy / cell_m).astype(int), 0, ny - 1)
-            ok &= free2[my, mx]
+            ok &= free3[my, mx, k] | free3[my, mx, jk]
             dst = (jyc * nx + jxc) * n_headings + jk
             ok &= dst != src
             rows.append(dst[ok])  # reversed edges: the Dijkstra runs from the goal backwards
@@ -96,6 +111,7 @@ class HeadingGraph:
             else:
                 wts.append(np.full(int(ok.sum()), length))
         n = ny * nx * n_headings
+        self.free_states = free3  # (ny, nx, n_headings): which coarse states are free
         self._graph = csr_matrix(
             (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         )
@@ -133,6 +149,9 @@ class HeadingField:
         Cell size (m).
     n_headings : int
         Heading bins.
+    offsets_m : tuple of float
+        Centres (m, along the body axis from the CG) of the discs of the half-width whose
+        clearance makes a state free.
     """
 
     def __init__(
@@ -144,8 +163,9 @@ class HeadingField:
         goal: tuple[float, float, float],
         cell_m: float = 1.0,
         n_headings: int = 16,
+        offsets_m: tuple[float, ...] = (0.0,),
     ) -> None:
-        graph = HeadingGraph(bounds, free_distance, need_m, radius_m, cell_m, n_headings)
+        graph = HeadingGraph(bounds, free_distance, need_m, radius_m, cell_m, n_headings, offsets_m)
         self._set(bounds, cell_m, graph.field(goal)._dist)
 
     @classmethod

@@ -35,7 +35,7 @@ from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import DubinsPath, Pose3, dubins_paths
 from planner.geometry.world import PolygonObstacle, World
 from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings
-from planner.search.lattice_heuristic import HeadingField
+from planner.search.lattice_heuristic import HeadingField, HeadingGraph, _state_index
 from planner.search.lattice_route import plan_with_straight_leads, straight_lead_path
 from planner.search.lattice_seed import seed_points
 from planner.search.pipeline import PipelineSettings
@@ -48,7 +48,7 @@ R_MIN = V.wheelbase_m / math.tan(V.max_steering_angle_rad)  # L / tan(δ_max), m
 # The arc radii the lattice searches with: LatticeSettings' default and the route pipeline's.
 FACTORS = (1.3, 1.6, 2.0)
 CELL = 0.5  # LatticeSettings.heading_field_cell_m
-BINS = 24  # LatticeSettings.heading_field_bins
+BINS = 36  # LatticeSettings.heading_field_bins
 CLEAR = 0.1
 NEED = V.width_m / 2.0 + CLEAR  # what the planner passes as need_m
 FLOOR = (0.0, 0.0, 40.0, 30.0)
@@ -104,14 +104,9 @@ def test_heading_field_straight_behind_the_goal_is_about_the_euclidean_distance(
     assert abs(got - d) <= 2.0 * CELL + 0.25 * d, (d, got)
 
 
-@pytest.mark.xfail(
-    raises=AssertionError,
-    strict=True,
-    reason="known limit of HeadingField: with one-cell straight moves every axis-aligned distance "
-    "is right, but on a 45 degree goal line 2-3 m out the snapped diagonal moves miss the goal "
-    "cell and the field reads about twice the distance (4.2 for 2 m)",
-)
 def test_heading_field_straight_behind_the_goal_at_every_distance() -> None:
+    """Every distance from 1 to 12 m on the goal heading's line, also at 45 degrees (with 10
+    degree bins the snapped diagonal moves reach the goal cell)."""
     world = World(FLOOR, (), CLEAR)
     bad = []
     for factor in FACTORS:
@@ -170,6 +165,58 @@ def test_heading_field_walled_in_goal_is_unreachable_but_not_behind_a_door(facto
         # Through the door at x = 12 m: at least the way to the door and on to the goal.
         via_door = math.hypot(p[0] - 12.0, p[1] - 15.0) + (GOAL_XY[0] - 12.0)
         assert got >= 0.75 * via_door, (p, got, via_door)
+
+
+def _body_graph(world: World, offsets: tuple[float, ...]) -> HeadingGraph:
+    return HeadingGraph(
+        world.bounds, _free_distance(world), NEED, 1.6 * R_MIN, CELL, BINS, offsets_m=offsets
+    )
+
+
+def _state(graph: HeadingGraph, x: float, y: float, th: float) -> tuple[int, int, int]:
+    _, nx, nh = graph.shape
+    i = _state_index(graph.bounds, graph.shape, graph.cell_m, x, y, th)
+    k = i % nh
+    iy, ix = divmod(i // nh, nx)
+    return iy, ix, k
+
+
+def test_coarse_state_of_every_free_pose_is_free() -> None:
+    """Optimistic: a coarse state that some free footprint pose lies in is free (poses drawn at
+    random among pillars and walls, freedom by a shapely test of the body built here)."""
+    world = World(
+        FLOOR,
+        (
+            _rect("wall", 10.0, 0.0, 11.0, 18.0),
+            _rect("block", 20.0, 8.0, 26.0, 12.0),
+            _rect("pillar", 30.0, 20.0, 30.6, 20.6),
+        ),
+        CLEAR,
+    )
+    graph = _body_graph(world, LatticePlanner(world, V)._axis_offsets)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for x, y, th in zip(
+        rng.uniform(0, 40, 3000), rng.uniform(0, 30, 3000), rng.uniform(-4, 4, 3000), strict=True
+    ):
+        if _is_free(world, float(x), float(y), float(th)):
+            checked += 1
+            assert graph.free_states[_state(graph, float(x), float(y), float(th))], (x, y, th)
+    assert checked > 1500
+
+
+def test_coarse_state_knows_the_body_length() -> None:
+    """CG 1.2 m before a wall, facing it: the nose (1.6 m ahead of the CG) is in the wall, so the
+    state is blocked by the discs along the body; a disc at the CG alone calls it free, and so
+    does the state facing away."""
+    world = World(FLOOR, (_rect("wall", 20.0, 0.0, 21.0, 30.0),), CLEAR)
+    pose_x, pose_y = 20.0 - 1.2, 15.25
+    assert not _is_free(world, pose_x, pose_y, 0.0) and _is_free(world, pose_x, pose_y, math.pi)
+    body = _body_graph(world, LatticePlanner(world, V)._axis_offsets)
+    cg_only = _body_graph(world, (0.0,))
+    assert not body.free_states[_state(body, pose_x, pose_y, 0.0)]
+    assert body.free_states[_state(body, pose_x, pose_y, math.pi)]
+    assert cg_only.free_states[_state(cg_only, pose_x, pose_y, 0.0)]
 
 
 # --- the lattice search into a dock ---------------------------------------------------------------
