@@ -173,6 +173,7 @@ def earliest_conflict_free_departure(
     spacing_m: float = 0.02,
     coarse_m: float = 0.25,
     edge_s: float = 1.0,
+    at_earliest: Conflict | None = None,
 ) -> Departure:
     """The earliest departure in ``earliest + k·step ≤ latest`` free of conflicts.
 
@@ -202,6 +203,9 @@ def earliest_conflict_free_departure(
         Sample spacings (m of footprint motion) of the exact check and of the superset.
     edge_s : float
         Departures this close (s) to an end of a superset interval are checked exactly.
+    at_earliest : Conflict, optional
+        The conflict the exact check already found at ``earliest`` with these reservations
+        (the caller tried that departure first): taken as that check's answer.
 
     Returns
     -------
@@ -239,9 +243,19 @@ def earliest_conflict_free_departure(
     for k in np.flatnonzero(~blocked):
         dep = float(deps[k])
         checks += 1
-        final = _first_conflicts(
-            candidate, dep, live, live_standing, hold_goal, spacing_m, stop_first=True, pairs=pairs
-        )
+        if k == 0 and at_earliest is not None:
+            final = [at_earliest]
+        else:
+            final = _first_conflicts(
+                candidate,
+                dep,
+                live,
+                live_standing,
+                hold_goal,
+                spacing_m,
+                stop_first=True,
+                pairs=pairs,
+            )
         if final:  # the sets above are sampled: a rare miss, keep searching
             found.append((int(k), final[0]))
             continue

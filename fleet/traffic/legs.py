@@ -3,7 +3,7 @@
 The checks go from cheap to exact: the held poses a leg meets at all (cached per route and pose);
 an AGV held at the leg's goal, or arriving there to stay, blocks without a search; committed
 motions by time window and swept box (:mod:`fleet.traffic.prefilter`); one exact test
-(:func:`fleet.traffic.conflicts.conflict_free`) of leaving at the time asked; the search for the
+(:func:`fleet.traffic.conflicts.conflict_free`'s) of leaving at the time asked; the search for the
 earliest conflict-free departure (:func:`fleet.traffic.departures.earliest_conflict_free_departure`)
 only when that fails. Motions and their cached pair tests are shared by every run of a route
 table (pure functions of the routes).
@@ -15,7 +15,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from fleet.errors import FleetError
-from fleet.traffic.conflicts import _standing_tau, conflict_free
+from fleet.traffic.conflicts import _first_conflicts, _standing_tau
 from fleet.traffic.departures import earliest_conflict_free_departure
 from fleet.traffic.holding import next_legs
 from fleet.traffic.prefilter import SweptBoxes, may_meet
@@ -146,18 +146,22 @@ class LegTests:
                     s.owner for s in standing if math.isinf(s.end_s) and self._meets(then, s)
                 )
             near = self.near(motion, moving, t0)
-            prepared.append((goal, motion, mine, near, held))
             if held:
+                prepared.append((goal, motion, mine, near, held, None))
                 continue
-            if not (near or mine) or conflict_free(
-                Placed(motion, t0, name), near, mine, spacing_m=spec.spacing_m
-            ):
-                return (goal, motion, t0), ()  # most legs: at most one exact test
+            if not (near or mine):
+                return (goal, motion, t0), ()
+            # Most legs: at most this one exact test (conflict_free's, keeping the conflict
+            # found for the search, whose first departure is this one).
+            found = _first_conflicts(motion, t0, near, mine, True, spec.spacing_m, True)
+            if not found:
+                return (goal, motion, t0), ()
+            prepared.append((goal, motion, mine, near, held, found[0]))
         if not search:
             return None, ()
         best: tuple[Leg, tuple[str, ...]] | None = None
         blockers: tuple[str, ...] = ()
-        for goal, motion, mine, near, held in prepared:
+        for goal, motion, mine, near, held, at_t0 in prepared:
             if held:
                 blockers = held
                 continue
@@ -170,6 +174,7 @@ class LegTests:
                 spec.step_s,
                 spacing_m=spec.spacing_m,
                 coarse_m=spec.coarse_m,
+                at_earliest=at_t0,
             )
             owners = dep.blockers
             if dep.departure_s is not None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
-from fleet.traffic.conflicts import conflict_free, first_conflict
+from fleet.traffic.conflicts import _first_conflicts, conflict_free, first_conflict
 from fleet.traffic.departures import earliest_conflict_free_departure
 from fleet.traffic.spacetime import (
     Motion,
@@ -69,6 +69,25 @@ def test_crossing_straight_lines_earliest_departure() -> None:
         a, [Placed(b, 3.0, "B")], [], 0.0, 30.0, 0.05, hold_goal=False
     )
     assert dep2.departure_s == 0.0 and dep2.conflicts == ()
+
+
+def test_the_search_takes_the_conflict_already_found_at_its_first_departure() -> None:
+    # The search told the conflict at its earliest departure (as the traffic manager does after
+    # its one existence test there, which stops at the first conflict it finds) answers as the
+    # search that checks that departure itself; the departure is the hand-computed one of the
+    # crossing above, (length + width) / 2 after B.
+    a = straight((-20.0, 0.0), 0.0, 0.0)
+    b = straight((0.0, -20.0), math.pi / 2, 0.0)
+    bound = (VEH.length_m + VEH.width_m) / 2.0
+    for start in (0.0, 0.7, 1.3):
+        other = [Placed(b, start, "B")]
+        found = _first_conflicts(a, 0.0, other, [], True, 0.02, stop_first=True)
+        assert len(found) == 1 and found[0].owner == "B"
+        known = found[0]
+        told = earliest_conflict_free_departure(a, other, [], 0.0, 30.0, 0.05, at_earliest=known)
+        plain = earliest_conflict_free_departure(a, other, [], 0.0, 30.0, 0.05)
+        assert told == plain
+        assert start + bound <= told.departure_s < start + bound + 0.05  # type: ignore[operator]
 
 
 @pytest.mark.parametrize("late_s", [0.03, 0.05, 0.08, 0.12, -0.01, -0.05])
