@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fleet.traffic.offsets import PairOffsets
-from fleet.traffic.rects import rect_meets
+from fleet.traffic.rects import rect_meets, rectangles_meet
 from fleet.traffic.spacetime import (
     Conflict,
     Motion,
@@ -76,12 +76,15 @@ def _windows_conflict(
     k = np.searchsorted(w0, extra, side="right") - 1
     kk = np.maximum(k, 0)
     extra = extra[(k >= 0) & (extra <= w1[kk])]
+    if within is not None:
+        # The samples of both kinds inside ``within`` (the same set as taking their union first:
+        # the test keeps a sample by its value), sorted, once each.
+        if within.size == 0:
+            return None
+        tt = _sorted_union(_kept(tt, within), _kept(extra, within))
+        return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
     if extra.size:
         tt = np.union1d(tt, extra)
-    if within is not None:
-        k = np.maximum(np.searchsorted(within[:, 0], tt, side="right") - 1, 0)
-        tt = tt[(tt >= within[k, 0]) & (tt <= within[k, 1])] if within.size else tt[:0]
-        return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
     if earliest or tt.size <= 2 * _STRIDE:
         return _samples_conflict(a, sa, b, sb, tt)
     quick = np.zeros(tt.size, dtype=bool)
@@ -90,23 +93,44 @@ def _windows_conflict(
     return hit if hit is not None else _samples_conflict(a, sa, b, sb, tt[~quick])
 
 
+def _kept(t: NDArray[np.float64], within: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The times of ``t`` inside one of the sorted disjoint closed intervals ``within``."""
+    if t.size == 0:
+        return t
+    k = np.maximum(np.searchsorted(within[:, 0], t, side="right") - 1, 0)
+    return t[(t >= within[k, 0]) & (t <= within[k, 1])]
+
+
+def _sorted_union(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The values of ``a`` (sorted) and ``b`` sorted, once each (``np.union1d`` without its
+    checks; ``a`` alone as it is)."""
+    if b.size == 0:
+        return a
+    out = np.concatenate((a, b))
+    out.sort()
+    return out[np.concatenate(([True], out[1:] != out[:-1]))]
+
+
 def _samples_conflict(
     a: Motion, sa: float, b: Motion, sb: float, tt: NDArray[np.float64]
 ) -> float | None:
-    """The first of the absolute times ``tt`` (increasing) at which the footprints intersect."""
+    """The first of the absolute times ``tt`` (increasing) at which the footprints intersect.
+
+    The bounding-circle test, then :func:`footprints_intersect`'s separating axes on the
+    samples it keeps, with the cosines, sines and centre offsets computed once for both.
+    """
     fa, fb = a.footprint, b.footprint
     ta, tb = tt - sa, tt - sb
     xa, ya, qa = np.interp(ta, a.t, a.x), np.interp(ta, a.t, a.y), np.interp(ta, a.t, a.psi)
     xb, yb, qb = np.interp(tb, b.t, b.x), np.interp(tb, b.t, b.y), np.interp(tb, b.t, b.psi)
-    dx = (xb + fb.center_offset_m * np.cos(qb)) - (xa + fa.center_offset_m * np.cos(qa))
-    dy = (yb + fb.center_offset_m * np.sin(qb)) - (ya + fa.center_offset_m * np.sin(qa))
+    ca, sa_, cb, sb_ = np.cos(qa), np.sin(qa), np.cos(qb), np.sin(qb)
+    dx = (xb + fb.center_offset_m * cb) - (xa + fa.center_offset_m * ca)
+    dy = (yb + fb.center_offset_m * sb_) - (ya + fa.center_offset_m * sa_)
     radius = fa.bounding_radius_m + fb.bounding_radius_m
     near = np.flatnonzero(dx * dx + dy * dy <= radius * radius)
     if near.size == 0:
         return None
-    pa = np.column_stack((xa[near], ya[near], qa[near]))
-    pb = np.column_stack((xb[near], yb[near], qb[near]))
-    hit = footprints_intersect(fa, pa, fb, pb)
+    hit = rectangles_meet(fa, fb, dx[near], dy[near], ca[near], sa_[near], cb[near], sb_[near])
     if not hit.any():
         return None
     return float(tt[near[int(np.argmax(hit))]])
