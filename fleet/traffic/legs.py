@@ -12,15 +12,16 @@ table (pure functions of the routes).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from fleet.errors import FleetError
 from fleet.traffic.conflicts import _first_conflicts, _standing_tau
 from fleet.traffic.departures import earliest_conflict_free_departure
 from fleet.traffic.holding import next_legs
-from fleet.traffic.prefilter import SweptBoxes, may_meet
+from fleet.traffic.prefilter import SweptBoxes, near_motions
 from fleet.traffic.rects import rect_meets
 from fleet.traffic.spacetime import (
+    Conflict,
     Motion,
     Placed,
     Standing,
@@ -59,7 +60,8 @@ class LegTests:
         )
         self._motions: dict[tuple[str, str, str, float], Motion] = memo[0]
         self._swept: dict[int, SweptBoxes] = memo[1]  # by id of a motion of self._motions
-        self._meets_cache: dict[tuple[Any, ...], bool] = memo[2]
+        # (goal, id of a motion, pose key) -> bool; id of a motion -> {pose key: bool}
+        self._meets_cache: dict[Any, Any] = memo[2]
 
     def motion(self, vehicle_type: str, origin: str, destination: str, payload_kg: float) -> Motion:
         """The sampled footprint motion of a trip (built once per route table and process)."""
@@ -98,13 +100,7 @@ class LegTests:
 
     def near(self, motion: Motion, moving: list[Placed], now: float) -> list[Placed]:
         """The committed motions a trip departing at ``now`` or later may meet (prefilter)."""
-        mine = self._swept[id(motion)]
-        out = []
-        for p in moving:
-            other = self._swept.get(id(p.motion))
-            if other is None or may_meet(mine, other, p, now):
-                out.append(p)
-        return out
+        return near_motions(self._swept[id(motion)], self._swept, moving, now)
 
     def try_legs(
         self,
@@ -125,13 +121,18 @@ class LegTests:
         would leave a knot of waits no order of departures can undo).
         """
         spec = self.spec
-        prepared = []
+        # (goal, motion, held poses it meets, motions near, AGVs held for good, the conflict at
+        # t0) of each offered leg not granted at t0
+        prepared: list[
+            tuple[str, Motion, list[Standing], list[Placed], tuple[str, ...], Conflict | None]
+        ] = []
         for goal, motion, then in offered:
             # Prefilters: the held poses the leg meets at all (exact, cached), and the committed
             # motions it may meet by time window and swept box.
             mine = []
+            meets = self._meets_of(motion)
             for s in standing:
-                hit = self._meets_cache.get((id(motion), s.key))  # as _meets, without a call
+                hit = meets.get(s.key)  # as _meets, without a call
                 if hit or (hit is None and self._meets(motion, s)):
                     mine.append(s)
             # Held for good: met already (the leg cannot get past it), or at the leg's goal when
@@ -194,13 +195,20 @@ class LegTests:
             hit = self._meets_cache[key] = rect_meets(motion.goal.rect, s.rect)
         return hit
 
+    def _meets_of(self, motion: Motion) -> dict[tuple[float, ...], bool]:
+        """The answers of :meth:`_meets` for ``motion`` so far, by the pose's key."""
+        out = self._meets_cache.get(id(motion))
+        if out is None:
+            out = self._meets_cache[id(motion)] = {}
+        return cast("dict[tuple[float, ...], bool]", out)
+
     def _meets(self, motion: Motion, s: Standing) -> bool:
         """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""
-        key = (id(motion), s.key)
-        hit = self._meets_cache.get(key)
+        meets = self._meets_of(motion)
+        hit = meets.get(s.key)
         if hit is None:
             # What first_conflict finds against the pose held from 0 on: a sample of the motion
             # meeting it, or its goal held after arrival meeting it.
             tau, end_hit = _standing_tau(motion, s)
-            hit = self._meets_cache[key] = bool(tau.size) or end_hit
+            hit = meets[s.key] = bool(tau.size) or end_hit
         return hit

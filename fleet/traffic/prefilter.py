@@ -93,3 +93,32 @@ def may_meet(cand: SweptBoxes, other: SweptBoxes, placed: Placed, now: float) ->
     if rest is None:
         return False
     return _meet(cand.until(placed.end_s - now), rest) or _meet(cand.goal, rest)
+
+
+def near_motions(
+    cand: SweptBoxes, swept: dict[int, SweptBoxes], moving: list[Placed], now: float
+) -> list[Placed]:
+    """The motions of ``moving`` that :func:`may_meet` keeps (those without boxes in ``swept``,
+    keyed by the id of their motion, too): its test inlined, as this runs for every leg."""
+    out = []
+    starts, prefix, goal = cand.starts, cand.prefix, cand.goal
+    gx0, gy0, gx1, gy1 = goal
+    for p in moving:
+        other = swept.get(id(p.motion))
+        if other is None:
+            out.append(p)
+            continue
+        k = bisect_left(other.ends, now - p.start_s)  # other.since
+        if k >= len(other.ends):
+            continue
+        ox0, oy0, ox1, oy1 = other.suffix[k]
+        tau = p.end_s - now  # cand.until
+        if tau >= 0.0:
+            j = bisect_right(starts, tau) - 1
+            x0, y0, x1, y1 = prefix[max(j, 0)]
+            if x0 <= ox1 and ox0 <= x1 and y0 <= oy1 and oy0 <= y1:
+                out.append(p)
+                continue
+        if gx0 <= ox1 and ox0 <= gx1 and gy0 <= oy1 and oy0 <= gy1:
+            out.append(p)
+    return out
