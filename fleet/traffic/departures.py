@@ -232,11 +232,14 @@ def earliest_conflict_free_departure(
         blocked |= row
     # Inside the moving supersets, only departures near an edge (within the coarse margin) may
     # be free: check those exactly, skip the others.
-    maybe = _merge(
-        np.concatenate([b[:, 0] for _, b in moving_bad]) if moving_bad else _EMPTY,
-        np.concatenate([b[:, 1] for _, b in moving_bad]) if moving_bad else _EMPTY,
-    )
-    blocked |= _deep_inside(deps, maybe, edge_s)
+    if len(moving_bad) == 1:  # merged already (and shifted: the order and gaps stay)
+        blocked |= _deep_inside(deps, moving_bad[0][1], edge_s)
+    elif moving_bad:
+        maybe = _merge(
+            np.concatenate([b[:, 0] for _, b in moving_bad]),
+            np.concatenate([b[:, 1] for _, b in moving_bad]),
+        )
+        blocked |= _deep_inside(deps, maybe, edge_s)
     found: list[tuple[int, Conflict]] = []
     checks = 0
     answer: int | None = None
