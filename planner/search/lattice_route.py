@@ -77,9 +77,11 @@ def plan_with_straight_leads(
         free = planner.coarsely_joined(mid_start, (mid_goal[0], mid_goal[1], float(mid_goal[2])))
     if not free:
         return (planner.plan(start, goal) if fallback else None), False
-    out_end = mid_start if out is not None else None
+    # The middle search leaves mid_start and arrives at mid_goal on this radius's arcs: the
+    # straights' ends, or the station pose itself at the end without a straight.
+    out_end = mid_start
     in_start = None
-    if into is not None and mid_goal[2] is not None:
+    if mid_goal[2] is not None:
         in_start = (mid_goal[0], mid_goal[1], float(mid_goal[2]))
     if not _leads_reachable(planner, out_end, in_start):
         if fallback:
@@ -117,17 +119,54 @@ def _leads_reachable(
     planner: LatticePlanner,
     out_end: Pose3 | None,
     in_start: Pose3 | None,
-    reach_m: float = 3.0,
+    reach_m: float = 5.0,
 ) -> bool:
     """Whether the footprint can drive on from the lead-out's end pose and come to the lead-in's
-    start pose (None: no such lead) over ``reach_m`` on a straight or an arc of the search's
-    radius (a quick test that a straight lead leaves no room for this radius's turn before a
-    wall; over every ordered pair of the shipped layouts it fails only where the middle search
-    then finds no way)."""
+    start pose (None: no such lead) over ``reach_m`` on a straight, or a straight and then an
+    arc of the search's radius either way (a quick test that a straight lead leaves no room for
+    this radius's turn before a wall; over every ordered pair of the shipped layouts it fails
+    only where the middle search then finds no way, spending its whole budget)."""
     radius = planner.radius_m
-    if out_end is not None and not _ways_out(planner, out_end, 1.0, reach_m, radius):
+    if out_end is not None and not _drives_on(planner, out_end, 1.0, reach_m, radius):
         return False
-    return in_start is None or _ways_out(planner, in_start, -1.0, reach_m, radius)
+    return in_start is None or _drives_on(planner, in_start, -1.0, reach_m, radius)
+
+
+def _drives_on(
+    planner: LatticePlanner,
+    pose: Pose3,
+    sign: float,
+    length_m: float,
+    radius_m: float,
+    step_m: float = 0.5,
+) -> bool:
+    """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
+    ``pose`` without a hit: on a straight or an arc of ``radius_m`` either way, or else on a
+    straight and such an arc in either order (the straight a multiple of ``step_m``)."""
+    n = max(8, math.ceil(8.0 * length_m))
+    h = length_m / n
+    mids = (np.arange(n) + 0.5) * h  # the middle of each step of travel
+    k = 1.0 / radius_m
+    simple = [np.zeros(n), np.full(n, k), np.full(n, -k)]
+    mixed = []
+    for split in np.arange(step_m, length_m - 1e-9, step_m):
+        before = mids < split
+        for turn in (k, -k):
+            mixed += [np.where(before, 0.0, turn), np.where(before, turn, 0.0)]
+    for ways in (simple, mixed):  # the common case, a free straight or arc, first
+        kappa = np.vstack(ways)  # (ways, n): the curvature over each step
+        turned = sign * kappa * h
+        th = pose[2] + np.cumsum(turned, axis=1)  # heading at each step's end
+        mid_th = th - 0.5 * turned  # a step's chord runs along its middle heading
+        x = pose[0] + sign * h * np.cumsum(np.cos(mid_th), axis=1)
+        y = pose[1] + sign * h * np.cumsum(np.sin(mid_th), axis=1)
+        poses = np.column_stack([x.ravel(), y.ravel(), th.ravel()])
+        psi = poses[:, 2] - np.arctan(planner._lb * kappa.ravel())
+        group = np.repeat(np.arange(len(ways)), n)
+        hit = planner._collides_at(poses, psi, planner.world.clearance_m, group, len(ways))
+        if not hit.all():
+            return True
+    return False
 
 
 def _straight(pose: Pose3, length_m: float, step_m: float) -> NDArray[np.float64]:

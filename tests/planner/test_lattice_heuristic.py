@@ -34,9 +34,18 @@ from planner.errors import SearchLimitError
 from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import DubinsPath, Pose3, dubins_paths
 from planner.geometry.world import PolygonObstacle, World
-from planner.search.lattice import LatticePath, LatticePlanner, LatticeSettings
+from planner.search.lattice import (
+    LatticePath,
+    LatticePlanner,
+    LatticeSettings,
+    NoLatticePathError,
+)
 from planner.search.lattice_heuristic import HeadingField, HeadingGraph, _state_index
-from planner.search.lattice_route import plan_with_straight_leads, straight_lead_path
+from planner.search.lattice_route import (
+    _leads_reachable,
+    plan_with_straight_leads,
+    straight_lead_path,
+)
 from planner.search.lattice_seed import seed_points
 from planner.search.pipeline import PipelineSettings
 from planner.search.route import plan_route
@@ -463,3 +472,42 @@ def test_a_dock_without_room_for_a_straight_approach_still_leaves_along_one() ->
     blocked = [i for i in range(len(path.poses)) if not _is_free(world, *path.poses[i, :2], psi[i])]
     assert not blocked
     assert sum(planner.spent) <= settings.max_expansions // 2 + path.expansions, planner.spent
+
+
+@pytest.mark.parametrize(("wall_x", "free"), [(13.0, False), (18.0, True)])
+def test_lead_end_reach_against_a_wall_ahead(wall_x: float, free: bool) -> None:
+    """From (10, 15) heading east, 5 m on any path of curvature at most 1/R: the heading stays
+    within 5/R rad of east, so the CG gains at least 5·cos(5/R) in x and the nose, FRONT ahead,
+    FRONT·cos(5/R) more. A wall nearer than that is hit on every way; one beyond the straight's
+    nose (10 + 5 + FRONT) plus the clearance is not hit on the straight."""
+    radius = 1.6 * R_MIN
+    world = World(FLOOR, (_rect("wall", wall_x, 0.0, wall_x + 1.0, 30.0),), CLEAR)
+    planner = LatticePlanner(world, V).with_radius_factor(1.6)
+    least_nose = 10.0 + (5.0 + FRONT) * math.cos(5.0 / radius)
+    if free:
+        assert 10.0 + 5.0 + FRONT + CLEAR < wall_x
+    else:
+        assert least_nose > wall_x - CLEAR  # the premise, from the dimensions
+    assert _leads_reachable(planner, (10.0, 15.0, 0.0), None) is free
+
+
+def test_a_station_pose_the_radius_cannot_enter_costs_no_search() -> None:
+    """A goal pose facing west with a wall behind it: coming into it means driving its last 5 m
+    from the east, and backward from it (heading within 5/R of west) the rear end gains at
+    least (5 + REAR)·cos(5/R) in x, into the wall. The variant without a straight before the
+    goal is refused before any search."""
+    radius = 1.6 * R_MIN
+    goal = (18.0, 15.0, math.pi)
+    wall_x = goal[0] + (5.0 + REAR) * math.cos(5.0 / radius)
+    world = World(FLOOR, (_rect("wall", wall_x, 0.0, wall_x + 1.0, 30.0),), CLEAR)
+    assert _is_free(world, *goal)
+    planner = _CountingPlanner(world, V).with_radius_factor(1.6)
+    planner.spent = []
+    assert not _leads_reachable(planner, (7.0, 15.0, 0.0), goal)
+    try:
+        path, _ = plan_with_straight_leads(
+            planner, (5.0, 15.0, 0.0), goal, 1.0, fallback=False, ends=(True, False)
+        )
+    except NoLatticePathError:
+        path = None
+    assert path is None and planner.spent == []
