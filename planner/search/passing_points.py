@@ -16,7 +16,7 @@ from planner.geometry.zones import ZoneMap
 from planner.search.lattice import LatticePath
 from planner.timing.guess import base_samples
 from planner.timing.leads import meet_headings
-from planner.timing.profile import speed_profile
+from planner.timing.profile import SpeedProfile, speed_profile
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.trajectory import Trajectory
 from planner.timing.zone_caps import path_caps, sample_caps, slowed_for_zones, zone_guess
@@ -67,6 +67,7 @@ def timed_points(
     with ``zone_profile`` False only where the spline's samples exceed their limits (slower
     and farther from the optimum, but a different spline: the fallback where the first finds
     no start). Either way, the intervals whose samples still exceed their limits are slowed.
+    Passing positions are added where the zones bend the speed profile (:func:`with_zone_edges`).
 
     Where the spline of the guess bends tighter than 0.95 of the turning curvature (it cuts or
     overshoots the path's arcs between sparse positions), the path position nearest the bend is
@@ -82,6 +83,8 @@ def timed_points(
     # (the single-track model steers δ = L κ at low speed: the bound is δ_max / L, not tan)
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
+    if capped is not None and caps is not None:
+        arcs = with_zone_edges(arcs, profile, capped, caps, tangent_m)
 
     def timed(arcs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
@@ -114,6 +117,41 @@ def timed_points(
     else:  # out of inserts: the positions and times of the last arcs
         fixed, durations = timed(arcs)
     return fixed, durations, arcs
+
+
+def with_zone_edges(
+    arcs: NDArray[np.float64],
+    free: SpeedProfile,
+    capped: SpeedProfile,
+    caps: NDArray[np.float64],
+    tangent_m: float,
+    min_gap_m: float = 0.8,
+) -> NDArray[np.float64]:
+    """``arcs`` with the arc lengths added where the zones bend the speed profile (m).
+
+    Where the profile that keeps to the zones (``capped``) leaves the one without them
+    (``free``) to brake for a zone and where it is back on it, and where it reaches and leaves
+    a zone's limit ``caps`` (per path sample, m/s): a cubic spline's speed follows such a bend
+    only near a passing position, and without one there the first solve's optimum misses the
+    zone's limit between its samples (the dense check then refines it, solve after solve).
+    Not within ``tangent_m`` + ``min_gap_m`` of the ends (the leads) nor within ``min_gap_m``
+    of another passing position.
+    """
+    s = capped.arc_m
+    slowed = capped.speed_mps < free.speed_mps - 1e-6
+    held = np.isfinite(caps) & (capped.speed_mps >= caps - 1e-6) & (caps < free.cap_mps - 1e-6)
+    marks: list[float] = []
+    for mask in (slowed, held):
+        edges = np.flatnonzero(np.diff(mask.astype(np.int8)))
+        marks.extend(float(s[i]) for i in edges)
+    total = float(s[-1])
+    out = list(np.asarray(arcs, dtype=float))
+    for a in sorted(marks):
+        if a <= tangent_m + min_gap_m or a >= total - tangent_m - min_gap_m:
+            continue
+        if np.min(np.abs(np.asarray(out) - a)) >= min_gap_m:
+            out.append(a)
+    return np.sort(np.asarray(out))
 
 
 def insert_arc(

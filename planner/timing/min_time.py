@@ -322,7 +322,7 @@ def _solve_and_refine(
         if refinement == 0:
             if caps is not None:  # slowed where the zones need it, not everywhere
                 durations = slowed_for_zones(points, durations, samples, caps)
-            start, why = feasible_start(built, par, durations, cfg)
+            start, why = feasible_start(built, par, durations, cfg, local_first=caps is not None)
             if why:
                 out.status, out.message = "infeasible", why
                 return out

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from planner.errors import SearchLimitError
 from planner.timing.min_time_model import LOG_TIME_UNIT, BuiltSolver
+from planner.timing.zone_caps import graded
 
 if TYPE_CHECKING:
     from planner.timing.min_time import PlannerSettings
@@ -120,7 +121,11 @@ def check_deadline(deadline: float | None) -> None:
 
 
 def feasible_start(
-    built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
+    built: BuiltSolver,
+    par: NDArray[np.float64],
+    t: NDArray[np.float64],
+    cfg: PlannerSettings,
+    local_first: bool = False,
 ) -> tuple[NDArray[np.float64], str]:
     """Interval times that meet every sampled constraint, near ``t``; or why there are none.
 
@@ -128,7 +133,35 @@ def feasible_start(
     (angles between the first/last acceleration and the start/arrival heading). Scaling all times
     by k keeps the path and so the headings, and slows everything down: then the smallest k (by
     doubling and bisection) that meets the sampled inequality constraints.
+
+    With ``local_first`` (a guess slowed for speed zones, whose limits break at a few zone edges
+    only), the intervals with failing rows are first slowed by the factors they need, graded
+    over their neighbours (:func:`slowed_where_failing`), the headings met again and only then
+    scaled; the faster of that start and the uniformly scaled one is returned.
     """
+    met, why = _met_headings(built, par, t, cfg)
+    if why:
+        return met, why
+    uniform = scaled_to_feasible(built, par, met, cfg)
+    if not local_first:
+        return uniform
+    slowed = slowed_where_failing(built, par, met, cfg)
+    if slowed is None:
+        return uniform
+    met_again, why = _met_headings(built, par, slowed, cfg)
+    if why:
+        return uniform
+    local = scaled_to_feasible(built, par, met_again, cfg)
+    if local[1] or (not uniform[1] and np.sum(uniform[0]) <= np.sum(local[0])):
+        return uniform
+    return local
+
+
+def _met_headings(
+    built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
+) -> tuple[NDArray[np.float64], str]:
+    """``t`` moved in log-times until the spline meets the start and arrival headings, or why
+    it cannot (Gauss-Newton steps of minimum norm, backtracking)."""
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
     z = np.log(np.clip(t, lo, hi))
 
@@ -159,7 +192,44 @@ def feasible_start(
             f"the {names[bad]} heading cannot be met by a spline through these passing points "
             f"(closest found: {abs(err[bad]):.3f} rad off); add or move passing points"
         )
-    return scaled_to_feasible(built, par, np.exp(z), cfg)
+    return np.exp(z), ""
+
+
+def slowed_where_failing(
+    built: BuiltSolver,
+    par: NDArray[np.float64],
+    t: NDArray[np.float64],
+    cfg: PlannerSettings,
+    ratio: float = 1.25,
+    rounds: int = 4,
+    max_factor: float = 1.5,
+) -> NDArray[np.float64] | None:
+    """``t`` slowed where sampled inequality rows fail, each interval by the factor its worst
+    row asks for, graded by ``ratio`` per interval over its neighbours; None when nothing fails.
+
+    A row over its limit by g (scaled: v²/v_max² − 1, F/F_max − 1, ...) asks for about
+    √(1 + g) (speeds scale as 1/k, accelerations as 1/k²), at most ``max_factor`` per round,
+    for ``rounds`` rounds (slowing a stretch changes the spline's speeds nearby). Grading keeps
+    the spline on its positions (times that jump make it swing: the steering rows then fail,
+    which no slowing mends). The creep rows are left to the uniform scaling that follows.
+    """
+    lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
+    creep = np.array([kind == "creep" for kind in built.row_kinds])
+    rows = ~np.isfinite(built.lbg) & ~creep
+    # rows of no interval (rest points, headings) belong to the first or the last
+    at = np.where(built.row_interval >= 0, built.row_interval, 0)
+    out = np.asarray(t, dtype=float).copy()
+    changed = False
+    for _ in range(rounds):
+        g = np.array(built.constraints(out, par)).ravel()
+        bad = rows & (g > _FEASIBLE)
+        if not bad.any():
+            break
+        need = np.ones(out.size)
+        np.maximum.at(need, at[bad], np.sqrt(1.0 + np.minimum(g[bad], max_factor**2 - 1.0)))
+        out = np.clip(out * graded(need, ratio), lo, hi)
+        changed = True
+    return out if changed else None
 
 
 def scaled_to_feasible(

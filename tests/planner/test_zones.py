@@ -14,11 +14,15 @@ from planner.errors import WorldError
 from planner.geometry.collision import Footprint
 from planner.geometry.world import World
 from planner.geometry.zones import SpeedZone, ZoneMap
+from planner.search.passing_points import with_zone_edges
 from planner.search.route import plan_route
 from planner.timing.feasibility import check_feasibility
 from planner.timing.min_time import dense_check, solve_min_time
+from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings
+from planner.timing.sqp import slowed_where_failing
 from planner.timing.trajectory import Trajectory
+from planner.timing.zone_caps import graded, zone_guess
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 
@@ -84,11 +88,10 @@ def test_duplicate_zone_names() -> None:
 
 
 # --- a straight route through one zone against the closed form --------------------------------
-def _straight_closed_form(vehicle: Vehicle, length: float, e0: float, e1: float, limit: float):
-    """Rest-to-rest time (s) on a straight line of ``length`` (m) whose speed is at most
-    ``limit`` for CG positions in [e0, e1]: full drive (1361 N, then 3.3 kW, less the rolling
-    resistance) up to where full braking (the front axle's friction limit with load transfer)
-    reaches the limit at e0, the limit held to e1, full drive again and full braking to rest."""
+def _drive_and_brake(vehicle: Vehicle):
+    """The straight-line closed forms: ``accelerate(v0, v1)`` -> (distance m, time s) under full
+    drive (1361 N, then 3.3 kW, less the rolling resistance), and the full braking deceleration
+    (m/s², the front axle's friction limit with load transfer)."""
     g, m = GRAVITY_MPS2, vehicle.total_mass_kg
     drag = vehicle.rolling_resistance_coefficient * m * g
     force, power = vehicle.max_drive_force_n, vehicle.drive_power_w
@@ -113,12 +116,27 @@ def _straight_closed_form(vehicle: Vehicle, length: float, e0: float, e1: float,
             s += m / drag * (i2(v1) - i2(v0))
         return s, t
 
+    return accelerate, dec
+
+
+def _peak(vehicle: Vehicle, dist: float, va: float, vb: float) -> float:
+    """Peak speed (m/s) of full drive from ``va`` then full braking to ``vb`` over ``dist``."""
+    accelerate, dec = _drive_and_brake(vehicle)
+    return brentq(
+        lambda p: accelerate(va, p)[0] + (p * p - vb * vb) / (2 * dec) - dist,
+        max(va, vb),
+        vehicle.max_speed_mps,
+    )
+
+
+def _straight_closed_form(vehicle: Vehicle, length: float, e0: float, e1: float, limit: float):
+    """Rest-to-rest time (s) on a straight line of ``length`` (m) whose speed is at most
+    ``limit`` for CG positions in [e0, e1]: full drive up to where full braking reaches the
+    limit at e0, the limit held to e1, full drive again and full braking to rest."""
+    accelerate, dec = _drive_and_brake(vehicle)
+
     def leg(dist: float, va: float, vb: float) -> float:
-        peak = brentq(
-            lambda p: accelerate(va, p)[0] + (p * p - vb * vb) / (2 * dec) - dist,
-            max(va, vb),
-            vehicle.max_speed_mps,
-        )
+        peak = _peak(vehicle, dist, va, vb)
         return accelerate(va, peak)[1] + (peak - vb) / dec
 
     return leg(e0, 0.0, limit) + (e1 - e0) / limit + leg(length - e1, limit, 0.0)
@@ -225,3 +243,63 @@ def test_route_search_keeps_the_zone_limit() -> None:
     report = check_feasibility(slow.trajectory, vehicle, zones=zoned.zone_map)
     assert report.feasible, report.violated()
     assert slow.total_time > free.total_time + 1.0
+
+
+# --- the time guess and the samples' limits ----------------------------------------------------
+def test_zone_guess_slows_by_the_capped_profile_graded_per_interval() -> None:
+    # hand-computed: the capped profile is 4× slower in the middle interval; with a grade of 2
+    # its neighbours are slowed 2×, the next ones not at all
+    free = np.array([1.0, 0.5, 2.0, 0.5, 1.0])
+    capped = np.array([1.0, 0.5, 8.0, 0.5, 1.0])
+    assert zone_guess(free, capped, ratio=2.0).tolist() == [1.0, 1.0, 8.0, 1.0, 1.0]
+    # a grade of 1.25 spreads it: 4 / 1.25^k, never below the free times
+    expected = free * np.maximum(4.0 / 1.25 ** np.abs(np.arange(5) - 2), 1.0)
+    np.testing.assert_allclose(zone_guess(free, capped), expected)
+    assert graded(np.array([0.5, 3.0, 0.2]), 3.0).tolist() == [1.0, 3.0, 1.0]
+
+
+def test_passing_positions_where_the_zone_bends_the_speed_profile() -> None:
+    # a straight 30 m path with a 1.0 m/s zone for CG positions in [e0, e1]: the closed forms
+    # put the bends at the braking start s_b, at e0 and e1, and where full drive from the zone
+    # meets the final braking to rest (s_a)
+    vehicle = rbk()
+    accelerate, _ = _drive_and_brake(vehicle)
+    e0, e1, length = 12.0, 18.0, 30.0
+    s = np.linspace(0.0, length, 601)
+    caps = np.where((s >= e0) & (s <= e1), 1.0, math.inf)
+    free = speed_profile(s, np.zeros_like(s), vehicle)
+    capped = speed_profile(s, np.zeros_like(s), vehicle, None, caps)
+    s_b = accelerate(0.0, _peak(vehicle, e0, 0.0, 1.0))[0]
+    s_a = e1 + accelerate(1.0, _peak(vehicle, length - e1, 1.0, 0.0))[0]
+    arcs = with_zone_edges(np.array([0.0, length]), free, capped, caps, tangent_m=0.0)
+    np.testing.assert_allclose(arcs, [0.0, s_b, e0, e1, s_a, length], atol=0.1)
+    # none within the leads or next to a passing position
+    near = with_zone_edges(np.array([0.0, e0 + 0.5, length]), free, capped, caps, e1 - 1.0)
+    assert near.tolist() == [0.0, e0 + 0.5, length]
+
+
+class _AccelerationRows:
+    """Sampled rows of a hand-made problem: one row (c_j / t_j)² − 1 per interval (a use that
+    falls with the square of the time, like an acceleration) and one creep row that slowing
+    breaks, which the local slowing leaves alone."""
+
+    def __init__(self, c: list[float]) -> None:
+        self.c = np.array(c)
+        m = self.c.size
+        self.lbg = np.full(m + 1, -np.inf)
+        self.row_kinds = ["drive"] * m + ["creep"]
+        self.row_interval = np.concatenate([np.arange(m), [0]])
+
+    def constraints(self, t: np.ndarray, par: np.ndarray) -> np.ndarray:
+        return np.concatenate([(self.c / t) ** 2 - 1.0, [1.0]])
+
+
+def test_slowed_where_failing_by_the_factor_asked_graded_over_the_neighbours() -> None:
+    # hand-computed: interval 2 asks for 2×; at most 1.5× per round and 1.25 per interval:
+    # round 1 gives [1, 1.2, 1.5, 1.2, 1], round 2 asks (2 / 1.5) = 4/3 of interval 2
+    # (neighbours 4/3 / 1.25 = 16/15), round 3 finds nothing failing
+    rows = _AccelerationRows([1.0, 1.0, 2.0, 1.0, 1.0])
+    out = slowed_where_failing(rows, np.zeros(0), np.ones(5), PlannerSettings())  # type: ignore[arg-type]
+    assert out is not None
+    np.testing.assert_allclose(out, [1.0, 1.28, 2.0, 1.28, 1.0])
+    assert slowed_where_failing(rows, np.zeros(0), out, PlannerSettings()) is None  # type: ignore[arg-type]
