@@ -137,24 +137,20 @@ def feasible_start(
     With ``local_first`` (a guess slowed for speed zones, whose limits break at a few zone edges
     only), the intervals with failing rows are first slowed by the factors they need, graded
     over their neighbours (:func:`slowed_where_failing`), the headings met again and only then
-    scaled; the faster of that start and the uniformly scaled one is returned.
+    scaled (a start slowed where it fails, not everywhere); the uniform scaling of ``t`` where
+    that finds none.
     """
     met, why = _met_headings(built, par, t, cfg)
     if why:
         return met, why
-    uniform = scaled_to_feasible(built, par, met, cfg)
-    if not local_first:
-        return uniform
-    slowed = slowed_where_failing(built, par, met, cfg)
-    if slowed is None:
-        return uniform
-    met_again, why = _met_headings(built, par, slowed, cfg)
-    if why:
-        return uniform
-    local = scaled_to_feasible(built, par, met_again, cfg)
-    if local[1] or (not uniform[1] and np.sum(uniform[0]) <= np.sum(local[0])):
-        return uniform
-    return local
+    slowed = slowed_where_failing(built, par, met, cfg) if local_first else None
+    if slowed is not None:
+        met_again, why = _met_headings(built, par, slowed, cfg)
+        if not why:
+            local = scaled_to_feasible(built, par, met_again, cfg)
+            if not local[1]:
+                return local
+    return scaled_to_feasible(built, par, met, cfg)
 
 
 def _met_headings(
