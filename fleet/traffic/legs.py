@@ -12,7 +12,7 @@ table (pure functions of the routes).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING
 
 from fleet.errors import FleetError
 from fleet.traffic.conflicts import _first_conflicts, _standing_tau
@@ -56,12 +56,14 @@ class LegTests:
         self.vehicles = vehicles
         self.spec = spec
         memo = route_table.memo.setdefault(
-            ("traffic", spec.clearance_m, spec.spacing_m), ({}, {}, {})
+            ("traffic", spec.clearance_m, spec.spacing_m), ({}, {}, {}, {})
         )
         self._motions: dict[tuple[str, str, str, float], Motion] = memo[0]
         self._swept: dict[int, SweptBoxes] = memo[1]  # by id of a motion of self._motions
-        # (goal, id of a motion, pose key) -> bool; id of a motion -> {pose key: bool}
-        self._meets_cache: dict[Any, Any] = memo[2]
+        # id of a motion -> {pose key: whether the motion meets the pose}
+        self._meets_cache: dict[int, dict[tuple[float, ...], bool]] = memo[2]
+        # (id of a motion, pose key) -> whether its goal pose meets the pose
+        self._goal_cache: dict[tuple[int, tuple[float, ...]], bool] = memo[3]
 
     def motion(self, vehicle_type: str, origin: str, destination: str, payload_kg: float) -> Motion:
         """The sampled footprint motion of a trip (built once per route table and process)."""
@@ -189,18 +191,15 @@ class LegTests:
 
     def _at_goal(self, motion: Motion, s: Standing) -> bool:
         """Whether the footprint ``motion`` holds at its goal meets the pose ``s`` holds."""
-        key = ("goal", id(motion), s.key)
-        hit = self._meets_cache.get(key)
+        key = (id(motion), s.key)
+        hit = self._goal_cache.get(key)
         if hit is None:
-            hit = self._meets_cache[key] = rect_meets(motion.goal.rect, s.rect)
+            hit = self._goal_cache[key] = rect_meets(motion.goal.rect, s.rect)
         return hit
 
     def _meets_of(self, motion: Motion) -> dict[tuple[float, ...], bool]:
         """The answers of :meth:`_meets` for ``motion`` so far, by the pose's key."""
-        out = self._meets_cache.get(id(motion))
-        if out is None:
-            out = self._meets_cache[id(motion)] = {}
-        return cast("dict[tuple[float, ...], bool]", out)
+        return self._meets_cache.setdefault(id(motion), {})
 
     def _meets(self, motion: Motion, s: Standing) -> bool:
         """Whether ``motion`` (or its goal held after it) ever meets the pose ``s`` holds."""

@@ -130,10 +130,11 @@ class LatticePlanner(ClearanceGrid):
         # Discs of the half-width inside the footprint, for the coarse heading-aware field: at
         # both ends (the half-width in from them) and between, at most a half-width apart.
         first, last = -fp.rear_m + fp.half_width_m, fp.front_m - fp.half_width_m
-        n_axis = 1 if last <= first else 1 + math.ceil((last - first) / fp.half_width_m)
-        self._axis_offsets = tuple(
-            float(v) for v in np.linspace(first, last, n_axis) if n_axis > 1
-        ) or (0.5 * (first + last),)
+        if last > first:
+            n_axis = 1 + math.ceil((last - first) / fp.half_width_m)
+            self._axis_offsets = tuple(float(v) for v in np.linspace(first, last, n_axis))
+        else:  # a body no longer than it is wide: one disc, at its middle
+            self._axis_offsets = (0.5 * (first + last),)
         self._build_distance_grid()
         self._build_footprint_bounds()
         self._build_heuristic_graph()

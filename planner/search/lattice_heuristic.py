@@ -78,7 +78,6 @@ class HeadingGraph:
         k = np.arange(n_headings).reshape(1, 1, n_headings)
         src = (iy * nx + ix) * n_headings + k  # (ny, nx, nh), C order
         th = k * bin_rad
-        free_here = free3
         rows, cols, wts = [], [], []
         # Straight moves of one cell as well as of the arc's length: every cell on a straight
         # line to the goal is then reachable along it (the arc-length step alone, rounded to
@@ -95,7 +94,7 @@ class HeadingGraph:
             jk = (k + turn) % n_headings
             jxc, jyc = np.clip(jx, 0, nx - 1), np.clip(jy, 0, ny - 1)
             inside = (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
-            ok = inside & free_here & free3[jyc, jxc, jk]
+            ok = inside & free3 & free3[jyc, jxc, jk]
             # The move's midpoint must be free too (a move that jumps a thin wall is no move),
             # at the heading of either end.
             mx = np.clip(ix + np.rint(0.5 * dx / cell_m).astype(int), 0, nx - 1)

@@ -78,12 +78,11 @@ def plan_with_straight_leads(
     if not free:
         return (planner.plan(start, goal) if fallback else None), False
     # The middle search leaves mid_start and arrives at mid_goal on this radius's arcs: the
-    # straights' ends, or the station pose itself at the end without a straight.
-    out_end = mid_start
+    # straights' ends, or the station pose itself at an end without a straight.
     in_start = None
     if mid_goal[2] is not None:
         in_start = (mid_goal[0], mid_goal[1], float(mid_goal[2]))
-    if not _leads_reachable(planner, out_end, in_start):
+    if not _leads_reachable(planner, mid_start, in_start):
         if fallback:
             return planner.plan(start, goal), False
         raise NoLatticePathError("the straight leads' ends cannot be reached on this radius")
@@ -117,17 +116,18 @@ def plan_with_straight_leads(
 
 def _leads_reachable(
     planner: LatticePlanner,
-    out_end: Pose3 | None,
+    out_end: Pose3,
     in_start: Pose3 | None,
     reach_m: float = 5.0,
 ) -> bool:
-    """Whether the footprint can drive on from the lead-out's end pose and come to the lead-in's
-    start pose (None: no such lead) over ``reach_m`` on a straight, or a straight and then an
-    arc of the search's radius either way (a quick test that a straight lead leaves no room for
-    this radius's turn before a wall; over every ordered pair of the shipped layouts it fails
-    only where the middle search then finds no way, spending its whole budget)."""
+    """Whether the footprint can drive on from ``out_end`` (the lead-out's end, or the start
+    pose) and come to ``in_start`` (the lead-in's start, or the goal pose; None: a free arrival
+    heading) over ``reach_m`` on a straight, an arc of the search's radius, or a straight and
+    such an arc in either order (a quick test that a straight lead leaves no room for this
+    radius's turn before a wall; over every ordered pair of the shipped layouts it fails only
+    where the middle search then finds no way, spending its whole budget)."""
     radius = planner.radius_m
-    if out_end is not None and not _drives_on(planner, out_end, 1.0, reach_m, radius):
+    if not _drives_on(planner, out_end, 1.0, reach_m, radius):
         return False
     return in_start is None or _drives_on(planner, in_start, -1.0, reach_m, radius)
 
@@ -138,28 +138,32 @@ def _drives_on(
     sign: float,
     length_m: float,
     radius_m: float,
-    step_m: float = 0.5,
+    step_m: float | None = 0.5,
 ) -> bool:
     """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
     ``pose`` without a hit: on a straight or an arc of ``radius_m`` either way, or else on a
-    straight and such an arc in either order (the straight a multiple of ``step_m``)."""
+    straight and such an arc in either order (the straight a multiple of ``step_m``; None: not
+    those)."""
     n = max(8, math.ceil(8.0 * length_m))
     h = length_m / n
     mids = (np.arange(n) + 0.5) * h  # the middle of each step of travel
     k = 1.0 / radius_m
     simple = [np.zeros(n), np.full(n, k), np.full(n, -k)]
     mixed = []
-    for split in np.arange(step_m, length_m - 1e-9, step_m):
+    for split in np.arange(step_m, length_m - 1e-9, step_m) if step_m else ():
         before = mids < split
         for turn in (k, -k):
             mixed += [np.where(before, 0.0, turn), np.where(before, turn, 0.0)]
     for ways in (simple, mixed):  # the common case, a free straight or arc, first
+        if not ways:
+            continue
         kappa = np.vstack(ways)  # (ways, n): the curvature over each step
         turned = sign * kappa * h
         th = pose[2] + np.cumsum(turned, axis=1)  # heading at each step's end
         mid_th = th - 0.5 * turned  # a step's chord runs along its middle heading
-        x = pose[0] + sign * h * np.cumsum(np.cos(mid_th), axis=1)
-        y = pose[1] + sign * h * np.cumsum(np.sin(mid_th), axis=1)
+        chord = h * np.sinc(turned / (2.0 * np.pi))  # of an arc turning by `turned`: exact
+        x = pose[0] + sign * np.cumsum(chord * np.cos(mid_th), axis=1)
+        y = pose[1] + sign * np.cumsum(chord * np.sin(mid_th), axis=1)
         poses = np.column_stack([x.ravel(), y.ravel(), th.ravel()])
         psi = poses[:, 2] - np.arctan(planner._lb * kappa.ravel())
         group = np.repeat(np.arange(len(ways)), n)
@@ -236,33 +240,6 @@ def straight_lead_path(
     return planner.plan(start, goal)
 
 
-def _ways_out(
-    planner: LatticePlanner,
-    pose: Pose3,
-    sign: float,
-    length_m: float = 1.0,
-    radius_m: float | None = None,
-) -> bool:
-    """Whether the footprint can move ``length_m`` forward (sign +1) or backward (−1) from
-    ``pose`` on a straight or on an arc of ``radius_m`` (default: the tightest radius), either
-    way, without a hit."""
-    s = np.linspace(0.0, length_m, max(9, math.ceil(8.0 * length_m)))[1:]
-    radius = planner.min_radius_m if radius_m is None else radius_m
-    for turn in (0.0, 1.0, -1.0):
-        th = pose[2] + sign * turn * s / radius
-        if turn == 0.0:
-            x = pose[0] + sign * s * math.cos(pose[2])
-            y = pose[1] + sign * s * math.sin(pose[2])
-        else:
-            x = pose[0] + turn * radius * (np.sin(th) - math.sin(pose[2]))
-            y = pose[1] - turn * radius * (np.cos(th) - math.cos(pose[2]))
-        poses = np.column_stack([x, y, th])
-        kappa = np.full(s.size, turn / radius)
-        if not planner.collides(poses, kappa, planner.world.clearance_m).any():
-            return True
-    return False
-
-
 def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
     """Raise :class:`NoLatticePathError` if the start cannot be left, or the goal pose entered,
     driving forward: every straight and tightest arc of 1 m from there hits something.
@@ -270,12 +247,15 @@ def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
     A forward-only vehicle leaves a pose ahead of it and reaches one from behind it; this is the
     quick proof that a dock faces the wrong way, before any search.
     """
-    if not _ways_out(planner, start, 1.0):
+    if not _drives_on(planner, start, 1.0, 1.0, planner.min_radius_m, step_m=None):
         raise NoLatticePathError(
             "the start pose cannot be left driving forward: every way out of its first metre "
             "ahead hits an obstacle"
         )
-    if goal[2] is not None and not _ways_out(planner, (goal[0], goal[1], float(goal[2])), -1.0):
+    goal_pose = (goal[0], goal[1], float(goal[2])) if goal[2] is not None else None
+    if goal_pose is not None and not _drives_on(
+        planner, goal_pose, -1.0, 1.0, planner.min_radius_m, step_m=None
+    ):
         raise NoLatticePathError(
             "the goal pose cannot be entered driving forward: every way into it over its last "
             "metre hits an obstacle"

@@ -212,7 +212,7 @@ def slowed_where_failing(
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
     creep = np.array([kind == "creep" for kind in built.row_kinds])
     rows = ~np.isfinite(built.lbg) & ~creep
-    # rows of no interval (rest points, headings) belong to the first or the last
+    # rows of no interval (rest points, headings) count for the first interval, the goal's too
     at = np.where(built.row_interval >= 0, built.row_interval, 0)
     out = np.asarray(t, dtype=float).copy()
     changed = False
@@ -296,7 +296,7 @@ def _slowed_locally(
     m = t.size
     t = t.copy()
     kinds = np.array(built.row_kinds)
-    # rows of no interval (rest points, headings) belong to the first or the last
+    # rows of no interval (rest points, headings) count for the first interval, the goal's too
     at = np.where(built.row_interval >= 0, built.row_interval, 0)
     for _ in range(rounds):
         g = np.array(built.constraints(t, par)).ravel()
