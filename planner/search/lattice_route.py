@@ -148,13 +148,18 @@ def _drives_on(
     h = length_m / n
     mids = (np.arange(n) + 0.5) * h  # the middle of each step of travel
     k = 1.0 / radius_m
-    simple = [np.zeros(n), np.full(n, k), np.full(n, -k)]
-    mixed = []
-    for split in np.arange(step_m, length_m - 1e-9, step_m) if step_m else ():
-        before = mids < split
-        for turn in (k, -k):
-            mixed += [np.where(before, 0.0, turn), np.where(before, turn, 0.0)]
-    for ways in (simple, mixed):  # the common case, a free straight or arc, first
+
+    def mixed() -> list[NDArray[np.float64]]:
+        out = []
+        for split in np.arange(step_m, length_m - 1e-9, step_m) if step_m else ():
+            before = mids < split
+            for turn in (k, -k):
+                out += [np.where(before, 0.0, turn), np.where(before, turn, 0.0)]
+        return out
+
+    # the common case, a free straight or arc, first; the mixed ways only when all are hit
+    for make in (lambda: [np.zeros(n), np.full(n, k), np.full(n, -k)], mixed):
+        ways = make()
         if not ways:
             continue
         kappa = np.vstack(ways)  # (ways, n): the curvature over each step
