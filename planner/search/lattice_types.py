@@ -79,7 +79,7 @@ class LatticeSettings:
     time_limit_s: float = 3.0
     heading_field_weight: float = 0.9
     heading_field_cell_m: float = 0.5
-    heading_field_bins: int = 24
+    heading_field_bins: int = 36
 
     def __post_init__(self) -> None:
         positive = ("radius_factor", "xy_cell_m", "heading_cell_rad", "check_step_m")

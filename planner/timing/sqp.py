@@ -235,7 +235,10 @@ def scaled_to_feasible(
 
     Scaling all times keeps the path and the headings and slows everything down: every limit
     but the creep rows (a minimum speed, which slowing breaks) is met from some factor on, so the
-    factor is searched on those, and the creep rows are checked at the factor found.
+    factor is searched on those, and the creep rows are checked at the factor found. Where they
+    fail there (one bend needs walking pace, and the start-up then crawls), the times are mended
+    locally (:func:`_slowed_locally`), first from that scaling (sped up only where they crawl),
+    then from ``t``.
     """
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
     creep = np.array([kind == "creep" for kind in built.row_kinds])
@@ -265,7 +268,9 @@ def scaled_to_feasible(
             k_lo = mid
     g = np.array(built.constraints(k_hi * t, par)).ravel()
     if creep.any() and float(np.max(g[creep])) > _FEASIBLE:
-        local = _slowed_locally(built, par, t, cfg, inequality | creep)
+        local = _slowed_locally(built, par, k_hi * t, cfg, inequality | creep)
+        if local is None:
+            local = _slowed_locally(built, par, t, cfg, inequality | creep)
         if local is not None:
             return local, ""
         return k_hi * t, (

@@ -57,7 +57,7 @@ R_MIN = V.wheelbase_m / math.tan(V.max_steering_angle_rad)  # L / tan(δ_max), m
 # The arc radii the lattice searches with: LatticeSettings' default and the route pipeline's.
 FACTORS = (1.3, 1.6, 2.0)
 CELL = 0.5  # LatticeSettings.heading_field_cell_m
-BINS = 24  # LatticeSettings.heading_field_bins
+BINS = 36  # LatticeSettings.heading_field_bins
 CLEAR = 0.1
 NEED = V.width_m / 2.0 + CLEAR  # what the planner passes as need_m
 FLOOR = (0.0, 0.0, 40.0, 30.0)
@@ -113,15 +113,9 @@ def test_heading_field_straight_behind_the_goal_is_about_the_euclidean_distance(
     assert abs(got - d) <= 2.0 * CELL + 0.25 * d, (d, got)
 
 
-@pytest.mark.xfail(
-    raises=AssertionError,
-    strict=True,
-    reason="known limit of HeadingField: with one-cell straight moves every axis-aligned distance "
-    "is right, but on a 45 degree goal line 2-3 m out the snapped diagonal moves miss the goal "
-    "cell and the field reads about twice the distance (4.2 for 2 m); 36 bins (10 degrees) "
-    "would mend it",
-)
 def test_heading_field_straight_behind_the_goal_at_every_distance() -> None:
+    """Every distance from 1 to 12 m on the goal heading's line, also at 45 degrees (with 10
+    degree bins the snapped diagonal moves reach the goal cell)."""
     world = World(FLOOR, (), CLEAR)
     bad = []
     for factor in FACTORS:

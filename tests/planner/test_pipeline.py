@@ -169,3 +169,19 @@ def test_a_route_whose_shortcut_path_cannot_be_timed_is_timed_on_the_search_path
     r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
     assert r.ok, r.message
     _assert_passes_the_dense_checks(r.require(), world, vehicle, start, goal)
+
+
+def test_an_edge_dock_entered_on_the_tightest_arc_is_timed_at_the_maximum_payload() -> None:
+    """Paper site garage -> ex3-start with 500 kg: ex3-start lies 5 m from the floor's north
+    edge facing away from it, so the route enters it on about the tightest arc, which the spline
+    passes only slowly; slowed uniformly until that holds, the route crawls below the creep speed
+    after the start. The start point is then taken from that uniform slow-down and sped up only
+    where it crawls. The route passes the dense checks of docs/model.md."""
+    layout = load_layout(ROOT / "layouts" / "paper-site.yaml")
+    vehicle = rbk().with_payload(500.0)
+    world = layout.route_world("garage", "ex3-start", rbk())
+    start, goal = layout.stations["garage"].pose, layout.stations["ex3-start"].pose
+    settings = RouteSettings(time_limit_s=3600.0)  # the budgets decide, not the wall time
+    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
+    assert r.ok, r.message
+    _assert_passes_the_dense_checks(r.require(), world, vehicle, start, goal)
