@@ -16,7 +16,10 @@ from the CG: the body's length, not just its width), placed at the cell centre a
 heading, are at least the half-width plus the clearance from every obstacle, less what a pose
 elsewhere in the cell and bin can gain (half a cell, and the chord a disc sweeps over half a bin):
 optimistic, so a state that some free pose lies in is free. Discs of the half-width centred at
-least the half-width from the body's ends lie inside the footprint.
+least the half-width from the body's ends lie inside the footprint. With a smaller ``slack_cells``
+than half a cell the field is no longer optimistic in gaps a few centimetres wider than the
+body: it then passes only the gaps a pose near the cell centre fits through, as those of the
+fine search, whose poses in such a gap must lie within centimetres of its middle.
 The field is the backward Dijkstra (scipy's csgraph) from the goal state and its two neighbouring
 heading bins.
 """
@@ -51,6 +54,7 @@ class HeadingGraph:
         cell_m: float = 1.0,
         n_headings: int = 16,
         offsets_m: tuple[float, ...] = (0.0,),
+        slack_cells: float = 0.5,
     ) -> None:
         x0, y0, x1, y1 = bounds
         self.bounds, self.cell_m, self.n_headings = bounds, cell_m, n_headings
@@ -67,7 +71,7 @@ class HeadingGraph:
             py = gy[:, :, None] + offset * np.sin(centre_th)
             # a disc centre `offset` from the CG moves by a chord 2·|offset|·sin(bin/4) when the
             # heading turns by half a bin
-            slack = 0.5 * cell_m + 2.0 * abs(offset) * math.sin(0.25 * bin_rad)
+            slack = slack_cells * cell_m + 2.0 * abs(offset) * math.sin(0.25 * bin_rad)
             d = free_distance(px.ravel(), py.ravel()).reshape(ny, nx, n_headings)
             free3 &= d >= need_m - slack
         length = radius_m * bin_rad
@@ -151,6 +155,8 @@ class HeadingField:
     offsets_m : tuple of float
         Centres (m, along the body axis from the CG) of the discs of the half-width whose
         clearance makes a state free.
+    slack_cells : float
+        What a pose elsewhere in a cell may gain, in cells (half a cell: optimistic).
     """
 
     def __init__(
@@ -163,8 +169,11 @@ class HeadingField:
         cell_m: float = 1.0,
         n_headings: int = 16,
         offsets_m: tuple[float, ...] = (0.0,),
+        slack_cells: float = 0.5,
     ) -> None:
-        graph = HeadingGraph(bounds, free_distance, need_m, radius_m, cell_m, n_headings, offsets_m)
+        graph = HeadingGraph(
+            bounds, free_distance, need_m, radius_m, cell_m, n_headings, offsets_m, slack_cells
+        )
         self._set(bounds, cell_m, graph.field(goal)._dist)
 
     @classmethod

@@ -56,6 +56,11 @@ class LatticeSettings:
         distance of :mod:`planner.search.lattice_heuristic` (0 switches it off).
     heading_field_cell_m, heading_field_bins : float, int
         Cell (m) and heading bins of that coarse lattice.
+    heading_field_snug : bool
+        Whether the search first takes the coarse field of its own clearance (the world's plus
+        ``extra_clearance_m``) with a quarter cell of slack, and the optimistic one (the world's
+        clearance, half a cell) only where that finds no way from the start: the optimistic
+        field passes gaps the search cannot thread, and the search floods the way to them.
     time_limit_s : float
         Wall-time limit of one query (s).
     """
@@ -80,6 +85,7 @@ class LatticeSettings:
     heading_field_weight: float = 0.9
     heading_field_cell_m: float = 0.5
     heading_field_bins: int = 36
+    heading_field_snug: bool = True
 
     def __post_init__(self) -> None:
         positive = ("radius_factor", "xy_cell_m", "heading_cell_rad", "check_step_m")

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,6 +31,7 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import Polygon, box
 
+from fleet.layout import load_layout
 from planner.errors import SearchLimitError
 from planner.geometry.collision import check_trajectory
 from planner.geometry.dubins import DubinsPath, Pose3, dubins_paths
@@ -511,3 +513,44 @@ def test_a_station_pose_the_radius_cannot_enter_costs_no_search() -> None:
     except NoLatticePathError:
         path = None
     assert path is None and planner.spent == []
+
+
+# --- the snug field ------------------------------------------------------------------------------
+
+PAPER_SITE = Path(__file__).resolve().parents[2] / "layouts" / "paper-site.yaml"
+
+
+def test_the_snug_field_shuts_a_gap_the_search_cannot_thread() -> None:
+    """Paper site: 2 m between the laboratory's east wall (x = 88) and the floor edge: the body
+    (1.23 m) with the search's clearance (0.2 m a side) leaves 0.37 m of play. To ex1-start,
+    the optimistic field leads down that gap (its states heading south there are finite); the
+    snug one (the search's own clearance, a quarter cell of slack) has no way through it and
+    reads the way round, west of the laboratory: longer from ex2-goal."""
+    layout = load_layout(PAPER_SITE)
+    planner = LatticePlanner(layout.world(), V).with_radius_factor(1.6)
+    gx, gy, gth = layout.stations["ex1-start"].pose
+    loose = planner._heading_field(gx, gy, gth, snug=False)
+    snug = planner._heading_field(gx, gy, gth, snug=True)
+    assert loose is not None and snug is not None
+    in_gap = [(x, 40.0, 1.5 * math.pi) for x in (88.75, 89.25)]
+    assert all(math.isfinite(loose.distance(*p)) for p in in_gap)
+    assert not any(math.isfinite(snug.distance(*p)) for p in in_gap)
+    sx, sy, sth = layout.stations["ex2-goal"].pose
+    assert snug.distance(sx, sy, sth) > loose.distance(sx, sy, sth)
+
+
+def test_a_search_is_not_drawn_into_a_gap_it_cannot_thread() -> None:
+    """Paper site ex2-goal -> ex1-start: guided by the optimistic field alone, the search floods
+    the poses before that gap (about 3,000 expansions); with the snug field first, a few hundred
+    (budgets in expansions, not time). Both paths go west of the laboratory and are free."""
+    layout = load_layout(PAPER_SITE)
+    start, goal = layout.stations["ex2-goal"].pose, layout.stations["ex1-start"].pose
+    paths = {}
+    for snug in (True, False):
+        settings = LatticeSettings(radius_factor=1.6, time_limit_s=3600.0, heading_field_snug=snug)
+        planner = LatticePlanner(layout.world(), V, settings)
+        paths[snug] = path = planner.plan(start, goal)
+        assert not planner.collides(path.poses, path.curvature, layout.world().clearance_m).any()
+        assert np.max(path.poses[:, 0]) < 88.0  # not through the gap
+    assert paths[True].expansions <= 600, paths[True].expansions
+    assert paths[False].expansions >= 4 * paths[True].expansions, paths[False].expansions
