@@ -202,7 +202,8 @@ def straight_lead_path(
     budget, the direct pose-to-pose path. For a ``wider`` radius than the last, that direct
     search gets a sixteenth of the budget after two failed middle searches: where the wider
     arcs reach the dock at all, they do so within a few dozen expansions (paper site, 1-37),
-    and where they do not, the tighter radius is tried next.
+    and where they do not, the tighter radius is tried next; where the station poses leave the
+    footprint no 5 m on this radius's arcs (:func:`_leads_reachable`), without a direct search.
     """
     direct: LatticePath | None = None
     if goal[2] is None:
@@ -237,6 +238,10 @@ def straight_lead_path(
             return path
     if direct is not None:
         return direct
+    # (goal has its heading here: a free one returned the direct path above)
+    assert goal[2] is not None
+    if wider and not _leads_reachable(planner, start, (goal[0], goal[1], goal[2])):
+        raise NoLatticePathError("this radius's arcs cannot leave or enter the station poses")
     if wider and failures >= 2:
         narrowed.settings = replace(
             planner.settings, max_expansions=max(1, settings.max_expansions // 16)

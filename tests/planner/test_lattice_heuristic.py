@@ -515,6 +515,24 @@ def test_a_station_pose_the_radius_cannot_enter_costs_no_search() -> None:
     assert path is None and planner.spent == []
 
 
+def test_a_wider_radius_that_cannot_enter_the_goal_pose_is_refused_before_its_direct_search() -> (
+    None
+):
+    """The same goal and wall: at the wider radius every variant with straights is refused
+    before its search, and the direct pose-to-pose search, the wider radius's last try, would
+    spend its whole budget (it cannot reach the goal pose): it is refused by the reach test too,
+    and the next radius is tried."""
+    radius = 1.6 * R_MIN
+    goal = (18.0, 15.0, math.pi)
+    wall_x = goal[0] + (5.0 + REAR) * math.cos(5.0 / radius)
+    world = World(FLOOR, (_rect("wall", wall_x, 0.0, wall_x + 1.0, 30.0),), CLEAR)
+    planner = _CountingPlanner(world, V).with_radius_factor(1.6)
+    planner.spent = []
+    with pytest.raises(NoLatticePathError, match="station poses"):
+        straight_lead_path(planner, (5.0, 15.0, 0.0), goal, PipelineSettings(), wider=True)
+    assert planner.spent == []
+
+
 # --- the snug field ------------------------------------------------------------------------------
 
 PAPER_SITE = Path(__file__).resolve().parents[2] / "layouts" / "paper-site.yaml"
