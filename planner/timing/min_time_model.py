@@ -24,7 +24,8 @@ all g ≤ 0 or g = 0 and scaled by their limits (docs/model.md's model and signs
 
 **Sampling.** Every interval at k normalised positions of its sampled stretch (the interval, or
 its part above creep speed in the first and last), interval ends included; the jerk-dependent rows
-(friction circles and steering: ω̇ jumps at a knot) also at the left end of every interior knot.
+(drive force and power, friction circles and steering: ω̇ and the sideslip jump at a knot) also at
+the left end of every interior knot.
 
 **Creep speed.** Steering and lateral tire forces are exempt only during the start-up and the
 stop, below the creep speed (docs/model.md). In the first interval the sampled stretch starts at the

@@ -27,8 +27,11 @@ LATERAL_KINDS = (
     "steering",
     "creep",
 )
-# Kinds that depend on the jerk (through ω̇), sampled on both sides of every interior knot.
-JERK_KINDS = ("friction_rear", "friction_front", "steering")
+# Kinds that depend on the jerk, sampled on both sides of every interior knot: through ω̇ the
+# sideslip β jumps at a knot, and with it δ, the lateral forces and A_x = a_t cos β − a_n sin β
+# (so the drive force and power: 5.7 % over the motor curve just before a knot on the paper site's
+# tight arc into ex3-start at 500 kg, where only the right limit was sampled).
+JERK_KINDS = ("drive", "drive_power", "friction_rear", "friction_front", "steering")
 #: Constraint kinds at a sample below the creep speed (no lateral force, no steering limit).
 CREEP_KINDS = ("speed", "drive", "drive_power", "friction_rear", "friction_front")
 
@@ -58,11 +61,6 @@ _EPS_D = 1e-4  # m/s²: regularises the norms of the accelerations at rest
 EPS_H = 1e-9
 _BLEND_AX = 0.02  # m/s²: ε of the accelerating/braking blend of the tire forces
 _NEWTON_STEPS = 6  # Newton steps for the creep-speed crossing times
-# The drive rows hold this share of the motor curve: A_x depends on the sideslip β, which jumps
-# with the jerk at a knot, and the drive rows are sampled at the right limit of each knot only
-# (rows at both limits are near-duplicates there and make the QP degenerate); the margin covers
-# the jump, which the dense check would otherwise find just before the knot.
-_DRIVE_SHARE = 0.996
 _CREEP_ROW = 0.9  # share of the creep speed the lateral samples must keep
 CROSSING_CAP = 0.45  # the crossing stays within this share of the interval
 
@@ -216,8 +214,8 @@ def sample_rows(
         ff = ff + fy_f**2
     rows = [
         v2 / (veh["speed_limit"] if cap is None else cap) ** 2 - 1.0,
-        drive / (_DRIVE_SHARE * veh["force_max"]) - 1.0,
-        drive * speed / (_DRIVE_SHARE * veh["power"]) - 1.0,
+        drive / veh["force_max"] - 1.0,
+        drive * speed / veh["power"] - 1.0,
         fr / fric_scale,
         ff / fric_scale,
     ]
