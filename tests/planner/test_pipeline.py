@@ -44,6 +44,20 @@ def _assert_passes_the_dense_checks(traj, world, vehicle, start, goal) -> None:
     assert lower_bound(world, vehicle, start[:2], goal[:2]).time_s <= traj.total_time
 
 
+def _plan_and_check(layout_path: Path, a: str, b: str, kg: float) -> None:
+    """Plan a -> b of a shipped layout with ``kg`` on board and check the route densely. The
+    budgets in expansions and iterations decide; the wall-time safety net is set far out of
+    reach, so a busy machine cannot fail the test."""
+    layout = load_layout(layout_path)
+    vehicle = rbk().with_payload(kg)
+    world = layout.route_world(a, b, rbk())
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    settings = RouteSettings(time_limit_s=3600.0)
+    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
+    assert r.ok, r.message
+    _assert_passes_the_dense_checks(r.require(), world, vehicle, start, goal)
+
+
 @pytest.mark.parametrize(
     ("a", "b", "kg", "crawled_s"), CRAWLED, ids=[f"{a}-{b}" for a, b, _, _ in CRAWLED]
 )
@@ -143,32 +157,14 @@ def test_a_bend_that_needs_walking_pace_is_slowed_locally_not_the_whole_route() 
     """Warehouse A3-13 -> A4-13 with 500 kg: its lattice spline has a bend that no uniform time
     scaling passes without the rest of the route crawling below the creep speed; the start
     point is slowed only where rows fail. The route passes the dense checks of docs/model.md."""
-    warehouse = ROOT / "layouts" / "warehouse.yaml"
-    layout = load_layout(warehouse)
-    vehicle = rbk().with_payload(500.0)
-    world = layout.route_world("A3-13", "A4-13", rbk())
-    start, goal = layout.stations["A3-13"].pose, layout.stations["A4-13"].pose
-    # The budgets in expansions and iterations decide; the wall-time safety net is set far
-    # out of reach, so a busy machine cannot fail the test.
-    settings = RouteSettings(time_limit_s=3600.0)
-    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
-    assert r.ok, r.message
-    traj = r.require()
-    _assert_passes_the_dense_checks(traj, world, vehicle, start, goal)
+    _plan_and_check(ROOT / "layouts" / "warehouse.yaml", "A3-13", "A4-13", 500.0)
 
 
 def test_a_route_whose_shortcut_path_cannot_be_timed_is_timed_on_the_search_path() -> None:
     """Cell charge-1 -> load with 500 kg: the shortcuts of its lattice path leave a junction the
     spline cannot follow at any time scaling; the search's own path is then timed. The route
     passes the dense checks of docs/model.md."""
-    layout = load_layout(CELL)
-    vehicle = rbk().with_payload(500.0)
-    world = layout.route_world("charge-1", "load", rbk())
-    start, goal = layout.stations["charge-1"].pose, layout.stations["load"].pose
-    settings = RouteSettings(time_limit_s=3600.0)  # the budgets decide, not the wall time
-    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
-    assert r.ok, r.message
-    _assert_passes_the_dense_checks(r.require(), world, vehicle, start, goal)
+    _plan_and_check(CELL, "charge-1", "load", 500.0)
 
 
 def test_an_edge_dock_entered_on_the_tightest_arc_is_timed_at_the_maximum_payload() -> None:
@@ -177,11 +173,4 @@ def test_an_edge_dock_entered_on_the_tightest_arc_is_timed_at_the_maximum_payloa
     passes only slowly; slowed uniformly until that holds, the route crawls below the creep speed
     after the start. The start point is then taken from that uniform slow-down and sped up only
     where it crawls. The route passes the dense checks of docs/model.md."""
-    layout = load_layout(ROOT / "layouts" / "paper-site.yaml")
-    vehicle = rbk().with_payload(500.0)
-    world = layout.route_world("garage", "ex3-start", rbk())
-    start, goal = layout.stations["garage"].pose, layout.stations["ex3-start"].pose
-    settings = RouteSettings(time_limit_s=3600.0)  # the budgets decide, not the wall time
-    r = plan_route(world, vehicle, start, goal, settings=settings, base_world=layout.world())
-    assert r.ok, r.message
-    _assert_passes_the_dense_checks(r.require(), world, vehicle, start, goal)
+    _plan_and_check(ROOT / "layouts" / "paper-site.yaml", "garage", "ex3-start", 500.0)
