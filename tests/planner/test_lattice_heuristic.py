@@ -560,7 +560,8 @@ def test_the_snug_field_shuts_a_gap_the_search_cannot_thread() -> None:
 def test_a_search_is_not_drawn_into_a_gap_it_cannot_thread() -> None:
     """Paper site ex2-goal -> ex1-start: guided by the optimistic field alone, the search floods
     the poses before that gap (over 7,000 expansions for the direct search); with the snug field
-    first, about 200 (budgets in expansions, not time). Both paths go west of the laboratory and are free."""
+    first, about 200 (budgets in expansions, not time). Both paths go west of the laboratory and
+    are free."""
     layout = load_layout(PAPER_SITE)
     start, goal = layout.stations["ex2-goal"].pose, layout.stations["ex1-start"].pose
     paths = {}
