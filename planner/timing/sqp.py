@@ -210,10 +210,8 @@ def slowed_where_failing(
     which no slowing mends). The creep rows are left to the uniform scaling that follows.
     """
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
-    creep = np.array([kind == "creep" for kind in built.row_kinds])
-    rows = ~np.isfinite(built.lbg) & ~creep
-    # rows of no interval (rest points, headings) count for the first interval, the goal's too
-    at = np.where(built.row_interval >= 0, built.row_interval, 0)
+    rows = ~np.isfinite(built.lbg) & ~_creep_rows(built)
+    at = _row_owners(built)
     out = np.asarray(t, dtype=float).copy()
     changed = False
     for _ in range(rounds):
@@ -241,7 +239,7 @@ def scaled_to_feasible(
     then from ``t``.
     """
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
-    creep = np.array([kind == "creep" for kind in built.row_kinds])
+    creep = _creep_rows(built)
     inequality = ~np.isfinite(built.lbg) & ~creep
 
     def worst(k: float) -> float:
@@ -300,25 +298,35 @@ def _slowed_locally(
     lo, hi = cfg.min_interval_time_s, cfg.max_interval_time_s
     m = t.size
     t = t.copy()
-    kinds = np.array(built.row_kinds)
-    # rows of no interval (rest points, headings) count for the first interval, the goal's too
-    at = np.where(built.row_interval >= 0, built.row_interval, 0)
+    creep = _creep_rows(built)
+    at = _row_owners(built)
     for _ in range(rounds):
         g = np.array(built.constraints(t, par)).ravel()
         bad = rows & (g > _FEASIBLE)
         if not bad.any():
             return np.asarray(np.clip(t, lo, hi), dtype=float)
         grow = np.zeros(m, dtype=bool)
-        for j in np.unique(at[bad & (kinds != "creep")]):
+        for j in np.unique(at[bad & ~creep]):
             grow[max(0, j - 1) : j + 2] = True
         # a creep row fails where the route has become too slow: that interval is sped up
         shrink = np.zeros(m, dtype=bool)
-        shrink[np.unique(at[bad & (kinds == "creep")])] = True
+        shrink[np.unique(at[bad & creep])] = True
         shrink &= ~grow
         t = np.where(grow, t * factor, np.where(shrink, t / factor, t))
         if np.any(t > hi) or np.any(t < lo):
             return None
     return None
+
+
+def _creep_rows(built: BuiltSolver) -> NDArray[np.bool_]:
+    """Which rows are creep rows (a minimum speed: slowing breaks them, speeding up mends)."""
+    return np.array([kind == "creep" for kind in built.row_kinds], dtype=bool)
+
+
+def _row_owners(built: BuiltSolver) -> NDArray[np.int_]:
+    """The interval each row is mended in: its own; the rows of no interval (rest points,
+    headings) count for the first interval, the goal's too."""
+    return np.where(built.row_interval >= 0, built.row_interval, 0)
 
 
 def violation(g: NDArray[np.float64], built: BuiltSolver) -> float:
