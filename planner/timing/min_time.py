@@ -4,13 +4,15 @@
 paper's constraints (i)–(v) in the forms of docs/model.md, sampled along every interval (see
 :mod:`planner.timing.min_time_model` for the formulation), with exact derivatives. Steps:
 
-1. A feasible start: from the given interval times (the route pipeline passes its speed-profile
+1. The start: from the given interval times (the route pipeline passes its speed-profile
    guess, whose lead positions already meet the headings) or the default guess (a trapezoidal
    speed profile on the chords), Gauss-Newton steps (minimum norm, in log-times, backtracking)
-   zero what heading error is left; then all times are scaled by the smallest factor that meets
-   every sampled limit but the creep rows (scaling keeps the path, so the headings, and slows
-   everything down). If the headings cannot be met: status "infeasible".
-2. CasADi's ``sqpmethod`` (BFGS, DAQP as QP solver) from there, in log-times, each run bounded
+   zero what heading error is left. If the headings cannot be met: status "infeasible".
+2. CasADi's ``sqpmethod`` (BFGS, DAQP as QP solver) from there (the guess is a few per cent
+   short of the optimum and breaks some sampled rows, which the SQP restores); where that run
+   fails or ends outside the rows, again from a feasible start: all times scaled by the
+   smallest factor that meets every sampled limit but the creep rows (scaling keeps the path,
+   so the headings, and slows everything down). Each run is in log-times, bounded
    to a factor of about 12 per interval and repeated with tighter bounds if it fails, within
    ``settings.iteration_budget`` iterations in all. The problem is padded to a size bucket by
    knots inserted on the spline (:mod:`planner.timing.knots`): one built solver per bucket.
@@ -42,7 +44,7 @@ from planner.geometry.zones import ZoneMap
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
 from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
-from planner.timing.min_time_model import build_solver, parameter_vector
+from planner.timing.min_time_model import BuiltSolver, build_solver, parameter_vector
 from planner.timing.nlp_rows import vehicle_vector
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.sqp import (
@@ -51,6 +53,7 @@ from planner.timing.sqp import (
     STALLED,
     check_deadline,
     feasible_start,
+    met_headings,
     run_sqp,
     scaled_to_feasible,
     violation,
@@ -281,6 +284,46 @@ class _Outcome:
     points: NDArray[np.float64] | None = None
 
 
+#: A run from the guess that ends above this multiple of the guess's total time is checked
+#: against the uniform slow-down (the guess is a few per cent short of the optimum, rarely 15 %).
+_GUESS_REACH = 1.15
+
+
+def _first_solve(
+    built: BuiltSolver,
+    par: NDArray[np.float64],
+    guess: NDArray[np.float64],
+    cfg: PlannerSettings,
+    local_first: bool,
+    deadline: float | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, str, int] | str:
+    """The first SQP of a problem: (times, rows, converged, status, iterations), or why the
+    passing points have no timing.
+
+    The guess with its headings met is a few per cent short of the optimum and breaks some
+    sampled rows, which the SQP restores in fewer iterations than from the feasible start (the
+    guess slowed until every sampled row holds, about a quarter long), and to the same optimum
+    where both exist. Where the run from the guess fails, the SQP runs from the feasible start.
+    Where it ends far above the guess, the feasible start is looked for too: without one (no
+    uniform slow-down holds, a bend that asks for walking pace), the points have no timing, and
+    the route pipeline goes on to other passing points, which may time a far faster route.
+    """
+    met, why = met_headings(built, par, guess, cfg)
+    if why:
+        return why
+    first = run_sqp(built, par, met, cfg, deadline)
+    first_ok = first[2] and violation(first[1], built) <= MET
+    if first_ok and np.sum(first[0]) <= _GUESS_REACH * np.sum(met):
+        return first
+    start, why = feasible_start(built, par, met, cfg, local_first=local_first, headings_met=True)
+    if why:
+        return why
+    if first_ok:
+        return first
+    second = run_sqp(built, par, start, cfg, deadline)
+    return (*second[:4], first[4] + second[4])
+
+
 def _solve_and_refine(
     p: NDArray[np.float64],
     vehicle: Vehicle,
@@ -297,8 +340,9 @@ def _solve_and_refine(
     Every problem is padded to a size bucket (:func:`planner.timing.knots.bucket_size`) by knots
     inserted on the spline, and a failed dense check inserts knots at the failing stretches
     (:mod:`planner.timing.knots`): the trajectory stays the same, the next solve starts from the
-    last optimum and has more times and samples exactly where it failed. Only the first solve is
-    brought to sampled feasibility by a uniform time scaling (it keeps the path and the headings).
+    last optimum and has more times and samples exactly where it failed. The first solve starts
+    from the guess with its headings met; only where that run fails is the guess brought to
+    sampled feasibility (:func:`feasible_start`) and solved again.
     """
     k = cfg.samples_per_interval
     veh = vehicle_vector(vehicle, v_lim)
@@ -322,13 +366,13 @@ def _solve_and_refine(
         if refinement == 0:
             if caps is not None:  # slowed where the zones need it, not everywhere
                 durations = slowed_for_zones(points, durations, samples, caps)
-            start, why = feasible_start(built, par, durations, cfg, local_first=caps is not None)
-            if why:
-                out.status, out.message = "infeasible", why
+            first = _first_solve(built, par, durations, cfg, caps is not None, deadline)
+            if isinstance(first, str):
+                out.status, out.message = "infeasible", first
                 return out
+            t, g, success, status, iters = first
         else:  # from the last optimum: only the refined stretches break the sampled rows
-            start = durations
-        t, g, success, status, iters = run_sqp(built, par, start, cfg, deadline)
+            t, g, success, status, iters = run_sqp(built, par, durations, cfg, deadline)
         if refinement > 0 and violation(g, built) > MET:
             # The SQP could not restore the refined rows from there: start slowed down instead.
             start, why = scaled_to_feasible(built, par, durations, cfg)

@@ -1,8 +1,9 @@
 """The SQP runs of the minimum-time problem and their start point (:mod:`planner.timing.min_time`).
 
-:func:`feasible_start` meets the headings by Gauss-Newton steps in log-times and scales all times
-uniformly to the sampled limits; :func:`run_sqp` runs CasADi's ``sqpmethod`` from there with a
-crude trust region in log-times, restarts and an iteration budget.
+:func:`met_headings` meets the headings by Gauss-Newton steps in log-times; :func:`run_sqp` runs
+CasADi's ``sqpmethod`` from there (or from any start) with a crude trust region in log-times,
+restarts and an iteration budget; :func:`feasible_start` also scales all times uniformly to the
+sampled limits, the start where a run from the guess fails.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ def run_sqp(
     The NLP variables are x = log(t / t_start). Each run bounds x by ±bound on top of the
     interval-time bounds; a converged run that ends on such a bound, or one that ran out of
     iterations at a feasible point, is continued from there (fresh BFGS); a failed run is repeated
-    from ``t`` with a smaller bound. If no run converges, the best feasible iterate is returned.
+    from ``t`` with a smaller bound. If no run converges, the best feasible iterate is returned
+    (``t`` itself when none is feasible).
     """
     m = t.size
     iterations = 0
@@ -56,6 +58,8 @@ def run_sqp(
     g0 = np.array(built.constraints(start, par)).ravel()
     result: tuple[NDArray[np.float64], NDArray[np.float64], bool, str] = (start, g0, False, "")
     best = result  # the lowest-time iterate that meets the sampled constraints
+    # (the start itself only if it meets them: a start short of the optimum often does not)
+    best_total = float(np.sum(start)) if violation(g0, built) <= MET else math.inf
     for bound in _STEP_BOUNDS:
         t = start
         for _ in range(_RESTARTS):
@@ -86,8 +90,8 @@ def run_sqp(
             t = np.exp(np.clip(np.nan_to_num(x), lbx, ubx)) * scale
             result = (t, np.array(sol["g"]).reshape(-1), success, str(stats.get("return_status")))
             feasible = violation(result[1], built) <= MET
-            if feasible and np.sum(t) < np.sum(best[0]):
-                best = (t, result[1], False, result[3])
+            if feasible and np.sum(t) < best_total:
+                best, best_total = (t, result[1], False, result[3]), float(np.sum(t))
             if not success:
                 if feasible and result[3] == "Search_Direction_Becomes_Too_Small":
                     # A feasible point the QP cannot improve: a vertex of the sampled rows
@@ -126,6 +130,7 @@ def feasible_start(
     t: NDArray[np.float64],
     cfg: PlannerSettings,
     local_first: bool = False,
+    headings_met: bool = False,
 ) -> tuple[NDArray[np.float64], str]:
     """Interval times that meet every sampled constraint, near ``t``; or why there are none.
 
@@ -138,14 +143,15 @@ def feasible_start(
     only), the intervals with failing rows are first slowed by the factors they need, graded
     over their neighbours (:func:`slowed_where_failing`), the headings met again and only then
     scaled (a start slowed where it fails, not everywhere); the uniform scaling of ``t`` where
-    that finds none.
+    that finds none. With ``headings_met``, ``t`` already meets the headings
+    (:func:`met_headings`).
     """
-    met, why = _met_headings(built, par, t, cfg)
+    met, why = (t, "") if headings_met else met_headings(built, par, t, cfg)
     if why:
         return met, why
     slowed = slowed_where_failing(built, par, met, cfg) if local_first else None
     if slowed is not None:
-        met_again, why = _met_headings(built, par, slowed, cfg)
+        met_again, why = met_headings(built, par, slowed, cfg)
         if not why:
             local = scaled_to_feasible(built, par, met_again, cfg)
             if not local[1]:
@@ -153,7 +159,7 @@ def feasible_start(
     return scaled_to_feasible(built, par, met, cfg)
 
 
-def _met_headings(
+def met_headings(
     built: BuiltSolver, par: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerSettings
 ) -> tuple[NDArray[np.float64], str]:
     """``t`` moved in log-times until the spline meets the start and arrival headings, or why
