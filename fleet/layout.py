@@ -25,6 +25,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
 
@@ -83,6 +84,21 @@ class Station:
     machine: str | None = None
 
 
+def _docked(
+    pose: Pose, front_m: float, rear_m: float, half_width_m: float, grow_m: float
+) -> Polygon:
+    grown = Footprint(front_m + grow_m, rear_m + grow_m, half_width_m + grow_m)
+    return grown.polygon(*pose)
+
+
+@lru_cache(maxsize=4096)
+def _keep_out(name: str, pose: Pose, dims: tuple[float, float, float, float]) -> PolygonObstacle:
+    """The keep-out obstacle of a station (cached: every route world of a layout repeats it)."""
+    poly = _docked(pose, *dims)
+    verts = tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])
+    return PolygonObstacle(KEEP_OUT_PREFIX + name, verts)
+
+
 @dataclass(frozen=True)
 class Layout:
     """A validated plant layout (see the module docstring)."""
@@ -105,9 +121,7 @@ class Layout:
     def docked_footprint(self, station: str, vehicle: Vehicle, grow_m: float = 0.0) -> Polygon:
         """The rectangle of ``vehicle`` docked at ``station``, grown by ``grow_m`` (m) per side."""
         fp = Footprint.of(vehicle)
-        grown = Footprint(fp.front_m + grow_m, fp.rear_m + grow_m, fp.half_width_m + grow_m)
-        x, y, theta = self.stations[station].pose
-        return grown.polygon(x, y, theta)
+        return _docked(self.stations[station].pose, fp.front_m, fp.rear_m, fp.half_width_m, grow_m)
 
     def keep_out_obstacles(
         self, vehicle: Vehicle, *, exclude: tuple[str, ...] = ()
@@ -120,14 +134,13 @@ class Layout:
         """
         if not self.keep_out:
             return ()
-        out = []
-        for name, station in self.stations.items():
-            if name in exclude or station.kind == "holding":
-                continue
-            poly = self.docked_footprint(name, vehicle, self.keep_out_margin_m)
-            verts = tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])
-            out.append(PolygonObstacle(KEEP_OUT_PREFIX + name, verts))
-        return tuple(out)
+        fp = Footprint.of(vehicle)
+        dims = (fp.front_m, fp.rear_m, fp.half_width_m, self.keep_out_margin_m)
+        return tuple(
+            _keep_out(name, station.pose, dims)
+            for name, station in self.stations.items()
+            if name not in exclude and station.kind != "holding"
+        )
 
     def route_world(
         self, from_station: str | None, to_station: str | None, vehicle: Vehicle

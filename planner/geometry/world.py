@@ -11,7 +11,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 import shapely
@@ -199,7 +199,7 @@ class World:
 
     def union(self, grow_m: float = 0.0, quad_segs: int = 8, outer: bool = True) -> BaseGeometry:
         """Union of all obstacles grown by ``grow_m`` (m) (see :meth:`PolygonObstacle.geometry`)."""
-        shapes = [o.geometry(grow_m, quad_segs, outer) for o in self.obstacles]
+        shapes = [_grown(o, grow_m, quad_segs, outer) for o in self.obstacles]
         if not shapes:
             return Polygon()
         return shapely.union_all(shapes)
@@ -229,3 +229,10 @@ def _rounded(obj: object) -> object:
     if isinstance(obj, dict):
         return {k: _rounded(v) for k, v in obj.items()}
     return obj
+
+
+@lru_cache(maxsize=8192)
+def _grown(obstacle: Obstacle, grow_m: float, quad_segs: int, outer: bool) -> BaseGeometry:
+    """An obstacle's grown geometry (cached: the route worlds of one layout share most of their
+    obstacles, and a route builds their union)."""
+    return obstacle.geometry(grow_m, quad_segs, outer)

@@ -32,7 +32,10 @@ def end_directions(
     points: NDArray[np.float64], durations: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Direction the spline starts moving in (2 d₁) and arrives in (minus the last acceleration)."""
-    traj = Trajectory.from_points(points, durations)
+    return _directions(Trajectory.from_points(points, durations))
+
+
+def _directions(traj: Trajectory) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     start = 2.0 * np.array([traj.coeffs_x[0, 2], traj.coeffs_y[0, 2]])
     h = float(traj.durations[-1])
     cx, cy = traj.coeffs_x[-1], traj.coeffs_y[-1]
@@ -44,7 +47,10 @@ def end_jerks(
     points: NDArray[np.float64], durations: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The cubic coefficients e of the first and of the last interval (x and y)."""
-    traj = Trajectory.from_points(points, durations)
+    return _jerks(Trajectory.from_points(points, durations))
+
+
+def _jerks(traj: Trajectory) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     return (
         np.array([traj.coeffs_x[0, 3], traj.coeffs_y[0, 3]]),
         np.array([traj.coeffs_x[-1, 3], traj.coeffs_y[-1, 3]]),
@@ -63,9 +69,10 @@ def _errors(
     flat: bool,
 ) -> NDArray[np.float64]:
     """Cross products of the end directions (and end jerks) with the headings: zero when met."""
-    d0, d1 = end_directions(points, durations)
+    traj = Trajectory.from_points(points, durations)
+    d0, d1 = _directions(traj)
     out = [_cross(d0, start_heading)]
-    e0, e1 = end_jerks(points, durations) if flat else (None, None)
+    e0, e1 = _jerks(traj) if flat else (None, None)
     if e0 is not None:
         out.append(_cross(e0, start_heading))
     if goal_heading is not None:
