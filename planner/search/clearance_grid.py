@@ -209,6 +209,18 @@ class ClearanceGrid:
         psi = poses[:, 2] - np.arctan(self._lb * curvature)
         return self._collides_at(poses, psi, clearance_m)
 
+    def any_collides(
+        self,
+        poses: NDArray[np.float64],
+        curvature: NDArray[np.float64],
+        clearance_m: float | NDArray[np.float64],
+    ) -> bool:
+        """Whether any pose of :meth:`collides` hits: the same answer, but the tests stop at
+        the first sure hit (a rejected shortcut typically has dozens of poses near a wall)."""
+        psi = poses[:, 2] - np.arctan(self._lb * curvature)
+        one = np.zeros(poses.shape[0], dtype=np.intp)
+        return bool(self._collides_at(poses, psi, clearance_m, one, 1)[0])
+
     def body_collisions(
         self, poses: NDArray[np.float64], psi: NDArray[np.float64], clearance_m: float
     ) -> NDArray[np.bool_]:

@@ -29,8 +29,8 @@ from scipy.optimize import least_squares
 
 from planner.search.lattice_types import LatticePath
 
-PathTest = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.bool_]]
-"""Which poses (n, 3) with curvatures (n,) of a path collide."""
+PathTest = Callable[[NDArray[np.float64], NDArray[np.float64]], bool]
+"""Whether any pose (n, 3) with its curvature (n,) of a path collides."""
 
 _SUBSTEPS = 5  # integration steps per knot interval
 _END_WEIGHT = 100.0  # of the end pose's miss against the distance to the lattice path
@@ -114,7 +114,8 @@ def eased_path(
     kappa_max : float
         Bound on the eased path's |curvature| (1/m).
     collides : callable, optional
-        The footprint test of the eased poses; a fit with a colliding pose is not returned.
+        Whether any eased pose (poses, curvatures) hits; a fit with a colliding pose is not
+        returned.
     knot_m : float
         Spacing of the curvature knots (m).
     smoothness_m : tuple of float
@@ -136,7 +137,7 @@ def eased_path(
         # the last millimetres of miss spread along the path, so that it ends on the goal pose
         share = np.linspace(0.0, 1.0, poses.shape[0])[:, None]
         poses = poses + share * (goal - poses[-1])[None, :]
-        if collides is not None and collides(poses, k).any():
+        if collides is not None and collides(poses, k):
             continue
         steps = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
         return LatticePath(

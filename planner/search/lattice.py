@@ -281,10 +281,13 @@ class LatticePlanner(ClearanceGrid):
         Coarse cells and heading bins make it a hint, not a proof: the route pipeline uses it to
         skip a search variant that would most likely spend its whole budget.
         """
-        field_ = self._heading_field(float(goal[0]), float(goal[1]), float(goal[2]))
-        if field_ is None:
+        if self.settings.heading_field_weight <= 0.0:
             return True
-        return math.isfinite(field_.distance(float(start[0]), float(start[1]), float(start[2])))
+        # The snug field's free states and moves are a subset of the optimistic one's: where it
+        # joins the two, so does the optimistic one, and the search asks the snug one first too
+        # (one Dijkstra per goal instead of two).
+        pose = (float(start[0]), float(start[1]), float(start[2]))
+        return self._search_field(pose, float(goal[0]), float(goal[1]), float(goal[2])) is not None
 
     def _build_primitives(self) -> list[_Primitive]:
         s = self.settings

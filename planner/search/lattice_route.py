@@ -68,7 +68,7 @@ def plan_with_straight_leads(
     free = gap > 2.0 * lead_m
     for straight in (out, into):
         if straight is not None:
-            free = free and not planner.collides(straight, np.zeros(len(straight)), clear).any()
+            free = free and not planner.any_collides(straight, np.zeros(len(straight)), clear)
     mid_start = start if out is None else (float(out[-1, 0]), float(out[-1, 1]), float(start[2]))
     mid_goal = goal if into is None else (float(into[0, 0]), float(into[0, 1]), float(into[0, 2]))
     if free and mid_goal[2] is not None:
@@ -333,7 +333,7 @@ def _candidates(
         vehicle = search.vehicle
         kappa = settings.eased_share * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
         clear = search.world.clearance_m
-        return eased_path(short, kappa, lambda p, k: search.collides(p, k, clear))
+        return eased_path(short, kappa, lambda p, k: search.any_collides(p, k, clear))
 
     # (the spline's leads span twice the lead spacing: a turn within it is a turn at the dock)
     first = turns_near_ends(short, 2.0 * settings.lead_m)

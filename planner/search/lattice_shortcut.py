@@ -63,7 +63,7 @@ def shortcut_path(
             if dubins is not None and dubins.length_m < arc[j] - arc[i] - min_gain_m:
                 poses, curv = dubins.sample(step)
                 checks += 1
-                if not planner.collides(poses, curv, planner.search_clearance(poses, ends)).any():
+                if not planner.any_collides(poses, curv, planner.search_clearance(poses, ends)):
                     pieces.append((i, j, poses, curv))
                     a, taken = b, True
                     break

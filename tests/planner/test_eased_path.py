@@ -101,7 +101,7 @@ def test_the_eased_path_keeps_the_end_poses_and_bends_continuously_within_the_bo
 
 def test_an_eased_path_that_collides_is_not_returned() -> None:
     path = _straight_arc_straight()
-    assert eased_path(path, 0.3, collides=lambda p, k: np.ones(len(p), dtype=bool)) is None
+    assert eased_path(path, 0.3, collides=lambda p, k: True) is None
 
 
 def test_a_dock_facing_away_from_a_near_wall_is_reached_on_the_eased_path() -> None:

@@ -185,6 +185,14 @@ def test_distance_grid_collision_test_equals_the_polygon_test() -> None:
         expected = pose_collisions(world, V, poses[:, 0], poses[:, 1], poses[:, 2], clearance)
         assert np.array_equal(grid.body_collisions(poses, poses[:, 2], clearance), expected)
         assert 0 < expected.sum() < expected.size  # both answers occur
+        # the yes/no test over short runs of poses (free runs and hit runs both occur)
+        straight = np.zeros(3)
+        runs = [
+            (grid.any_collides(poses[i : i + 3], straight, clearance), expected[i : i + 3].any())
+            for i in range(0, 1500, 3)
+        ]
+        assert all(fast == slow for fast, slow in runs)
+        assert {fast for fast, _ in runs} == {True, False}
     # a straight drive across the whole floor hits something; its report is the same either way
     y = 0.5 * (y0 + y1)
     traj = Trajectory.from_points(
