@@ -44,7 +44,7 @@ from planner.geometry.zones import ZoneMap
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
 from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
-from planner.timing.min_time_model import BuiltSolver, build_solver, parameter_vector
+from planner.timing.min_time_model import build_solver, parameter_vector
 from planner.timing.nlp_rows import vehicle_vector
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.sqp import (
@@ -52,8 +52,7 @@ from planner.timing.sqp import (
     STALL,
     STALLED,
     check_deadline,
-    feasible_start,
-    met_headings,
+    first_solve,
     run_sqp,
     scaled_to_feasible,
     violation,
@@ -284,46 +283,6 @@ class _Outcome:
     points: NDArray[np.float64] | None = None
 
 
-#: A run from the guess that ends above this multiple of the guess's total time is checked
-#: against the uniform slow-down (the guess is a few per cent short of the optimum, rarely 15 %).
-_GUESS_REACH = 1.15
-
-
-def _first_solve(
-    built: BuiltSolver,
-    par: NDArray[np.float64],
-    guess: NDArray[np.float64],
-    cfg: PlannerSettings,
-    local_first: bool,
-    deadline: float | None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, str, int] | str:
-    """The first SQP of a problem: (times, rows, converged, status, iterations), or why the
-    passing points have no timing.
-
-    The guess with its headings met is a few per cent short of the optimum and breaks some
-    sampled rows, which the SQP restores in fewer iterations than from the feasible start (the
-    guess slowed until every sampled row holds, about a quarter long), and to the same optimum
-    where both exist. Where the run from the guess fails, the SQP runs from the feasible start.
-    Where it ends far above the guess, the feasible start is looked for too: without one (no
-    uniform slow-down holds, a bend that asks for walking pace), the points have no timing, and
-    the route pipeline goes on to other passing points, which may time a far faster route.
-    """
-    met, why = met_headings(built, par, guess, cfg)
-    if why:
-        return why
-    first = run_sqp(built, par, met, cfg, deadline)
-    first_ok = first[2] and violation(first[1], built) <= MET
-    if first_ok and np.sum(first[0]) <= _GUESS_REACH * np.sum(met):
-        return first
-    start, why = feasible_start(built, par, met, cfg, local_first=local_first, headings_met=True)
-    if why:
-        return why
-    if first_ok:
-        return first
-    second = run_sqp(built, par, start, cfg, deadline)
-    return (*second[:4], first[4] + second[4])
-
-
 def _solve_and_refine(
     p: NDArray[np.float64],
     vehicle: Vehicle,
@@ -342,7 +301,7 @@ def _solve_and_refine(
     (:mod:`planner.timing.knots`): the trajectory stays the same, the next solve starts from the
     last optimum and has more times and samples exactly where it failed. The first solve starts
     from the guess with its headings met; only where that run fails is the guess brought to
-    sampled feasibility (:func:`feasible_start`) and solved again.
+    sampled feasibility and solved again (:func:`planner.timing.sqp.first_solve`).
     """
     k = cfg.samples_per_interval
     veh = vehicle_vector(vehicle, v_lim)
@@ -366,7 +325,7 @@ def _solve_and_refine(
         if refinement == 0:
             if caps is not None:  # slowed where the zones need it, not everywhere
                 durations = slowed_for_zones(points, durations, samples, caps)
-            first = _first_solve(built, par, durations, cfg, caps is not None, deadline)
+            first = first_solve(built, par, durations, cfg, caps is not None, deadline)
             if isinstance(first, str):
                 out.status, out.message = "infeasible", first
                 return out

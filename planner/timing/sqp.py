@@ -1,9 +1,9 @@
 """The SQP runs of the minimum-time problem and their start point (:mod:`planner.timing.min_time`).
 
-:func:`met_headings` meets the headings by Gauss-Newton steps in log-times; :func:`run_sqp` runs
-CasADi's ``sqpmethod`` from there (or from any start) with a crude trust region in log-times,
-restarts and an iteration budget; :func:`feasible_start` also scales all times uniformly to the
-sampled limits, the start where a run from the guess fails.
+:func:`first_solve` is the first SQP of a problem: :func:`met_headings` meets the headings by
+Gauss-Newton steps in log-times, :func:`run_sqp` runs CasADi's ``sqpmethod`` from there with a
+crude trust region in log-times, restarts and an iteration budget, and :func:`feasible_start`
+(the times also scaled uniformly to the sampled limits) is the start where that run fails.
 """
 
 from __future__ import annotations
@@ -35,6 +35,46 @@ _RESTARTS = 6
 # of iterations counts as converged ("acceptable level", as IPOPT calls it).
 STALL = 1e-4
 STALLED = "Solved_To_Acceptable_Level"
+
+
+#: A run from the guess that ends above this multiple of the guess's total time is checked
+#: against the uniform slow-down (the guess is a few per cent short of the optimum, rarely 15 %).
+GUESS_REACH = 1.15
+
+
+def first_solve(
+    built: BuiltSolver,
+    par: NDArray[np.float64],
+    guess: NDArray[np.float64],
+    cfg: PlannerSettings,
+    local_first: bool,
+    deadline: float | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, str, int] | str:
+    """The first SQP of a problem: (times, rows, converged, status, iterations), or why the
+    passing points have no timing.
+
+    The guess with its headings met is a few per cent short of the optimum and breaks some
+    sampled rows, which the SQP restores in fewer iterations than from the feasible start (the
+    guess slowed until every sampled row holds, about a quarter long), and to the same optimum
+    where both exist. Where the run from the guess fails, the SQP runs from the feasible start.
+    Where it ends far above the guess, the feasible start is looked for too: without one (no
+    uniform slow-down holds, a bend that asks for walking pace), the points have no timing, and
+    the route pipeline goes on to other passing points, which may time a far faster route.
+    """
+    met, why = met_headings(built, par, guess, cfg)
+    if why:
+        return why
+    first = run_sqp(built, par, met, cfg, deadline)
+    first_ok = first[2] and violation(first[1], built) <= MET
+    if first_ok and np.sum(first[0]) <= GUESS_REACH * np.sum(met):
+        return first
+    start, why = feasible_start(built, par, met, cfg, local_first=local_first, headings_met=True)
+    if why:
+        return why
+    if first_ok:
+        return first
+    second = run_sqp(built, par, start, cfg, deadline)
+    return (*second[:4], first[4] + second[4])
 
 
 def run_sqp(

@@ -210,6 +210,24 @@ def test_slsqp_reaches_the_same_optimum(points, heading):
     np.testing.assert_allclose(t_slsqp, result.durations, rtol=0.05)
 
 
+@pytest.mark.parametrize(("points", "heading"), SECOND_SOLVER_CASES)
+def test_a_start_short_of_the_optimum_and_a_slow_feasible_one_reach_the_same_optimum(
+    points, heading
+):
+    """The SQP starts from the guess, which breaks sampled limits; started instead from times
+    three times the optimum's (every limit met with room), it must end at the same optimum."""
+    vehicle = rbk()
+    fast = solve_min_time(points, vehicle, start_heading=heading)
+    assert fast.ok, fast.message
+    dense_ok(fast, vehicle, heading)
+    slow = solve_min_time(
+        points, vehicle, start_heading=heading, initial_durations=3.0 * fast.durations
+    )
+    assert slow.ok, slow.message
+    dense_ok(slow, vehicle, heading)
+    assert slow.total_time == pytest.approx(fast.total_time, rel=2e-3)
+
+
 # --- physics ---
 
 
