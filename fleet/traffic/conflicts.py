@@ -37,10 +37,6 @@ _EMPTY = np.zeros(0)
 
 
 # --- exact tests -----------------------------------------------------------------------------
-#: Every how many samples the quick pass of an existence test looks (see _windows_conflict).
-_STRIDE = 16
-
-
 def _windows_conflict(
     a: Motion,
     sa: float,
@@ -48,17 +44,8 @@ def _windows_conflict(
     sb: float,
     windows: NDArray[np.float64],
     spacing_m: float,
-    earliest: bool = True,
-    within: NDArray[np.float64] | None = None,
 ) -> float | None:
-    """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect.
-
-    With ``earliest=False`` any time at which they do (None when they never do, as without it):
-    every ``_STRIDE``-th sample is tested before the others, and a conflict that lasts longer
-    than a few samples is found there. ``within`` (sorted disjoint closed intervals (m, 2) of
-    absolute times, outside which the footprints are known not to meet) keeps only the samples
-    inside them: the same samples, so the same answer whether there is a conflict.
-    """
+    """First absolute time in ``windows`` (k, 2, sorted) at which the two footprints intersect."""
     # Uniform samples spaced by the footprints' speed away from their fast steps, plus the
     # pieces of those steps (:meth:`Motion.fast_times`): no point of either footprint moves more
     # than spacing_m between two consecutive samples.
@@ -76,29 +63,9 @@ def _windows_conflict(
     k = np.searchsorted(w0, extra, side="right") - 1
     kk = np.maximum(k, 0)
     extra = extra[(k >= 0) & (extra <= w1[kk])]
-    if within is not None:
-        # The samples of both kinds inside ``within`` (the same set as taking their union first:
-        # the test keeps a sample by its value), sorted, once each.
-        if within.size == 0:
-            return None
-        tt = _sorted_union(_kept(tt, within), _kept(extra, within))
-        return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
     if extra.size:
         tt = np.union1d(tt, extra)
-    if earliest or tt.size <= 2 * _STRIDE:
-        return _samples_conflict(a, sa, b, sb, tt)
-    quick = np.zeros(tt.size, dtype=bool)
-    quick[::_STRIDE] = True
-    hit = _samples_conflict(a, sa, b, sb, tt[quick])
-    return hit if hit is not None else _samples_conflict(a, sa, b, sb, tt[~quick])
-
-
-def _kept(t: NDArray[np.float64], within: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The times of ``t`` inside one of the sorted disjoint closed intervals ``within``."""
-    if t.size == 0:
-        return t
-    k = np.maximum(np.searchsorted(within[:, 0], t, side="right") - 1, 0)
-    return t[(t >= within[k, 0]) & (t <= within[k, 1])]
+    return _samples_conflict(a, sa, b, sb, tt)
 
 
 def _sorted_union(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -200,14 +167,9 @@ def _moving_conflict(
     dep: float,
     pairs: _Pairs,
     spacing_m: float,
-    earliest: bool = True,
-    within: NDArray[np.float64] | None = None,
 ) -> float | None:
     """Exact check of the candidate departing at ``dep`` against one committed motion: the time
-    of the first conflict (with ``earliest=False``: of any conflict), None when there is none.
-
-    ``within``: as in :func:`_windows_conflict`, for the candidate moving (its goal held after
-    arrival is tested in full)."""
+    of the first conflict, None when there is none."""
     c0 = pairs.cand_chunk[:, 0] + dep
     c1 = pairs.cand_chunk[:, 1] + dep
     w0 = np.maximum(c0, pairs.other_t[:, 0])
@@ -220,11 +182,7 @@ def _moving_conflict(
     moving = live & ~pairs.goal
     if moving.any():
         windows = _merge(w0[moving], w1[moving])
-        first = _windows_conflict(
-            cand, dep, other.motion, other.start_s, windows, spacing_m, earliest, within
-        )
-        if first is not None and not earliest:
-            return first
+        first = _windows_conflict(cand, dep, other.motion, other.start_s, windows, spacing_m)
     held = live & pairs.goal
     if held.any():
         # The candidate stands at its goal: the other's samples against that fixed rectangle.
@@ -236,6 +194,107 @@ def _moving_conflict(
             t_hit = float(hits.min())
             first = t_hit if first is None else min(first, t_hit)
     return first
+
+
+def _band_conflict(
+    cand: Motion,
+    dep: float,
+    pairs: _Pairs,
+    spacing_m: float,
+    within: list[tuple[float, float]],
+) -> float | None:
+    """Whether the candidate departing at ``dep`` meets the committed motion of ``pairs``: the
+    time of a conflict, None when there is none.
+
+    The samples of :func:`_moving_conflict` that lie inside ``within`` (own times of the
+    candidate outside which the moving footprints cannot meet, from
+    :meth:`fleet.traffic.offsets.PairOffsets.moving_windows`), so the same answer whether they
+    meet; the goal held after arrival is tested in full. An offset in the band of a pair of
+    routes leaves a few dozen samples of several hundred, and the few windows are plain floats.
+    """
+    c0 = pairs.cand_chunk[:, 0] + dep
+    c1 = pairs.cand_chunk[:, 1] + dep
+    w0 = np.maximum(c0, pairs.other_t[:, 0])
+    w1 = np.minimum(c1, pairs.other_t[:, 1])
+    live = w0 <= w1
+    if not live.any():
+        return None
+    other = pairs.other
+    moving = live & ~pairs.goal
+    if moving.any() and within:
+        windows = _merged_windows(w0[moving], w1[moving])
+        first = _within_conflict(cand, dep, other.motion, other.start_s, windows, spacing_m, within)
+        if first is not None:
+            return first
+    held = live & pairs.goal
+    if held.any():
+        m = other.motion
+        t0 = float(w0[held].min()) - other.start_s
+        hits = _standing_tau(m, cand.goal)[0]
+        hits = hits[hits >= t0] + other.start_s
+        if hits.size:
+            return float(hits.min())
+    return None
+
+
+def _merged_windows(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> list[tuple[float, float]]:
+    """:func:`_merge` as plain floats. Its union does not depend on the order of intervals that
+    start at the same time unless one of them is empty (then numpy's order is kept)."""
+    items = list(zip(lo.tolist(), hi.tolist(), strict=True))
+    if len(items) > 32 or any(a >= b for a, b in items):
+        merged = _merge(lo, hi)
+        return list(zip(merged[:, 0].tolist(), merged[:, 1].tolist(), strict=True))
+    out: list[tuple[float, float]] = []
+    for a, b in sorted(items):
+        if out and a < out[-1][1]:
+            if b > out[-1][1]:
+                out[-1] = (out[-1][0], b)
+        else:
+            out.append((a, b))
+    return out
+
+
+def _within_conflict(
+    a: Motion,
+    sa: float,
+    b: Motion,
+    sb: float,
+    windows: list[tuple[float, float]],
+    spacing_m: float,
+    within_own: list[tuple[float, float]],
+) -> float | None:
+    """The first of :func:`_windows_conflict`'s samples inside ``within_own`` (sorted disjoint
+    closed intervals of own times of ``a``, departing at ``sa``) at which the footprints meet."""
+    rate = max(a.interior_rate_mps, b.interior_rate_mps, 1e-9)
+    h = spacing_m / rate
+    within = [(lo + sa, hi + sa) for lo, hi in within_own]
+    parts: list[NDArray[np.float64]] = []
+    pieces: list[tuple[float, float]] = []  # windows ∩ within: where the extra samples count
+    for w0, w1 in windows:
+        span = w1 - w0
+        count = max(2, math.ceil(span / h) + 1)
+        per = (count - 1) / span if span > 0.0 else 0.0
+        for v0, v1 in within:
+            lo, hi = max(w0, v0), min(w1, v1)
+            if lo > hi:
+                continue
+            pieces.append((lo, hi))
+            # The uniform samples w0 + span·j/(count − 1) near [lo, hi], two to spare on each
+            # side against rounding, kept when inside [v0, v1].
+            j0 = 0 if per == 0.0 else max(0, math.floor((lo - w0) * per) - 2)
+            j1 = count - 1 if per == 0.0 else min(count - 1, math.ceil((hi - w0) * per) + 2)
+            t = w0 + span * (np.arange(j0, j1 + 1) / (count - 1))
+            parts.append(t[(t >= v0) & (t <= v1)])
+    if not pieces:
+        return None
+    tt = np.concatenate(parts) if len(parts) > 1 else parts[0]
+    extra = np.concatenate((a.fast_times(spacing_m) + sa, b.fast_times(spacing_m) + sb))
+    if extra.size:
+        keep = np.zeros(extra.size, dtype=bool)
+        for lo, hi in pieces:
+            keep |= (extra >= lo) & (extra <= hi)
+        tt = _sorted_union(np.sort(tt), extra[keep])
+    return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
 
 
 def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
@@ -352,13 +411,16 @@ def _first_conflicts(
             if known is not False:
                 out.append(Conflict(float(known), other.owner, "moving"))
                 return out
-            within = offsets.moving_windows(dep - other.start_s) + dep
+            within = offsets.moving_windows(dep - other.start_s)
         pr = pairs.get(k) if pairs is not None else None
         if pr is None:
             pr = _pairs(cand, other, hold_goal)
             if pairs is not None:
                 pairs[k] = pr
-        t = _moving_conflict(cand, dep, pr, spacing_m, earliest=not stop_first, within=within)
+        if within is not None:
+            t = _band_conflict(cand, dep, pr, spacing_m, within)
+        else:
+            t = _moving_conflict(cand, dep, pr, spacing_m)  # the earliest conflict
         if t is not None:
             out.append(Conflict(t, other.owner, "moving"))
             if stop_first:

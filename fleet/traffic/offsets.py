@@ -76,6 +76,10 @@ def _merged(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[list[floa
     return lo[start].tolist(), ends.tolist()
 
 
+def _start(interval: tuple[float, float]) -> float:
+    return interval[0]
+
+
 def _runs(
     i: NDArray[np.intp], j: NDArray[np.intp]
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
@@ -152,16 +156,23 @@ class PairOffsets:
             return False
         return None
 
-    def moving_windows(self, d: float) -> NDArray[np.float64]:
-        """Own times of the candidate (sorted disjoint closed intervals (k, 2), s) outside which
-        its moving footprint cannot meet the other's at offset ``d`` (s): the footprints meet
-        at (τ, τ + d) only if the grown ones of the spans holding τ and τ + d do."""
+    def moving_windows(self, d: float) -> list[tuple[float, float]]:
+        """Own times of the candidate (sorted disjoint closed intervals, s) outside which its
+        moving footprint cannot meet the other's at offset ``d`` (s): the footprints meet at
+        (τ, τ + d) only if the grown ones of the spans holding τ and τ + d do."""
         r = self.runs
-        sel = r[(r[:, 0] <= d) & (d <= r[:, 1])]
-        lo = np.maximum(sel[:, 2], sel[:, 4] - d) - _EPS
-        hi = np.minimum(sel[:, 3], sel[:, 5] - d) + _EPS
-        starts, ends = _merged(lo, hi)
-        return np.column_stack((starts, ends)) if starts else np.zeros((0, 2))
+        sel = r[(r[:, 0] <= d) & (d <= r[:, 1])].tolist()
+        # A handful of runs: plain floats (the same arithmetic, and _merged's union, which
+        # sorts stably by start, as sorted() does).
+        out: list[tuple[float, float]] = []
+        rows = [(max(a0, b0 - d) - _EPS, min(a1, b1 - d) + _EPS) for _, _, a0, a1, b0, b1 in sel]
+        for lo, hi in sorted(rows, key=_start):
+            if out and lo <= out[-1][1]:
+                if hi > out[-1][1]:
+                    out[-1] = (out[-1][0], hi)
+            else:
+                out.append((lo, hi))
+        return out
 
     @classmethod
     def of(cls, a: Motion, b: Motion, held_tau: float | None, spacing_m: float) -> PairOffsets:
