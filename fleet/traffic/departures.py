@@ -43,25 +43,33 @@ def _inside(d: NDArray[np.float64], merged: NDArray[np.float64]) -> NDArray[np.b
     return ok & (d > merged[kk, 0]) & (d < merged[kk, 1])
 
 
-def _deep_inside(
-    d: NDArray[np.float64], merged: NDArray[np.float64], margin: float
-) -> NDArray[np.bool_]:
-    """Which of ``d`` lie inside one of the disjoint sorted intervals, farther than ``margin``
-    from both of its ends."""
-    if merged.shape[0] == 0:
-        return np.zeros(d.shape, dtype=bool)
-    k = np.maximum(np.searchsorted(merged[:, 0], d, side="left") - 1, 0)
-    return (d > merged[k, 0] + margin) & (d < merged[k, 1] - margin)
+def _grid_ranges(
+    deps: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """For each open interval (lo, hi), the indices [first, stop) of the increasing departures
+    ``deps`` strictly inside it (empty when ``first >= stop``)."""
+    return np.searchsorted(deps, lo, side="right"), np.searchsorted(deps, hi, side="left")
+
+
+def _covered(n: int, first: NDArray[np.intp], stop: NDArray[np.intp]) -> NDArray[np.bool_]:
+    """Which of ``n`` indices lie in one of the ranges [first, stop)."""
+    if first.size == 0:
+        return np.zeros(n, dtype=bool)
+    ok = first < stop
+    steps = np.bincount(first[ok], minlength=n + 1) - np.bincount(stop[ok], minlength=n + 1)
+    covered: NDArray[np.bool_] = np.cumsum(steps[:n]) > 0
+    return covered
 
 
 def _standing_bad(cand: Motion, s: Standing, hold_goal: bool) -> NDArray[np.float64]:
     """Departures (merged open intervals) at which the candidate meets the standing footprint."""
     tau, end_hit = _standing_tau(cand, s)
     margin = 2.0 * cand.max_step_m / max(cand.max_rate_mps, 1e-9)
-    lo = s.start_s - tau - margin
     if math.isinf(s.end_s) and tau.size:  # held for good: one interval, from the earliest start
-        start = -math.inf if hold_goal and end_hit else float(lo.min())
+        # The earliest start s - τ - margin is that of the last τ (rounding keeps the order).
+        start = -math.inf if hold_goal and end_hit else s.start_s - float(tau[-1]) - margin
         return np.array([[start, math.inf]])
+    lo = s.start_s - tau - margin
     hi = s.end_s - tau + margin
     if hold_goal and end_hit:
         lo = np.append(lo, -math.inf)
@@ -221,25 +229,27 @@ def earliest_conflict_free_departure(
     live = [c for c in committed if c.end_s >= earliest and c.start_s <= horizon_end]
     live_standing = [s for s in standing if s.end_s >= earliest and s.start_s <= horizon_end]
     pairs: dict[int, _Pairs] = {}  # the chunk pairs of each live motion, when first needed
-    # Departures that may meet each committed motion (a superset) and each standing footprint.
-    moving_bad = [
-        (c.owner, _pair_bad(candidate, c.motion, hold_goal, coarse_m) + c.start_s) for c in live
-    ]
-    standing_bad = [(s.owner, _standing_bad(candidate, s, hold_goal)) for s in live_standing]
-    rows = [(owner, _inside(deps, bad)) for owner, bad in (*moving_bad, *standing_bad)]
-    blocked = np.zeros(n, dtype=bool)
-    for _, row in rows[len(moving_bad) :]:
-        blocked |= row
+    # Departures that may meet each committed motion (a superset) and each standing footprint:
+    # sorted disjoint open intervals per reservation, and the departures of the grid strictly
+    # inside each interval as a range of indices (what _inside tests, for all of them at once).
+    moving_bad = [_pair_bad(candidate, c.motion, hold_goal, coarse_m) + c.start_s for c in live]
+    standing_bad = [_standing_bad(candidate, s, hold_goal) for s in live_standing]
+    owners = [c.owner for c in live] + [s.owner for s in live_standing]
+    bads = moving_bad + standing_bad
+    sizes = [b.shape[0] for b in bads]
+    every = np.concatenate(bads) if bads else np.zeros((0, 2))
+    first_in, stop_in = _grid_ranges(deps, every[:, 0], every[:, 1])
+    n_moving = sum(sizes[: len(moving_bad)])
+    blocked = _covered(n, first_in[n_moving:], stop_in[n_moving:])
     # Inside the moving supersets, only departures near an edge (within the coarse margin) may
     # be free: check those exactly, skip the others.
     if len(moving_bad) == 1:  # merged already (and shifted: the order and gaps stay)
-        blocked |= _deep_inside(deps, moving_bad[0][1], edge_s)
+        maybe = moving_bad[0]
     elif moving_bad:
-        maybe = _merge(
-            np.concatenate([b[:, 0] for _, b in moving_bad]),
-            np.concatenate([b[:, 1] for _, b in moving_bad]),
-        )
-        blocked |= _deep_inside(deps, maybe, edge_s)
+        maybe = _merge(every[:n_moving, 0], every[:n_moving, 1])
+    if moving_bad:
+        deep_first, deep_stop = _grid_ranges(deps, maybe[:, 0] + edge_s, maybe[:, 1] - edge_s)
+        blocked |= _covered(n, deep_first, deep_stop)
     found: list[tuple[int, Conflict]] = []
     checks = 0
     answer: int | None = None
@@ -265,11 +275,16 @@ def earliest_conflict_free_departure(
         answer = int(k)
         break
     end = n if answer is None else answer
-    kinds = ["moving"] * len(moving_bad) + ["standing"] * len(standing_bad)
-    for (owner, row), kind in zip(rows, kinds, strict=True):
-        if end and row[:end].any():
-            first = int(np.argmax(row[:end]))
-            found.append((first, Conflict(float(deps[first]), owner, kind)))
+    # The first departure of the grid inside each reservation's superset (in its first interval
+    # that holds one: they are sorted), before the answer.
+    starts, stops = first_in.tolist(), stop_in.tolist()
+    at = 0
+    for r, size in enumerate(sizes):
+        first = next((starts[q] for q in range(at, at + size) if starts[q] < stops[q]), n)
+        if first < end:
+            kind = "moving" if r < len(moving_bad) else "standing"
+            found.append((first, Conflict(float(deps[first]), owners[r], kind)))
+        at += size
     seen: dict[str, Conflict] = {}
     for _, c in sorted(found, key=lambda kc: kc[0]):
         seen.setdefault(c.owner, c)
