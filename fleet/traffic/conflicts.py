@@ -13,6 +13,7 @@ The search for a departure is in :mod:`fleet.traffic.departures`.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -316,6 +317,16 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
     return hit
 
 
+def _standing_tau_list(m: Motion, s: Standing) -> tuple[list[float], bool]:
+    """:func:`_standing_tau` with the times as a list (cached beside it)."""
+    key = ("standing list", s.key)
+    hit = m._cache.get(key)
+    if hit is None:
+        tau, end_hit = _standing_tau(m, s)
+        hit = m._cache[key] = (tau.tolist(), end_hit)
+    return hit
+
+
 # --- public API ------------------------------------------------------------------------------
 def first_conflict(
     candidate: Placed,
@@ -428,10 +439,11 @@ def _first_conflicts(
     for s in standing:
         if s.end_s < dep or s.start_s > end:
             continue
-        tau, end_hit = _standing_tau(cand, s)
-        tau = tau + dep
-        tau = tau[(tau >= s.start_s) & (tau <= s.end_s)]
-        times = list(tau[:1])
+        tau, end_hit = _standing_tau_list(cand, s)
+        # The first sample of the candidate at or after the start of the window (the samples'
+        # times are sorted), if it is not after its end: plain floats, the same sums.
+        i = bisect_left(tau, s.start_s, key=lambda t: t + dep)
+        times = [tau[i] + dep] if i < len(tau) and tau[i] + dep <= s.end_s else []
         if hold_goal and end_hit and max(s.start_s, dep + cand.duration) <= s.end_s:
             times.append(max(s.start_s, dep + cand.duration))
         if times:
