@@ -319,7 +319,7 @@ def _poses_at(
     return times, np.column_stack((dyn.x, dyn.y, psi))
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Placed:
     """A motion placed in time: it departs at ``start_s`` (s) and ends at ``end_s``."""
 
@@ -328,8 +328,11 @@ class Placed:
     owner: str = ""
     end_s: float = field(init=False)
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "end_s", self.start_s + self.motion.duration)
+    def __init__(self, motion: Motion, start_s: float, owner: str = "") -> None:
+        # One update of the instance's dict, not the frozen dataclass's setattr per field: a run
+        # places one per leg and per cycle of waits.
+        end_s = start_s + motion.duration
+        self.__dict__.update(motion=motion, start_s=start_s, owner=owner, end_s=end_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -373,8 +376,7 @@ class Standing:
             raise PlannerError(f"standing {owner!r}: end {end_s} before start {start_s}")
         out = object.__new__(Standing)
         # The pose's box, centre and polygon stay as they are (a copy without __init__).
-        out.__dict__.update(self.__dict__)
-        out.__dict__.update(start_s=start_s, end_s=end_s, owner=owner)
+        out.__dict__.update(self.__dict__, start_s=start_s, end_s=end_s, owner=owner)
         return out
 
     @cached_property
@@ -396,13 +398,17 @@ class Standing:
         return poly
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Conflict:
     """Two footprints meet: the candidate and ``owner`` at absolute time ``time_s`` (s)."""
 
     time_s: float
     owner: str
     kind: str  # "moving" (a committed trajectory) or "standing"
+
+    def __init__(self, time_s: float, owner: str, kind: str) -> None:
+        # As Placed: one dict update (the conflict tests make thousands a run).
+        self.__dict__.update(time_s=time_s, owner=owner, kind=kind)
 
 
 @dataclass(frozen=True)
