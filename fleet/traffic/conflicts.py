@@ -98,7 +98,10 @@ def _samples_conflict(
     near = np.flatnonzero(dx * dx + dy * dy <= radius * radius)
     if near.size == 0:
         return None
-    hit = rectangles_meet(fa, fb, dx[near], dy[near], ca[near], sa_[near], cb[near], sb_[near])
+    if near.size == tt.size:  # every sample (as in a band test, often): no copies
+        hit = rectangles_meet(fa, fb, dx, dy, ca, sa_, cb, sb_)
+    else:
+        hit = rectangles_meet(fa, fb, dx[near], dy[near], ca[near], sa_[near], cb[near], sb_[near])
     if not hit.any():
         return None
     return float(tt[near[int(np.argmax(hit))]])

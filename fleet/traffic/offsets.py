@@ -102,12 +102,13 @@ class PairOffsets:
         Sorted disjoint closed intervals (s): outside them no conflict.
     sure_lo, sure_hi : list of float
         Sorted disjoint closed intervals (s): inside them a conflict.
-    witness_lo, witness_reach : ndarray, shape (w,)
+    witness_lo, witness_reach : list of float, length w
         The pairs (a span of the candidate, a run of spans of the other) the ``sure`` intervals
-        are the union of: their intervals' starts (sorted) and the running maximum of their ends.
-    witness_arg : ndarray of int, shape (w,)
+        are the union of: their intervals' starts (sorted) and the running maximum of their ends
+        (plain lists: :meth:`conflict` looks up one offset at a time).
+    witness_arg : list of int, length w
         For each w, the pair (of the first ``w + 1``) whose end is ``witness_reach[w]``.
-    witness_a0, witness_b0 : ndarray, shape (w,)
+    witness_a0, witness_b0 : list of float, length w
         Starts of each pair's span and run (own times, s): at offset δ in the pair's interval
         the footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
     runs : ndarray, shape (r, 6)
@@ -125,11 +126,11 @@ class PairOffsets:
     maybe_hi: list[float]
     sure_lo: list[float]
     sure_hi: list[float]
-    witness_lo: NDArray[np.float64]
-    witness_reach: NDArray[np.float64]
-    witness_arg: NDArray[np.intp]
-    witness_a0: NDArray[np.float64]
-    witness_b0: NDArray[np.float64]
+    witness_lo: list[float]
+    witness_reach: list[float]
+    witness_arg: list[int]
+    witness_a0: list[float]
+    witness_b0: list[float]
     runs: NDArray[np.float64]
     held_tau: float
     duration: float
@@ -146,9 +147,8 @@ class PairOffsets:
         if k >= 0 and d <= self.sure_hi[k]:
             # A pair of spans whose interval holds d: the first of those sorted by start whose
             # end reaches d (the running maximum of the ends says which).
-            w = int(np.searchsorted(self.witness_lo, d, side="right")) - 1
-            m = int(self.witness_arg[w])
-            return dep + max(float(self.witness_a0[m]), float(self.witness_b0[m]) - d)
+            m = self.witness_arg[bisect_right(self.witness_lo, d) - 1]
+            return dep + max(self.witness_a0[m], self.witness_b0[m] - d)
         if d <= held + _EPS:
             return False
         k = bisect_right(self.maybe_lo, d) - 1
@@ -191,11 +191,11 @@ class PairOffsets:
             sets.maybe_hi,
             sure_lo,
             sure_hi,
-            lo,
-            reach,
-            arg,
-            sets.a0,
-            sets.b0,
+            lo.tolist(),
+            reach.tolist(),
+            arg.tolist(),
+            sets.a0.tolist(),
+            sets.b0.tolist(),
             sets.runs,
             -math.inf if held_tau is None else held_tau,
             a.duration,
