@@ -174,11 +174,7 @@ def _moving_conflict(
 ) -> float | None:
     """Exact check of the candidate departing at ``dep`` against one committed motion: the time
     of the first conflict, None when there is none."""
-    c0 = pairs.cand_chunk[:, 0] + dep
-    c1 = pairs.cand_chunk[:, 1] + dep
-    w0 = np.maximum(c0, pairs.other_t[:, 0])
-    w1 = np.minimum(c1, pairs.other_t[:, 1])
-    live = w0 <= w1
+    w0, w1, live = _overlap_windows(dep, pairs)
     if not live.any():
         return None
     other = pairs.other
@@ -187,17 +183,34 @@ def _moving_conflict(
     if moving.any():
         windows = _merge(w0[moving], w1[moving])
         first = _windows_conflict(cand, dep, other.motion, other.start_s, windows, spacing_m)
-    held = live & pairs.goal
-    if held.any():
-        # The candidate stands at its goal: the other's samples against that fixed rectangle.
-        m = other.motion
-        t0 = float(w0[held].min()) - other.start_s
-        hits = _standing_tau(m, cand.goal)[0]
-        hits = hits[hits >= t0] + other.start_s
-        if hits.size:
-            t_hit = float(hits.min())
-            first = t_hit if first is None else min(first, t_hit)
+    t_hit = _held_goal_conflict(cand, pairs, w0, live)
+    if t_hit is not None:
+        first = t_hit if first is None else min(first, t_hit)
     return first
+
+
+def _overlap_windows(
+    dep: float, pairs: _Pairs
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """Absolute time windows (start, end) where each chunk pair's times overlap, and which do."""
+    w0 = np.maximum(pairs.cand_chunk[:, 0] + dep, pairs.other_t[:, 0])
+    w1 = np.minimum(pairs.cand_chunk[:, 1] + dep, pairs.other_t[:, 1])
+    return w0, w1, w0 <= w1
+
+
+def _held_goal_conflict(
+    cand: Motion, pairs: _Pairs, w0: NDArray[np.float64], live: NDArray[np.bool_]
+) -> float | None:
+    """The first time the other's samples meet the candidate standing at its goal (the fixed
+    rectangle it holds after arriving), from the earliest live window of the goal's pairs on."""
+    held = live & pairs.goal
+    if not held.any():
+        return None
+    other = pairs.other
+    t0 = float(w0[held].min()) - other.start_s
+    hits = _standing_tau(other.motion, cand.goal)[0]
+    hits = hits[hits >= t0] + other.start_s
+    return float(hits.min()) if hits.size else None
 
 
 def _band_conflict(
@@ -216,11 +229,7 @@ def _band_conflict(
     meet; the goal held after arrival is tested in full. An offset in the band of a pair of
     routes leaves a few dozen samples of several hundred, and the few windows are plain floats.
     """
-    c0 = pairs.cand_chunk[:, 0] + dep
-    c1 = pairs.cand_chunk[:, 1] + dep
-    w0 = np.maximum(c0, pairs.other_t[:, 0])
-    w1 = np.minimum(c1, pairs.other_t[:, 1])
-    live = w0 <= w1
+    w0, w1, live = _overlap_windows(dep, pairs)
     if not live.any():
         return None
     other = pairs.other
@@ -230,15 +239,7 @@ def _band_conflict(
         first = _within_conflict(cand, dep, other.motion, other.start_s, windows, spacing_m, within)
         if first is not None:
             return first
-    held = live & pairs.goal
-    if held.any():
-        m = other.motion
-        t0 = float(w0[held].min()) - other.start_s
-        hits = _standing_tau(m, cand.goal)[0]
-        hits = hits[hits >= t0] + other.start_s
-        if hits.size:
-            return float(hits.min())
-    return None
+    return _held_goal_conflict(cand, pairs, w0, live)
 
 
 def _merged_windows(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> list[tuple[float, float]]:

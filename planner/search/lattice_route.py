@@ -202,8 +202,9 @@ def straight_lead_path(
     budget, the direct pose-to-pose path. For a ``wider`` radius than the last, that direct
     search gets a sixteenth of the budget after two failed middle searches: where the wider
     arcs reach the dock at all, they do so within a few dozen expansions (paper site, 1-37),
-    and where they do not, the tighter radius is tried next; where the station poses leave the
-    footprint no 5 m on this radius's arcs (:func:`_leads_reachable`), without a direct search.
+    and where they do not, the tighter radius is tried next; where the footprint cannot drive
+    5 m on from the start pose or up to the goal pose on this radius's arcs
+    (:func:`_leads_reachable`), the wider radius is refused without a direct search.
     """
     direct: LatticePath | None = None
     if goal[2] is None:
