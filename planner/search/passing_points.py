@@ -8,11 +8,13 @@ lattice path as the only candidate)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.geometry.zones import ZoneMap
+from planner.search.corner_widening import widened_corners
 from planner.search.lattice import LatticePath
 from planner.timing.guess import base_samples
 from planner.timing.leads import meet_headings
@@ -58,9 +60,15 @@ def timed_points(
     tangent_m: float = 0.0,
     zones: ZoneMap | None = None,
     zone_profile: bool = True,
+    room_m: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    fixed_end_m: float = 1.5,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Passing positions with the lead positions fixed for the headings, the times guess, and
     the arc lengths of the positions on the path.
+
+    With ``room_m`` (poses → radius, m), the interior positions farther than ``fixed_end_m``
+    from the ends are first moved within that room to widen the corners
+    (:func:`planner.search.corner_widening.widened_corners`).
 
     With ``zones``, the guess is the profile without them slowed by the factor of the profile
     that keeps to them, graded per interval (:func:`planner.timing.zone_caps.zone_guess`);
@@ -92,6 +100,8 @@ def timed_points(
             slow = np.maximum(np.diff(capped.time_at(arcs)), durations)
             durations = zone_guess(durations, slow)
         positions = path_positions(path, arcs, tangent_m)
+        if room_m is not None:
+            positions = widened_corners(path, arcs, positions, room_m, fixed_end_m)
         fixed = meet_headings(positions, durations, start_heading, goal_heading)
         if zones:
             samples = base_samples(durations.size, settings.samples_per_interval)

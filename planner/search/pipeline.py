@@ -6,7 +6,9 @@ Each stage does one thing, in the order of the data:
    pose to the goal pose, with wide arcs first (the spline then stays inside the steering limit)
    and a tighter radius only if the wide one finds no way; bounded by expansions.
 2. **Passing positions** along the path (:func:`planner.search.lattice_seed.seed_points`): denser in
-   turns, with a lead position after the start and before the goal.
+   turns, with a lead position after the start and before the goal; the interior ones moved
+   within the free corridor to widen the corners (:mod:`planner.search.corner_widening`: the
+   spline through positions on an arc bends tighter than the arc).
 3. **Time guess**: the forward-backward speed profile along the path under the vehicle's limits
    (:mod:`planner.timing.profile`), read at the arc positions of the passing positions.
 4. **Headings**: the lead positions slide sideways until the spline of those times leaves along
@@ -30,13 +32,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError, SearchLimitError
-from planner.geometry.collision import PoseTest, check_trajectory
+from planner.geometry.collision import CollisionReport, PoseTest, check_trajectory
 from planner.geometry.dubins import Pose3
 from planner.geometry.world import World
 from planner.geometry.zones import ZoneMap
@@ -51,6 +54,12 @@ from planner.timing.move_points import corridor_room, move_points
 from planner.timing.settings import PlannerSettings
 from planner.timing.trajectory import Trajectory
 from planner.vehicle.parameters import Vehicle
+
+Positions = NDArray[np.float64]
+#: Room (m) of poses (n, 3: x, y, heading of travel), for the corner widening.
+Room = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+#: Positions within this arc length of either end are not widened (the leads are in it).
+_FIXED_END_M = 1.5
 
 
 @dataclass(frozen=True)
@@ -80,6 +89,14 @@ class PipelineSettings:
     heuristic_weight : float
         Weight of the lattice search's heuristic (weighted A*: the path is at most this many
         times the shortest, in practice a few per cent longer; the timing makes up for it).
+    widen_share : float
+        Share of the body's room beyond the clearance (from the distance grid, at most
+        ``widen_cap_m``) within which the passing positions move to widen the corners before
+        the timing (0 switches it off). Not on eased paths (their positions follow a
+        curvature-continuous path already); a route whose widened spline finds no timing or
+        hits something is timed on the path's own positions.
+    widen_cap_m : float
+        Largest move of a position by the widening (m).
     move_points : bool
         Whether the passing positions are moved within the free corridor once the times are
         optimal (:mod:`planner.timing.move_points`).
@@ -105,6 +122,8 @@ class PipelineSettings:
     max_expansions: int = 20000
     time_limit_s: float = 60.0
     heuristic_weight: float = 3.0
+    widen_share: float = 0.5
+    widen_cap_m: float = 0.5
     move_points: bool = False
     shortcuts: bool = True
     eased_share: float = 0.93
@@ -254,9 +273,14 @@ def route_through_lattice(
     # The planner's distance grid tests the dense poses exactly, and much faster, in its world.
     own = planner.world == world
     pose_test = planner.body_collisions if own else None
+    room = None
+    if own and cfg.widen_share > 0.0:
+        room = corridor_room(
+            planner.body_distance, world.clearance_m, cfg.widen_share, cfg.widen_cap_m
+        )
     for path in lattice_paths(planner, start, goal, cfg, deadline):
         route = _time_path(
-            path, world, vehicle, start, goal, planner_settings, cfg, pose_test, deadline
+            path, world, vehicle, start, goal, planner_settings, cfg, pose_test, deadline, room
         )
         solves += route.solves
         repairs += route.repairs
@@ -330,8 +354,14 @@ def _time_path(
     cfg: PipelineSettings,
     pose_test: PoseTest | None = None,
     deadline: float | None = None,
+    room: Room | None = None,
 ) -> PipelineRoute:
-    """Stages 2-6 on one lattice path: sparse positions first, then dense ones."""
+    """Stages 2-6 on one lattice path: sparse positions first, then dense ones.
+
+    With ``room``, the positions are first widened into it (not on an eased path); where the
+    widened spline finds no timing or hits something, the same positions are timed again on
+    the path, and the route goes on from there as without the widening.
+    """
     lead = lead_length(path, cfg)
     th0 = float(start[2])
     th1 = None if goal[2] is None else float(goal[2])
@@ -343,6 +373,8 @@ def _time_path(
     last = "no try"
     best: PipelineRoute | None = None
     zones = world.zone_map
+
+    widen = None if path.eased else room
 
     def guess(
         arcs: NDArray[np.float64], zone_profile: bool = True
@@ -357,32 +389,51 @@ def _time_path(
             tangent_m=2.0 * lead,
             zones=zones,
             zone_profile=zone_profile,
+            room_m=widen,
+            fixed_end_m=max(2.0 * lead, _FIXED_END_M),
         )
+
+    def attempt(
+        arcs: NDArray[np.float64],
+    ) -> tuple[MinTimeResult | str, Positions, Positions, CollisionReport | None]:
+        """Guess, solve and collision check of the positions at ``arcs``: the solve (or why it
+        failed), its input positions, the arcs (with the guess's inserts) and the check."""
+        nonlocal solves
+        fixed, durations, arcs = guess(arcs)
+        if not _heads_forward(fixed, durations, th0, lead_th1):
+            why = "the lead positions cannot make the spline leave and arrive forward"
+            return why, fixed, arcs, None
+        res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline, zones)
+        solves += 1
+        if zones and (isinstance(res, str) or not feasible(res)):
+            # the other guess of timed_points: a differently slowed spline
+            other = guess(arcs, zone_profile=False)
+            if _heads_forward(other[0], other[1], th0, lead_th1):
+                again = _solve(
+                    other[0], other[1], vehicle, th0, th1, planner_settings, deadline, zones
+                )
+                solves += 1
+                if not isinstance(again, str) and feasible(again):
+                    res, (fixed, durations, arcs) = again, other
+        if isinstance(res, str) or not feasible(res):
+            message = res if isinstance(res, str) else f"minimum-time solve: {res.message}"
+            return message, fixed, arcs, None
+        assert res.trajectory is not None
+        hit = check_trajectory(world, vehicle, res.trajectory, pose_test=pose_test)
+        return res, fixed, arcs, hit
 
     for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
         arcs = _seed(path, spacing, lead, cfg)
         for _ in range(cfg.max_repairs + 1):
-            fixed, durations, arcs = guess(arcs)
-            if not _heads_forward(fixed, durations, th0, lead_th1):
-                last = "the lead positions cannot make the spline leave and arrive forward"
+            res, fixed, tried, hit = attempt(arcs)
+            if widen is not None and (isinstance(res, str) or hit is None or hit.collides):
+                widen = None  # the path's own positions, and from there as without widening
+                res, fixed, tried, hit = attempt(arcs)
+            arcs = tried
+            if isinstance(res, str):
+                last = res
                 break
-            res = _solve(fixed, durations, vehicle, th0, th1, planner_settings, deadline, zones)
-            solves += 1
-            if zones and (isinstance(res, str) or not feasible(res)):
-                # the other guess of timed_points: a differently slowed spline
-                other = guess(arcs, zone_profile=False)
-                if _heads_forward(other[0], other[1], th0, lead_th1):
-                    again = _solve(
-                        other[0], other[1], vehicle, th0, th1, planner_settings, deadline, zones
-                    )
-                    solves += 1
-                    if not isinstance(again, str) and feasible(again):
-                        res, (fixed, durations, arcs) = again, other
-            if isinstance(res, str) or not feasible(res):
-                last = res if isinstance(res, str) else f"minimum-time solve: {res.message}"
-                break
-            assert res.trajectory is not None
-            hit = check_trajectory(world, vehicle, res.trajectory, pose_test=pose_test)
+            assert res.trajectory is not None and hit is not None
             if not hit.collides or hit.first_index is None:
                 route = PipelineRoute(
                     "ok", path, res.trajectory.points, res, solves, repairs, res.message
