@@ -75,17 +75,22 @@ class _Fit:
     def jacobian(
         self, kappa: NDArray[np.float64], length_m: float
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """d(x, y, θ) at the sub-steps (each (m+1, n+2)) by the knot curvatures and the length."""
+        """d(x, y) at the knots 1 .. n (each (n, n+2)) and dθ at the end ((n+2,)), by the knot
+        curvatures and the length: the positions' derivatives summed per knot interval, then
+        over the intervals (the fit needs no sub-step rows)."""
+        n, s = self.n, self.substeps
         ds = length_m / self.m
         th_mid = self.start[2] + ds * (self.mid @ kappa)
         c, sn = np.cos(th_mid), np.sin(th_mid)
         dmid = np.hstack([ds * self.mid, (self.mid @ kappa)[:, None] / self.m])  # dθ_mid
-        zero = np.zeros((1, self.n + 2))
-        dx = np.vstack([zero, np.cumsum(-sn[:, None] * dmid * ds, 0)])
-        dy = np.vstack([zero, np.cumsum(c[:, None] * dmid * ds, 0)])
-        dx[1:, -1] += np.cumsum(c) / self.m
-        dy[1:, -1] += np.cumsum(sn) / self.m
-        dth = np.hstack([ds * self.trap, (self.trap @ kappa)[:, None] / self.m])
+
+        def per_knot(w: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.cumsum((w[:, None] * dmid).reshape(n, s, n + 2).sum(axis=1), axis=0)
+
+        dx, dy = per_knot(-sn * ds), per_knot(c * ds)
+        dx[:, -1] += np.cumsum(c.reshape(n, s).sum(axis=1)) / self.m
+        dy[:, -1] += np.cumsum(sn.reshape(n, s).sum(axis=1)) / self.m
+        dth = np.concatenate([ds * self.trap[-1], [(self.trap[-1] @ kappa) / self.m]])
         return dx, dy, dth
 
 
@@ -195,8 +200,8 @@ def _fitted(
         dx, dy, dth = fit.jacobian(kappa, length)
         cols = np.r_[1:n, n + 1]  # the free knots and the length
         miss = np.empty((2 * (n - 1), n))
-        miss[0::2], miss[1::2] = dx[knots][:, cols], dy[knots][:, cols]
-        end = _END_WEIGHT * np.vstack([dx[-1, cols], dy[-1, cols], dth[-1, cols]])
+        miss[0::2], miss[1::2] = dx[:-1, cols], dy[:-1, cols]  # knots 1 .. n-1
+        end = _END_WEIGHT * np.vstack([dx[-1, cols], dy[-1, cols], dth[cols]])
         return np.vstack([miss, rate, end])
 
     lower = np.concatenate([np.full(n - 1, -kappa_max), [0.5 * total]])

@@ -52,9 +52,10 @@ def test_the_fit_derivatives_match_central_differences() -> None:
         else:
             l_hi, l_lo = length + eps, length - eps
         num = (fit.poses(k_hi, l_hi)[0] - fit.poses(k_lo, l_lo)[0]) / (2.0 * eps)
-        assert np.allclose(num[:, 0], dx[:, col], atol=1e-7)
-        assert np.allclose(num[:, 1], dy[:, col], atol=1e-7)
-        assert np.allclose(num[:, 2], dth[:, col], atol=1e-7)
+        at_knots = num[5::5]  # sub-steps 5, 10, ..., the end: knots 1 .. n
+        assert np.allclose(at_knots[:, 0], dx[:, col], atol=1e-7)
+        assert np.allclose(at_knots[:, 1], dy[:, col], atol=1e-7)
+        assert num[-1, 2] == pytest.approx(dth[col], abs=1e-7)
 
 
 def _straight_arc_straight(radius: float = 4.0, straight: float = 5.0) -> LatticePath:
