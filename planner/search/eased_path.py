@@ -108,9 +108,17 @@ def eased_path(
     knot_m: float = 0.5,
     smoothness_m: tuple[float, ...] = (12.0, 3.0),
     end_tolerance_m: float = 0.01,
+    window_m: float = 25.0,
 ) -> LatticePath | None:
     """The smoothest collision-free curvature-continuous path near ``path`` with its end poses,
     or None.
+
+    On a path longer than three ``window_m``, only its ends are eased where it can be cut on a
+    straight: from the start to the first straight sample ``window_m`` or more along, and from
+    the last one ``window_m`` or more before the goal (a fit's cost grows with the square of its
+    knots, and the bends a spline cannot follow are the docks'; the eased pieces leave and
+    meet the straights at zero curvature, so the joins are curvature-continuous too). The
+    whole path is fitted where it has no such straights or the ends' fits fail.
 
     Parameters
     ----------
@@ -130,6 +138,19 @@ def eased_path(
     end_tolerance_m : float
         Largest miss of the end pose (m, and in radians for the heading) accepted.
     """
+    cuts = None
+    if window_m > 0.0 and path.length_m > 3.0 * window_m:
+        cuts = _straight_cuts(path, window_m)
+    if cuts is not None:
+        a, b = cuts
+        ends = [
+            eased_path(
+                _piece(path, i, j), kappa_max, collides, knot_m, smoothness_m, end_tolerance_m, 0.0
+            )
+            for i, j in ((0, a), (b, path.poses.shape[0] - 1))
+        ]
+        if ends[0] is not None and ends[1] is not None:
+            return _joined(ends[0], path, a, b, ends[1])
     for smoothness in smoothness_m:
         fit = _fitted(path, kappa_max, knot_m, smoothness)
         if fit is None:
@@ -154,6 +175,45 @@ def eased_path(
             eased=True,
         )
     return None
+
+
+def _straight_cuts(path: LatticePath, window_m: float) -> tuple[int, int] | None:
+    """Indices of the first straight sample ``window_m`` or more after the start and of the
+    last one as far before the goal (straight: zero curvature on both sides), or None."""
+    k = np.abs(path.curvature)
+    straight = np.flatnonzero((k[1:-1] < 1e-9) & (k[:-2] < 1e-9) & (k[2:] < 1e-9)) + 1
+    after = straight[path.arc_m[straight] >= window_m]
+    before = straight[path.arc_m[straight] <= path.length_m - window_m]
+    if after.size == 0 or before.size == 0 or after[0] >= before[-1]:
+        return None
+    return int(after[0]), int(before[-1])
+
+
+def _piece(path: LatticePath, i: int, j: int) -> LatticePath:
+    """Samples ``i`` .. ``j`` of ``path`` as a path of their own."""
+    return LatticePath(
+        poses=path.poses[i : j + 1],
+        curvature=path.curvature[i : j + 1],
+        arc_m=path.arc_m[i : j + 1] - path.arc_m[i],
+        expansions=path.expansions,
+        compute_time_s=path.compute_time_s,
+    )
+
+
+def _joined(head: LatticePath, path: LatticePath, a: int, b: int, tail: LatticePath) -> LatticePath:
+    """The eased ``head`` (up to sample ``a``), ``path`` between ``a`` and ``b``, the eased
+    ``tail`` (from ``b``): one path (the pieces end on the cut samples' poses)."""
+    poses = np.vstack([head.poses, path.poses[a + 1 : b], tail.poses])
+    kappa = np.concatenate([head.curvature, path.curvature[a + 1 : b], tail.curvature])
+    steps = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
+    return LatticePath(
+        poses=poses,
+        curvature=kappa,
+        arc_m=np.concatenate([[0.0], np.cumsum(steps)]),
+        expansions=path.expansions,
+        compute_time_s=path.compute_time_s,
+        eased=True,
+    )
 
 
 def _fitted(

@@ -92,9 +92,8 @@ class PipelineSettings:
     widen_share : float
         Share of the body's room beyond the clearance (from the distance grid, at most
         ``widen_cap_m``) within which the passing positions move to widen the corners before
-        the timing (0 switches it off). Not on eased paths (their positions follow a
-        curvature-continuous path already); a route whose widened spline finds no timing or
-        hits something is timed on the path's own positions.
+        the timing (0 switches it off); a route whose widened spline finds no timing or hits
+        something is timed on the path's own positions.
     widen_cap_m : float
         Largest move of a position by the widening (m).
     move_points : bool
@@ -358,7 +357,7 @@ def _time_path(
 ) -> PipelineRoute:
     """Stages 2-6 on one lattice path: sparse positions first, then dense ones.
 
-    With ``room``, the positions are first widened into it (not on an eased path); where the
+    With ``room``, the positions are first widened into it; where the
     widened spline finds no timing or hits something, the same positions are timed again on
     the path, and the route goes on from there as without the widening.
     """
@@ -374,7 +373,7 @@ def _time_path(
     best: PipelineRoute | None = None
     zones = world.zone_map
 
-    widen = None if path.eased else room
+    widen = room
 
     def guess(
         arcs: NDArray[np.float64], zone_profile: bool = True

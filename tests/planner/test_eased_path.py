@@ -128,3 +128,34 @@ def test_a_dock_facing_away_from_a_near_wall_is_reached_on_the_eased_path() -> N
     off = PipelineSettings(max_expansions=2000, time_limit_s=3600.0, eased_share=0.0)
     plain = route_through_lattice(planner, world, vehicle, start, goal, PlannerSettings(), off)
     assert not plain.ok
+
+
+def test_a_long_path_is_eased_at_its_ends_and_keeps_its_middle() -> None:
+    """Arcs at both ends joined by an 80 m straight: the eased path is the lattice path itself
+    from 25 m after the start to 25 m before the goal, and curvature-continuous across the joins
+    (zero there) and at its ends, within the bound; the whole path fitted at once (window 0)
+    meets the same end poses."""
+    radius, bound = 4.0, 0.3
+    arc = 0.5 * math.pi * radius
+    s = np.arange(0.0, 2.0 * arc + 80.0 + 1e-9, 0.05)
+    kappa = np.where((s <= arc) | (s >= arc + 80.0), 1.0 / radius, 0.0)
+    th = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * np.diff(s))])
+    mid = 0.5 * (th[1:] + th[:-1])
+    x = np.concatenate([[0.0], np.cumsum(np.cos(mid) * np.diff(s))])
+    y = np.concatenate([[0.0], np.cumsum(np.sin(mid) * np.diff(s))])
+    path = LatticePath(np.column_stack([x, y, th]), kappa, s, 0, 0.0)
+    eased = eased_path(path, bound)
+    assert eased is not None and eased.eased
+    assert np.allclose(eased.poses[[0, -1]], path.poses[[0, -1]])
+    k = eased.curvature
+    assert k[0] == 0.0 and k[-1] == 0.0 and np.max(np.abs(k)) <= bound
+    # no jump anywhere: the lattice path's 0.25 within one 5 cm step would be 5 (1/m per m)
+    assert np.max(np.abs(np.diff(k)) / np.diff(eased.arc_m)) < 1.0
+    # the middle is the lattice path's own samples, exactly
+    inner = (s >= 25.0 + 1.0) & (s <= s[-1] - 25.0 - 1.0)
+    kept = {tuple(p) for p in eased.poses}
+    assert all(tuple(p) in kept for p in path.poses[inner])
+    whole = eased_path(path, bound, window_m=0.0)
+    assert whole is not None
+    assert np.allclose(whole.poses[[0, -1]], path.poses[[0, -1]])
+    assert whole.poses.shape[0] != eased.poses.shape[0]
