@@ -20,10 +20,13 @@ from scipy import ndimage
 
 from planner.geometry.collision import Footprint, pose_collisions
 from planner.geometry.world import PolygonObstacle, World
+from planner.search.footprint_kernel import classify_poses
 from planner.vehicle.parameters import Vehicle
 
 if TYPE_CHECKING:
     from planner.search.lattice import LatticeSettings
+
+_NO_GROUPS = np.zeros(0, dtype=np.intp)  # every pose its own group
 
 
 class ClearanceGrid:
@@ -169,6 +172,7 @@ class ClearanceGrid:
                 anchors.append(o.vertices[0])
         anchors += [c.center for c in self.world.circles if 2.0 * c.radius <= diag + 1e-9]
         self._anchors = np.array(anchors, dtype=float).reshape(-1, 2)
+        self._bounds = np.array(self.world.bounds, dtype=float)
 
     def obstacle_distance(
         self, x: NDArray[np.float64], y: NDArray[np.float64]
@@ -252,78 +256,47 @@ class ClearanceGrid:
         pose of each group hits (``n_groups``,): the poses of a group already hit are skipped.
         """
         n = poses.shape[0]
-        scalar = np.ndim(clearance_m) == 0
-        clear = np.asarray(clearance_m, dtype=float)  # () or (n,)
-        c, sn = np.cos(psi), np.sin(psi)
-        dx = poses[:, 0:1] + self._disc_offsets[None, :] * c[:, None]
-        dy = poses[:, 1:2] + self._disc_offsets[None, :] * sn[:, None]
-        d = self.obstacle_distance(dx.ravel(), dy.ravel()).reshape(dx.shape)
-        need = float(clear) if scalar else clear[:, None]
-        unsure = (d < self._disc_radius + need).any(axis=1)
-        if group is None:
-            group, n_groups = np.arange(n), n
-        hit = np.zeros(n_groups, dtype=bool)
-        if not unsure.any():
-            return hit
-        # The disc centres lie in the footprint: one surely too close is a sure hit (the
-        # distance grid's upper bound there is at most the lower bound plus both errors).
-        hit[group[(d + (self._dist_err + self._dist_up) < need - 1e-9).any(axis=1)]] = True
-        todo = np.flatnonzero(unsure & ~hit[group])
-        if todo.size == 0:
-            return hit
-        sure_hit, sure_free = self._footprint_bounds(
-            poses[todo, 0], poses[todo, 1], c[todo], sn[todo], clear if scalar else clear[todo]
+        clear = np.asarray(clearance_m, dtype=float).reshape(-1)
+        ny, nx = self._dist.shape
+        fp = self.footprint
+        # (contiguous float64 and intp arrays: one compiled signature serves every call)
+        hit, rest = classify_poses(
+            np.ascontiguousarray(poses, dtype=float),
+            np.ascontiguousarray(psi, dtype=float),
+            clear,
+            _NO_GROUPS if group is None else np.ascontiguousarray(group, dtype=np.intp),
+            n if group is None else n_groups,
+            self._bounds,
+            self._dist_flat,
+            self._dist_low,
+            nx,
+            ny,
+            self.settings.distance_cell_m,
+            self._dist_err,
+            self._dist_up,
+            self._disc_offsets,
+            self._disc_radius,
+            self._perim_u,
+            self._perim_v,
+            self._perim_half_gap,
+            self._anchors,
+            fp.front_m,
+            fp.rear_m,
+            fp.half_width_m,
         )
-        hit[group[todo[sure_hit]]] = True
-        rest = todo[~(sure_hit | sure_free)]
-        rest = rest[~hit[group[rest]]]
         if rest.size == 0:
             return hit
+        if group is None:
+            group = np.arange(n)
         rest_clear = np.broadcast_to(clear, (n,))[rest]
-        for value in [float(clear)] if scalar else np.unique(rest_clear):
-            sel = rest if scalar else rest[rest_clear == value]
+        for value in np.unique(rest_clear):
+            sel = rest[rest_clear == value]
             p = poses[sel]
             exact = pose_collisions(
                 self.world, self.vehicle, p[:, 0], p[:, 1], psi[sel], float(value)
             )
             hit[group[sel[exact]]] = True
         return hit
-
-    def _footprint_bounds(
-        self,
-        x: NDArray[np.float64],
-        y: NDArray[np.float64],
-        cos_psi: NDArray[np.float64],
-        sin_psi: NDArray[np.float64],
-        clear: float | NDArray[np.float64],
-    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        """Footprints (n) the distance grid proves hit, and those it proves free (both (n,)).
-
-        Parameters: CG positions (m), cosine and sine of the body heading, clearance (m), (n,)
-        each. Hit: some perimeter point is surely closer than the clearance to an obstacle or
-        the floor edge (the rectangle is then too). Free: every perimeter sample is surely
-        farther than the clearance plus half the spacing, and no obstacle lies wholly inside.
-        """
-        x0, y0, x1, y1 = self.world.bounds
-        c, s = cos_psi[:, None], sin_psi[:, None]
-        u, v = self._perim_u[None, :], self._perim_v[None, :]
-        px = x[:, None] + c * u - s * v
-        py = y[:, None] + s * u + c * v
-        grid = self._dist_flat[self._cells(px, py)]
-        edge = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
-        gap = clear if np.ndim(clear) == 0 else np.asarray(clear)[:, None]
-        sure_hit = (np.minimum(grid + self._dist_up, edge) < gap - 1e-9).any(axis=1)
-        low = np.minimum(grid - self._dist_err, edge)
-        sure_free = (low >= gap + self._perim_half_gap + 1e-9).all(axis=1) & ~sure_hit
-        if self._anchors.shape[0] and sure_free.any():
-            fp, tol = self.footprint, 1e-6
-            ax = self._anchors[None, :, 0] - x[:, None]
-            ay = self._anchors[None, :, 1] - y[:, None]
-            along, across = ax * c + ay * s, ay * c - ax * s
-            inside = (along >= -fp.rear_m - tol) & (along <= fp.front_m + tol)
-            inside &= np.abs(across) <= fp.half_width_m + tol
-            sure_free &= ~inside.any(axis=1)
-        return np.asarray(sure_hit, dtype=bool), np.asarray(sure_free, dtype=bool)
 
     def search_clearance(
         self, poses: NDArray[np.float64], ends: NDArray[np.float64]

@@ -281,7 +281,11 @@ def test_grid_bounds_hold_against_exact_distances() -> None:
 
 
 @pytest.mark.parametrize("clearance", [0.1, 0.2, 0.0])
-def test_collides_equals_the_exact_check_near_obstacles(clearance: float) -> None:
+def test_collides_equals_the_exact_check_near_obstacles(
+    clearance: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import planner.search.clearance_grid as grid_module
+
     world = _world()
     lp = LatticePlanner(world, V)
     rng = np.random.default_rng(7 + int(10 * clearance))
@@ -289,18 +293,19 @@ def test_collides_equals_the_exact_check_near_obstacles(clearance: float) -> Non
     curv = rng.choice([0.0, 1.0 / lp.radius_m, -1.0 / lp.radius_m, 0.5 / lp.radius_m], len(poses))
     psi = poses[:, 2] - np.arctan(V.cg_to_rear_axle_m * curv)
     ref = pose_collisions(world, V, poses[:, 0], poses[:, 1], psi, clearance)
+    exact_poses = []
+
+    def counted(*args: object, **kwargs: object) -> np.ndarray:
+        exact_poses.append(len(args[2]))  # type: ignore[arg-type]
+        return pose_collisions(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(grid_module, "pose_collisions", counted)
     got = lp.collides(poses, curv, clearance)
     assert np.array_equal(got, ref)
     assert 0.2 * len(poses) < ref.sum() < 0.8 * len(poses)  # both answers are common
-    # The grid decided many of the poses the disc cover could not clear, both ways.
-    c, s = np.cos(psi), np.sin(psi)
-    sure_hit, sure_free = lp._footprint_bounds(
-        poses[:, 0], poses[:, 1], c, s, np.full(len(poses), clearance)
-    )
-    assert not np.any(sure_hit & ~ref) and not np.any(sure_free & ref)
-    if clearance > 0.0:
-        assert sure_hit.sum() > 0.5 * ref.sum()
-    assert sure_free.sum() > 0.3 * (~ref).sum()
+    # The grid decided most of the poses the disc cover could not clear, both ways: few are
+    # left to the exact test.
+    assert sum(exact_poses) < 0.5 * len(poses)
 
 
 def test_collides_with_a_clearance_per_pose_equals_the_exact_check() -> None:
