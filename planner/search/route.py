@@ -95,8 +95,9 @@ class RouteSettings:
         Refinement tries to split intervals longer than this (m).
     move_points : bool
         Once the times of a lattice route are optimal, move its passing positions within the
-        free corridor and solve again (:mod:`planner.timing.move_points`): routes 5-15 % faster
-        on the shipped cell, at several times the compute.
+        free corridor and solve again (:mod:`planner.timing.move_points`): routes about 5 %
+        faster on the shipped cell (on top of the widened corners), at several times the
+        compute.
     planner : PlannerSettings
         Settings of every minimum-time solve.
     """
