@@ -93,7 +93,7 @@ class PipelineSettings:
         Share of the body's room beyond the clearance (from the distance grid, at most
         ``widen_cap_m``) within which the passing positions move to widen the corners before
         the timing (0 switches it off); a route whose widened spline finds no timing or hits
-        something is timed on the path's own positions.
+        something is widened into half that room, then timed on the path's own positions.
     widen_cap_m : float
         Largest move of a position by the widening (m).
     move_points : bool
@@ -272,14 +272,16 @@ def route_through_lattice(
     # The planner's distance grid tests the dense poses exactly, and much faster, in its world.
     own = planner.world == world
     pose_test = planner.body_collisions if own else None
-    room = None
+    # the room of the widening, and half of it for a widened spline that hits something
+    rooms: tuple[Room, ...] = ()
     if own and cfg.widen_share > 0.0:
-        room = corridor_room(
-            planner.body_distance, world.clearance_m, cfg.widen_share, cfg.widen_cap_m
+        rooms = tuple(
+            corridor_room(planner.body_distance, world.clearance_m, share, cfg.widen_cap_m)
+            for share in (cfg.widen_share, 0.5 * cfg.widen_share)
         )
     for path in lattice_paths(planner, start, goal, cfg, deadline):
         route = _time_path(
-            path, world, vehicle, start, goal, planner_settings, cfg, pose_test, deadline, room
+            path, world, vehicle, start, goal, planner_settings, cfg, pose_test, deadline, rooms
         )
         solves += route.solves
         repairs += route.repairs
@@ -353,13 +355,13 @@ def _time_path(
     cfg: PipelineSettings,
     pose_test: PoseTest | None = None,
     deadline: float | None = None,
-    room: Room | None = None,
+    rooms: tuple[Room, ...] = (),
 ) -> PipelineRoute:
     """Stages 2-6 on one lattice path: sparse positions first, then dense ones.
 
-    With ``room``, the positions are first widened into it; where the
-    widened spline finds no timing or hits something, the same positions are timed again on
-    the path, and the route goes on from there as without the widening.
+    With ``rooms``, the positions are first widened into the first; where the widened spline
+    finds no timing or hits something, into the next, and then not at all (the same positions
+    timed on the path, and the route goes on from there as without the widening).
     """
     lead = lead_length(path, cfg)
     th0 = float(start[2])
@@ -373,7 +375,8 @@ def _time_path(
     best: PipelineRoute | None = None
     zones = world.zone_map
 
-    widen = room
+    widen_in = list(rooms)
+    widen = widen_in.pop(0) if widen_in else None
 
     def guess(
         arcs: NDArray[np.float64], zone_profile: bool = True
@@ -425,8 +428,8 @@ def _time_path(
         arcs = _seed(path, spacing, lead, cfg)
         for _ in range(cfg.max_repairs + 1):
             res, fixed, tried, hit = attempt(arcs)
-            if widen is not None and (isinstance(res, str) or hit is None or hit.collides):
-                widen = None  # the path's own positions, and from there as without widening
+            while widen is not None and (isinstance(res, str) or hit is None or hit.collides):
+                widen = widen_in.pop(0) if widen_in else None  # less room, then none
                 res, fixed, tried, hit = attempt(arcs)
             arcs = tried
             if isinstance(res, str):
