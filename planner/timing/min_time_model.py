@@ -56,6 +56,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.timing.compiled import compiled
 from planner.timing.nlp_rows import (
     CREEP_KINDS,
     CROSSING_CAP,
@@ -270,7 +271,7 @@ def _interval_function(k: int) -> Any:
         ca.vertcat(ca.vec(vel), ca.vec(acc), jerk[0, :].T), ca.vertcat(coef, lo, hi)
     )
     return ca.Function(
-        "interval_rows", [coef, lo, hi, s, cap, veh], [rows, ca.mtimes(d_rows, d_derivs)]
+        f"interval_rows_{k}", [coef, lo, hi, s, cap, veh], [rows, ca.mtimes(d_rows, d_derivs)]
     )
 
 
@@ -414,7 +415,14 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     chain = chain_fn(t, pts, creep)  # (8, m·n_z)
     lo, hi = stretch[0, :], stretch[1, :]
     n_rows = len(LATERAL_KINDS)
-    interval_rows, interval_jac = _interval_function(k).map(m)(coef, lo, hi, sam, caps, veh)
+    # The row functions as machine code where a compiler is at hand (the same values): then the
+    # graph stays MX around them (an external function cannot be expanded to SX).
+    rows_fn, knot_fn = _interval_function(k), _interval_function(1)
+    machine = compiled(rows_fn), compiled(knot_fn)
+    expand = machine[0] is None or machine[1] is None
+    if not expand:
+        rows_fn, knot_fn = machine
+    interval_rows, interval_jac = rows_fn.map(m)(coef, lo, hi, sam, caps, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
     jac_parts = [ca.jacobian(g_small, z), _chained(interval_jac, chain, n_rows * k, n_z, m)]
     for j in range(m):
@@ -422,7 +430,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     if m > 1:
         jerk_rows = [LATERAL_KINDS.index(kind) for kind in JERK_KINDS]
         ones = ca.DM.ones(1, m - 1)
-        knot_rows, knot_jac = _interval_function(1).map(m - 1)(
+        knot_rows, knot_jac = knot_fn.map(m - 1)(
             coef[:, 0 : m - 1], lo[0 : m - 1], hi[0 : m - 1], ones, caps[k - 1, 0 : m - 1], veh
         )
         g_parts.append(ca.vec(knot_rows[jerk_rows, :]))
@@ -473,9 +481,17 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         "error_on_fail": False,
         "show_eval_warnings": False,
         "jac_fg": jac_fg,
-        # Expanded to SX once built: as cheap to build from the mapped graph, and solves run
-        # 2-3x faster than in the MX virtual machine (15x with the exact Hessian), measured.
-        "expand": True,
+        # Without compiled row functions, expanded to SX once built: as cheap to build from
+        # the mapped graph, and solves run 2-3x faster than in the MX virtual machine (15x
+        # with the exact Hessian), measured. With them, an SQP iteration costs about 70 % of
+        # the expanded one's and a build half.
+        "expand": expand,
+        # No multipliers of the bounds or the parameters after a solve: nothing uses them, and
+        # their function (the Lagrangian's gradient by reverse differentiation) is the one
+        # thing that would differentiate compiled row functions (by finite differences): so it
+        # is never called (counted: 0 calls of nlp_grad).
+        "calc_lam_p": False,
+        "calc_lam_x": False,
     }
     if spec.hessian == "exact":
         opts["convexify_strategy"] = "eigen-clip"
