@@ -15,11 +15,12 @@ from __future__ import annotations
 import math
 from bisect import bisect_left
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from fleet.traffic.kernels import band_conflict
 from fleet.traffic.offsets import PairOffsets
 from fleet.traffic.rects import rect_meets, rectangles_meet
 from fleet.traffic.spacetime import (
@@ -67,16 +68,6 @@ def _windows_conflict(
     if extra.size:
         tt = np.union1d(tt, extra)
     return _samples_conflict(a, sa, b, sb, tt)
-
-
-def _sorted_union(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The values of ``a`` (sorted) and ``b`` sorted, once each (``np.union1d`` without its
-    checks; ``a`` alone as it is)."""
-    if b.size == 0:
-        return a
-    out = np.concatenate((a, b))
-    out.sort()
-    return out[np.concatenate(([True], out[1:] != out[:-1]))]
 
 
 def _samples_conflict(
@@ -151,19 +142,68 @@ class _Pairs:
 
 
 def _pairs(cand: Motion, other: Placed, hold_goal: bool) -> _Pairs:
-    key = ("pairs", id(other.motion), hold_goal)
+    hit = _chunk_pairs(cand, other.motion, hold_goal)
+    return _Pairs(other, hit[1], hit[2] + other.start_s, hit[3])
+
+
+def _chunk_pairs(
+    cand: Motion, other: Motion, hold_goal: bool
+) -> tuple[Motion, NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The chunk pairs of the two motions whose boxes overlap (own times of each; the
+    candidate's goal held as a chunk [T, inf]), cached per pair."""
+    key = ("pairs", id(other), hold_goal)
     hit = cand._cache.get(key)
-    if hit is None or hit[0] is not other.motion:
+    if hit is None or hit[0] is not other:
         boxes, times = cand.chunk_boxes, cand.chunk_t
         goal = np.zeros(boxes.shape[0], dtype=bool)
         if hold_goal:
             boxes = np.vstack((boxes, cand.goal.box))
             times = np.vstack((times, [[cand.duration, math.inf]]))
             goal = np.append(goal, True)
-        ii, jj = np.nonzero(box_overlap(boxes, other.motion.chunk_boxes))
-        hit = (other.motion, times[ii], other.motion.chunk_t[jj], goal[ii])
+        ii, jj = np.nonzero(box_overlap(boxes, other.chunk_boxes))
+        hit = (other, times[ii], other.chunk_t[jj], goal[ii])
         cand._cache[key] = hit
-    return _Pairs(other, hit[1], hit[2] + other.start_s, hit[3])
+    return hit
+
+
+def _samples(m: Motion, spacing_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The motion's samples as rows (t, x, y, ψ) and its fast steps' times, for the kernels."""
+    key = ("kernel samples", spacing_m)
+    hit = m._cache.get(key)
+    if hit is None:
+        hit = (np.vstack((m.t, m.x, m.y, m.psi)), np.array(m.fast_times(spacing_m)))
+        m._cache[key] = hit
+    return hit
+
+
+def _band_args(
+    cand: Motion, other: Motion, hold_goal: bool, spacing_m: float, offsets: PairOffsets
+) -> tuple[Any, ...]:
+    """The arguments of :func:`fleet.traffic.kernels.band_conflict` after the two departures,
+    cached per pair of motions."""
+    key = ("band", id(other), hold_goal, spacing_m)
+    hit = cand._cache.get(key)
+    if hit is None or hit[0] is not other:
+        _, cand_chunk, other_chunk, goal = _chunk_pairs(cand, other, hold_goal)
+        rate = max(cand.interior_rate_mps, other.interior_rate_mps, 1e-9)
+        (a, fast_a), (b, fast_b) = _samples(cand, spacing_m), _samples(other, spacing_m)
+        fa, fb = cand.footprint, other.footprint
+        geo = np.array(
+            [
+                fa.center_offset_m,
+                fb.center_offset_m,
+                fa.bounding_radius_m + fb.bounding_radius_m,
+                fa.half_length_m,
+                fa.half_width_m,
+                fb.half_length_m,
+                fb.half_width_m,
+            ]
+        )
+        held = _standing_tau(other, cand.goal)[0] if hold_goal else _EMPTY
+        args = (cand_chunk, other_chunk, goal, offsets.runs, spacing_m / rate, a, b, fast_a)
+        hit = (other, (*args, fast_b, geo, held))
+        cand._cache[key] = hit
+    return hit[1]
 
 
 def _moving_conflict(
@@ -211,95 +251,6 @@ def _held_goal_conflict(
     hits = _standing_tau(other.motion, cand.goal)[0]
     hits = hits[hits >= t0] + other.start_s
     return float(hits.min()) if hits.size else None
-
-
-def _band_conflict(
-    cand: Motion,
-    dep: float,
-    pairs: _Pairs,
-    spacing_m: float,
-    within: list[tuple[float, float]],
-) -> float | None:
-    """Whether the candidate departing at ``dep`` meets the committed motion of ``pairs``: the
-    time of a conflict, None when there is none.
-
-    The samples of :func:`_moving_conflict` that lie inside ``within`` (own times of the
-    candidate outside which the moving footprints cannot meet, from
-    :meth:`fleet.traffic.offsets.PairOffsets.moving_windows`), so the same answer whether they
-    meet; the goal held after arrival is tested in full. An offset in the band of a pair of
-    routes leaves a few dozen samples of several hundred, and the few windows are plain floats.
-    """
-    w0, w1, live = _overlap_windows(dep, pairs)
-    if not live.any():
-        return None
-    other = pairs.other
-    moving = live & ~pairs.goal
-    if moving.any() and within:
-        windows = _merged_windows(w0[moving], w1[moving])
-        first = _within_conflict(cand, dep, other.motion, other.start_s, windows, spacing_m, within)
-        if first is not None:
-            return first
-    return _held_goal_conflict(cand, pairs, w0, live)
-
-
-def _merged_windows(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> list[tuple[float, float]]:
-    """:func:`_merge` as plain floats. Its union does not depend on the order of intervals that
-    start at the same time unless one of them is empty (then numpy's order is kept)."""
-    items = list(zip(lo.tolist(), hi.tolist(), strict=True))
-    if len(items) > 32 or any(a >= b for a, b in items):
-        merged = _merge(lo, hi)
-        return list(zip(merged[:, 0].tolist(), merged[:, 1].tolist(), strict=True))
-    out: list[tuple[float, float]] = []
-    for a, b in sorted(items):
-        if out and a < out[-1][1]:
-            if b > out[-1][1]:
-                out[-1] = (out[-1][0], b)
-        else:
-            out.append((a, b))
-    return out
-
-
-def _within_conflict(
-    a: Motion,
-    sa: float,
-    b: Motion,
-    sb: float,
-    windows: list[tuple[float, float]],
-    spacing_m: float,
-    within_own: list[tuple[float, float]],
-) -> float | None:
-    """The first of :func:`_windows_conflict`'s samples inside ``within_own`` (sorted disjoint
-    closed intervals of own times of ``a``, departing at ``sa``) at which the footprints meet."""
-    rate = max(a.interior_rate_mps, b.interior_rate_mps, 1e-9)
-    h = spacing_m / rate
-    within = [(lo + sa, hi + sa) for lo, hi in within_own]
-    parts: list[NDArray[np.float64]] = []
-    pieces: list[tuple[float, float]] = []  # windows ∩ within: where the extra samples count
-    for w0, w1 in windows:
-        span = w1 - w0
-        count = max(2, math.ceil(span / h) + 1)
-        per = (count - 1) / span if span > 0.0 else 0.0
-        for v0, v1 in within:
-            lo, hi = max(w0, v0), min(w1, v1)
-            if lo > hi:
-                continue
-            pieces.append((lo, hi))
-            # The uniform samples w0 + span·j/(count − 1) near [lo, hi], two to spare on each
-            # side against rounding, kept when inside [v0, v1].
-            j0 = 0 if per == 0.0 else max(0, math.floor((lo - w0) * per) - 2)
-            j1 = count - 1 if per == 0.0 else min(count - 1, math.ceil((hi - w0) * per) + 2)
-            t = w0 + span * (np.arange(j0, j1 + 1) / (count - 1))
-            parts.append(t[(t >= v0) & (t <= v1)])
-    if not pieces:
-        return None
-    tt = np.concatenate(parts) if len(parts) > 1 else parts[0]
-    extra = np.concatenate((a.fast_times(spacing_m) + sa, b.fast_times(spacing_m) + sb))
-    if extra.size:
-        keep = np.zeros(extra.size, dtype=bool)
-        for lo, hi in pieces:
-            keep |= (extra >= lo) & (extra <= hi)
-        tt = _sorted_union(np.sort(tt), extra[keep])
-    return _samples_conflict(a, sa, b, sb, tt) if tt.size else None
 
 
 def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
@@ -410,36 +361,27 @@ def _first_conflicts(
     hold_goal: bool,
     spacing_m: float,
     stop_first: bool,
-    pairs: dict[int, _Pairs] | None = None,
 ) -> list[Conflict]:
     out: list[Conflict] = []
     end = math.inf if hold_goal else dep + cand.duration
-    for k, other in enumerate(committed):
+    for other in committed:
         if other.end_s < dep or other.start_s > end:
             continue
-        within = None
         if stop_first:
             offsets = _offsets(cand, other.motion, hold_goal, spacing_m)
             known = offsets.conflict(dep, other.start_s)
             if known is None:
                 continue
-            if known is not False:
-                out.append(Conflict(float(known), other.owner, "moving"))
-                return out
-            within = offsets.moving_windows(dep - other.start_s)
-        pr = pairs.get(k) if pairs is not None else None
-        if pr is None:
-            pr = _pairs(cand, other, hold_goal)
-            if pairs is not None:
-                pairs[k] = pr
-        if within is not None:
-            t = _band_conflict(cand, dep, pr, spacing_m, within)
-        else:
-            t = _moving_conflict(cand, dep, pr, spacing_m)  # the earliest conflict
+            if known is False:  # in the band: the exact test on the samples left open
+                args = _band_args(cand, other.motion, hold_goal, spacing_m, offsets)
+                known = band_conflict(dep, other.start_s, *args)
+                if known != known:  # NaN: no conflict
+                    continue
+            out.append(Conflict(float(known), other.owner, "moving"))
+            return out
+        t = _moving_conflict(cand, dep, _pairs(cand, other, hold_goal), spacing_m)
         if t is not None:
             out.append(Conflict(t, other.owner, "moving"))
-            if stop_first:
-                return out
     for s in standing:
         if s.end_s < dep or s.start_s > end:
             continue

@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fleet.traffic.conflicts import _EMPTY, _first_conflicts, _merge, _Pairs, _standing_tau
+from fleet.traffic.conflicts import _EMPTY, _first_conflicts, _merge, _standing_tau
+from fleet.traffic.kernels import grid_candidates
 from fleet.traffic.rects import Rects, rects_intersect
 from fleet.traffic.spacetime import (
     Conflict,
@@ -41,24 +42,6 @@ def _inside(d: NDArray[np.float64], merged: NDArray[np.float64]) -> NDArray[np.b
     ok = k >= 0
     kk = np.maximum(k, 0)
     return ok & (d > merged[kk, 0]) & (d < merged[kk, 1])
-
-
-def _grid_ranges(
-    deps: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]
-) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """For each open interval (lo, hi), the indices [first, stop) of the increasing departures
-    ``deps`` strictly inside it (empty when ``first >= stop``)."""
-    return np.searchsorted(deps, lo, side="right"), np.searchsorted(deps, hi, side="left")
-
-
-def _covered(n: int, first: NDArray[np.intp], stop: NDArray[np.intp]) -> NDArray[np.bool_]:
-    """Which of ``n`` indices lie in one of the ranges [first, stop)."""
-    if first.size == 0:
-        return np.zeros(n, dtype=bool)
-    ok = first < stop
-    steps = np.bincount(first[ok], minlength=n + 1) - np.bincount(stop[ok], minlength=n + 1)
-    covered: NDArray[np.bool_] = np.cumsum(steps[:n]) > 0
-    return covered
 
 
 def _standing_bad(cand: Motion, s: Standing, hold_goal: bool) -> NDArray[np.float64]:
@@ -224,36 +207,24 @@ def earliest_conflict_free_departure(
     if not (math.isfinite(earliest) and latest >= earliest):
         raise PlannerError(f"departure window [{earliest}, {latest}] is empty")
     n = math.floor((latest - earliest) / step + 1e-9) + 1
-    deps: NDArray[np.float64] = earliest + step * np.arange(n, dtype=float)
     horizon_end = math.inf if hold_goal else latest + candidate.duration
     live = [c for c in committed if c.end_s >= earliest and c.start_s <= horizon_end]
     live_standing = [s for s in standing if s.end_s >= earliest and s.start_s <= horizon_end]
-    pairs: dict[int, _Pairs] = {}  # the chunk pairs of each live motion, when first needed
-    # Departures that may meet each committed motion (a superset) and each standing footprint:
-    # sorted disjoint open intervals per reservation, and the departures of the grid strictly
-    # inside each interval as a range of indices (what _inside tests, for all of them at once).
-    moving_bad = [_pair_bad(candidate, c.motion, hold_goal, coarse_m) + c.start_s for c in live]
-    standing_bad = [_standing_bad(candidate, s, hold_goal) for s in live_standing]
+    # Departures that may meet each committed motion (a superset, relative to its start) and
+    # each standing footprint: sorted disjoint open intervals per reservation. Those strictly
+    # inside a standing one's, or deeper than edge_s inside the union of the moving ones, are
+    # skipped (near an edge of a moving superset, which is loose, a departure may be free).
+    bads = [_pair_bad(candidate, c.motion, hold_goal, coarse_m) for c in live]
+    bads += [_standing_bad(candidate, s, hold_goal) for s in live_standing]
     owners = [c.owner for c in live] + [s.owner for s in live_standing]
-    bads = moving_bad + standing_bad
-    sizes = [b.shape[0] for b in bads]
-    every = np.concatenate(bads) if bads else np.zeros((0, 2))
-    first_in, stop_in = _grid_ranges(deps, every[:, 0], every[:, 1])
-    n_moving = sum(sizes[: len(moving_bad)])
-    blocked = _covered(n, first_in[n_moving:], stop_in[n_moving:])
-    # Inside the moving supersets, only departures near an edge (within the coarse margin) may
-    # be free: check those exactly, skip the others.
-    if len(moving_bad) == 1:  # merged already (and shifted: the order and gaps stay)
-        maybe = moving_bad[0]
-    elif moving_bad:
-        maybe = _merge(every[:n_moving, 0], every[:n_moving, 1])
-    if moving_bad:
-        deep_first, deep_stop = _grid_ranges(deps, maybe[:, 0] + edge_s, maybe[:, 1] - edge_s)
-        blocked |= _covered(n, deep_first, deep_stop)
+    rows = np.concatenate(bads) if bads else np.zeros((0, 2))
+    sizes = np.array([b.shape[0] for b in bads], dtype=np.int64)
+    shifts = np.array([c.start_s for c in live], dtype=float)
+    todo, deps, first_inside = grid_candidates(earliest, step, n, edge_s, rows, sizes, shifts)
     found: list[tuple[int, Conflict]] = []
     checks = 0
     answer: int | None = None
-    for k in np.flatnonzero(~blocked):
+    for k in todo.tolist():
         dep = float(deps[k])
         checks += 1
         if k == 0 and at_earliest is not None:
@@ -267,24 +238,18 @@ def earliest_conflict_free_departure(
                 hold_goal,
                 spacing_m,
                 stop_first=True,
-                pairs=pairs,
             )
         if final:  # the sets above are sampled: a rare miss, keep searching
-            found.append((int(k), final[0]))
+            found.append((k, final[0]))
             continue
-        answer = int(k)
+        answer = k
         break
     end = n if answer is None else answer
-    # The first departure of the grid inside each reservation's superset (in its first interval
-    # that holds one: they are sorted), before the answer.
-    starts, stops = first_in.tolist(), stop_in.tolist()
-    at = 0
-    for r, size in enumerate(sizes):
-        first = next((starts[q] for q in range(at, at + size) if starts[q] < stops[q]), n)
+    # The first departure of the grid inside each reservation's superset, before the answer.
+    for r, first in enumerate(first_inside.tolist()):
         if first < end:
-            kind = "moving" if r < len(moving_bad) else "standing"
+            kind = "moving" if r < len(live) else "standing"
             found.append((first, Conflict(float(deps[first]), owners[r], kind)))
-        at += size
     seen: dict[str, Conflict] = {}
     for _, c in sorted(found, key=lambda kc: kc[0]):
         seen.setdefault(c.owner, c)
