@@ -215,12 +215,32 @@ def earliest_conflict_free_departure(
     # inside a standing one's, or deeper than edge_s inside the union of the moving ones, are
     # skipped (near an edge of a moving superset, which is loose, a departure may be free).
     bads = [_pair_bad(candidate, c.motion, hold_goal, coarse_m) for c in live]
-    bads += [_standing_bad(candidate, s, hold_goal) for s in live_standing]
-    owners = [c.owner for c in live] + [s.owner for s in live_standing]
-    rows = np.concatenate(bads) if bads else np.zeros((0, 2))
+    rows = np.concatenate(bads) if len(bads) > 1 else bads[0] if bads else np.zeros((0, 2))
     sizes = np.array([b.shape[0] for b in bads], dtype=np.int64)
     shifts = np.array([c.start_s for c in live], dtype=float)
-    todo, deps, first_inside = grid_candidates(earliest, step, n, edge_s, rows, sizes, shifts)
+    held = [_standing_tau(candidate, s) for s in live_standing]
+    taus = np.concatenate([tau for tau, _ in held]) if held else _EMPTY
+    tau_sizes = np.array([tau.size for tau, _ in held], dtype=np.int64)
+    windows = np.array(
+        [(s.start_s, s.end_s, float(hit)) for s, (_, hit) in zip(live_standing, held, strict=True)]
+    ).reshape(-1, 3)
+    margin = 2.0 * candidate.max_step_m / max(candidate.max_rate_mps, 1e-9)
+    todo, deps, first_inside = grid_candidates(
+        earliest,
+        step,
+        n,
+        edge_s,
+        rows,
+        sizes,
+        shifts,
+        taus,
+        tau_sizes,
+        windows,
+        margin,
+        candidate.duration,
+        hold_goal,
+    )
+    owners = [c.owner for c in live] + [s.owner for s in live_standing]
     found: list[tuple[int, Conflict]] = []
     checks = 0
     answer: int | None = None

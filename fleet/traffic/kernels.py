@@ -308,10 +308,35 @@ def _first_from(deps, v, n):
 
 
 @njit(cache=True)
-def grid_candidates(earliest, step, n, edge_s, rows, sizes, shifts):
+def _mark(deps, n, lo, hi, blocked):
+    """Mark the departures strictly inside (lo, hi) as blocked; the first of them (n: none)."""
+    first, stop = _first_above(deps, lo, n), _first_from(deps, hi, n)
+    if first >= stop:
+        return n
+    blocked[first:stop] = True
+    return first
+
+
+@njit(cache=True)
+def grid_candidates(
+    earliest,
+    step,
+    n,
+    edge_s,
+    rows,
+    sizes,
+    shifts,
+    taus,
+    tau_sizes,
+    held,
+    margin,
+    duration,
+    hold_goal,
+):
     """The departures of the grid ``earliest + k·step`` (k < n) to check exactly, in order,
     and the grid itself, and for each reservation the first departure strictly inside its
-    superset (n when none).
+    superset of conflicting departures (n when none): those of the moving ones first, then
+    those of the standing ones.
 
     Parameters
     ----------
@@ -320,51 +345,73 @@ def grid_candidates(earliest, step, n, edge_s, rows, sizes, shifts):
     n : int
         Its size.
     edge_s : float
-        Departures this close (s) to an end of a moving superset are checked.
+        Departures this close (s) to an end of the union of the moving supersets are checked.
     rows : ndarray, shape (m, 2)
-        The supersets' open intervals (sorted per reservation), moving reservations first: those
-        relative to the other's start, the standing ones absolute.
-    sizes : ndarray of int, shape (r,)
-        Rows per reservation.
+        The moving reservations' supersets (open intervals relative to the other's start,
+        sorted and disjoint per reservation), one after the other.
+    sizes : ndarray of int, shape (q,)
+        Rows per moving reservation.
     shifts : ndarray, shape (q,)
-        Starts (s) of the q moving reservations.
+        Starts (s) of the moving reservations.
+    taus : ndarray
+        Per standing reservation, the candidate's own times (sorted) of the samples that meet
+        it, one after the other.
+    tau_sizes : ndarray of int, shape (r,)
+        Times per standing reservation.
+    held : ndarray, shape (r, 3)
+        Start (s), end (s, inf: for good) and whether the candidate's goal meets it (1.0), per
+        standing reservation.
+    margin : float
+        Slack (s) of a standing superset (two sample steps at the candidate's top speed).
+    duration : float
+        The candidate's duration (s).
+    hold_goal : bool
+        The candidate holds its goal after arriving.
     """
     deps = earliest + step * np.arange(n).astype(np.float64)
     blocked = np.zeros(n, dtype=np.bool_)
-    first_inside = np.full(sizes.size, n, dtype=np.int64)
-    n_moving = shifts.size
-    lo = np.empty(rows.shape[0])
-    hi = np.empty(rows.shape[0])
+    q = sizes.size
+    first_inside = np.full(q + tau_sizes.size, n, dtype=np.int64)
+    # The departures inside a standing one's superset certainly conflict: the candidate's
+    # sample at own time τ meets it while departures d + τ lie in its window (widened by the
+    # margin), and its goal held meets it if it is still there at the arrival.
+    at = 0
+    for i in range(tau_sizes.size):
+        start, end, goal_hit = held[i, 0], held[i, 1], held[i, 2] > 0.0 and hold_goal
+        k = tau_sizes[i]
+        first = n
+        if end == math.inf and k:  # held for good: one interval, from the earliest start
+            lo = -math.inf if goal_hit else start - taus[at + k - 1] - margin
+            first = _mark(deps, n, lo, math.inf, blocked)
+        else:
+            for j in range(at, at + k):
+                lo, hi = start - taus[j] - margin, end - taus[j] + margin
+                first = min(first, _mark(deps, n, lo, hi, blocked))
+            if goal_hit:
+                first = min(first, _mark(deps, n, -math.inf, end - duration, blocked))
+        first_inside[q + i] = first
+        at += k
+    # The moving supersets: the first departure inside each; inside their union only those
+    # near an edge may be free.
+    m = rows.shape[0]
+    lo = np.empty(m)
+    hi = np.empty(m)
     r = 0
-    n_rows_moving = 0
-    for i in range(sizes.size):
+    for i in range(q):
         for _ in range(sizes[i]):
-            if i < n_moving:
-                lo[r], hi[r] = rows[r, 0] + shifts[i], rows[r, 1] + shifts[i]
-                n_rows_moving += 1
-            else:
-                lo[r], hi[r] = rows[r, 0], rows[r, 1]
-            first, stop = _first_above(deps, lo[r], n), _first_from(deps, hi[r], n)
-            if first < stop:
-                if first_inside[i] == n:
+            lo[r], hi[r] = rows[r, 0] + shifts[i], rows[r, 1] + shifts[i]
+            if first_inside[i] == n:
+                first, stop = _first_above(deps, lo[r], n), _first_from(deps, hi[r], n)
+                if first < stop:
                     first_inside[i] = first
-                if i >= n_moving:  # inside a standing one's superset: certainly a conflict
-                    blocked[first:stop] = True
             r += 1
-    # Inside the union of the moving supersets only departures near an edge may be free.
-    if n_moving == 1:  # one reservation's intervals: merged already
-        order = np.arange(n_rows_moving)
-    else:
-        order = np.argsort(lo[:n_rows_moving])
+    order = np.arange(m) if q == 1 else np.argsort(lo)  # one reservation's: merged already
     k = 0
-    while k < n_rows_moving:
+    while k < m:
         c_lo, c_hi = lo[order[k]], hi[order[k]]
         k += 1
-        while n_moving > 1 and k < n_rows_moving and lo[order[k]] < c_hi:
+        while q > 1 and k < m and lo[order[k]] < c_hi:
             c_hi = max(c_hi, hi[order[k]])
             k += 1
-        first = _first_above(deps, c_lo + edge_s, n)
-        stop = _first_from(deps, c_hi - edge_s, n)
-        if first < stop:
-            blocked[first:stop] = True
+        _mark(deps, n, c_lo + edge_s, c_hi - edge_s, blocked)
     return np.flatnonzero(~blocked), deps, first_inside
