@@ -272,13 +272,14 @@ def _standing_tau(m: Motion, s: Standing) -> tuple[NDArray[np.float64], bool]:
     return hit
 
 
-def _standing_tau_list(m: Motion, s: Standing) -> tuple[list[float], bool]:
-    """:func:`_standing_tau` with the times as a list (cached beside it)."""
+def _standing_tau_list(m: Motion, s: Standing) -> tuple[tuple[float, ...], bool]:
+    """:func:`_standing_tau` with the times as a tuple of floats (cached beside it; the garbage
+    collector leaves such tuples alone)."""
     key = ("standing list", s.key)
     hit = m._cache.get(key)
     if hit is None:
         tau, end_hit = _standing_tau(m, s)
-        hit = m._cache[key] = (tau.tolist(), end_hit)
+        hit = m._cache[key] = (tuple(tau.tolist()), end_hit)
     return hit
 
 

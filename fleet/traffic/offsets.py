@@ -63,17 +63,19 @@ def _box_of(fp: Footprint, poses: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.column_stack((cx - ex, cy - ey, cx + ex, cy + ey))
 
 
-def _merged(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[list[float], list[float]]:
-    """Union of closed intervals [lo, hi] as sorted disjoint lists of starts and ends."""
+def _merged(
+    lo: NDArray[np.float64], hi: NDArray[np.float64]
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Union of closed intervals [lo, hi] as sorted disjoint tuples of starts and ends."""
     if lo.size == 0:
-        return [], []
+        return (), ()
     order = np.argsort(lo, kind="stable")
     lo, hi = lo[order], hi[order]
     run_hi = np.maximum.accumulate(hi)
     start = np.ones(lo.size, dtype=bool)
     start[1:] = lo[1:] > run_hi[:-1]
     ends = np.maximum.reduceat(hi, np.flatnonzero(start))
-    return lo[start].tolist(), ends.tolist()
+    return tuple(lo[start].tolist()), tuple(ends.tolist())
 
 
 def _start(interval: tuple[float, float]) -> float:
@@ -98,17 +100,18 @@ class PairOffsets:
 
     Attributes
     ----------
-    maybe_lo, maybe_hi : list of float
+    maybe_lo, maybe_hi : tuple of float
         Sorted disjoint closed intervals (s): outside them no conflict.
-    sure_lo, sure_hi : list of float
+    sure_lo, sure_hi : tuple of float
         Sorted disjoint closed intervals (s): inside them a conflict.
-    witness_lo, witness_reach : list of float, length w
+    witness_lo, witness_reach : tuple of float, length w
         The pairs (a span of the candidate, a run of spans of the other) the ``sure`` intervals
         are the union of: their intervals' starts (sorted) and the running maximum of their ends
-        (plain lists: :meth:`conflict` looks up one offset at a time).
-    witness_arg : list of int, length w
+        (plain tuples: :meth:`conflict` looks up one offset at a time, and tuples of floats
+        are left alone by the garbage collector).
+    witness_arg : tuple of int, length w
         For each w, the pair (of the first ``w + 1``) whose end is ``witness_reach[w]``.
-    witness_a0, witness_b0 : list of float, length w
+    witness_a0, witness_b0 : tuple of float, length w
         Starts of each pair's span and run (own times, s): at offset δ in the pair's interval
         the footprints meet at the candidate's own time ``max(a0, b0 − δ)``.
     runs : ndarray, shape (r, 6)
@@ -122,15 +125,15 @@ class PairOffsets:
         The candidate's duration (s).
     """
 
-    maybe_lo: list[float]
-    maybe_hi: list[float]
-    sure_lo: list[float]
-    sure_hi: list[float]
-    witness_lo: list[float]
-    witness_reach: list[float]
-    witness_arg: list[int]
-    witness_a0: list[float]
-    witness_b0: list[float]
+    maybe_lo: tuple[float, ...]
+    maybe_hi: tuple[float, ...]
+    sure_lo: tuple[float, ...]
+    sure_hi: tuple[float, ...]
+    witness_lo: tuple[float, ...]
+    witness_reach: tuple[float, ...]
+    witness_arg: tuple[int, ...]
+    witness_a0: tuple[float, ...]
+    witness_b0: tuple[float, ...]
     runs: NDArray[np.float64]
     held_tau: float
     duration: float
@@ -191,11 +194,11 @@ class PairOffsets:
             sets.maybe_hi,
             sure_lo,
             sure_hi,
-            lo.tolist(),
-            reach.tolist(),
-            arg.tolist(),
-            sets.a0.tolist(),
-            sets.b0.tolist(),
+            tuple(lo.tolist()),
+            tuple(reach.tolist()),
+            tuple(arg.tolist()),
+            tuple(sets.a0.tolist()),
+            tuple(sets.b0.tolist()),
             sets.runs,
             -math.inf if held_tau is None else held_tau,
             a.duration,
@@ -212,8 +215,8 @@ class _PairSets:
     with the roles of span and run swapped (the arguments hold either way round).
     """
 
-    maybe_lo: list[float]
-    maybe_hi: list[float]
+    maybe_lo: tuple[float, ...]
+    maybe_hi: tuple[float, ...]
     lo: NDArray[np.float64]
     hi: NDArray[np.float64]
     a0: NDArray[np.float64]
@@ -239,8 +242,8 @@ class _PairSets:
         order = np.argsort(-self.hi, kind="stable")
         r = self.runs
         return _PairSets(
-            [-v for v in reversed(self.maybe_hi)],
-            [-v for v in reversed(self.maybe_lo)],
+            tuple([-v for v in reversed(self.maybe_hi)]),
+            tuple([-v for v in reversed(self.maybe_lo)]),
             -self.hi[order],
             -self.lo[order],
             self.b0[order],
