@@ -368,10 +368,13 @@ def grid_candidates(
     hold_goal : bool
         The candidate holds its goal after arriving.
     """
-    deps = earliest + step * np.arange(n).astype(np.float64)
+    deps = np.empty(n)
+    for i in range(n):
+        deps[i] = earliest + step * float(i)
     blocked = np.zeros(n, dtype=np.bool_)
     q = sizes.size
-    first_inside = np.full(q + tau_sizes.size, n, dtype=np.int64)
+    first_inside = np.empty(q + tau_sizes.size, dtype=np.int64)
+    first_inside[:] = n
     # The departures inside a standing one's superset certainly conflict: the candidate's
     # sample at own time τ meets it while departures d + τ lie in its window (widened by the
     # margin), and its goal held meets it if it is still there at the arrival.
@@ -405,7 +408,10 @@ def grid_candidates(
                 if first < stop:
                     first_inside[i] = first
             r += 1
-    order = np.arange(m) if q == 1 else np.argsort(lo)  # one reservation's: merged already
+    if q == 1:  # one reservation's: merged already
+        order = np.arange(m)
+    else:
+        order = _sorted_by_start(lo, hi, m, False)
     k = 0
     while k < m:
         c_lo, c_hi = lo[order[k]], hi[order[k]]
@@ -414,4 +420,10 @@ def grid_candidates(
             c_hi = max(c_hi, hi[order[k]])
             k += 1
         _mark(deps, n, c_lo + edge_s, c_hi - edge_s, blocked)
-    return np.flatnonzero(~blocked), deps, first_inside
+    todo = np.empty(n, dtype=np.int64)
+    k = 0
+    for i in range(n):
+        if not blocked[i]:
+            todo[k] = i
+            k += 1
+    return todo[:k], deps, first_inside
