@@ -61,9 +61,9 @@ class LegTests:
         self._motions: dict[tuple[str, str, str, float], Motion] = memo[0]
         self._swept: dict[int, SweptBoxes] = memo[1]  # by id of a motion of self._motions
         # id of a motion -> {pose key: whether the motion meets the pose}
-        self._meets_cache: dict[int, dict[tuple[float, ...], bool]] = memo[2]
+        self._meets_cache: dict[int, dict[bytes, bool]] = memo[2]
         # (id of a motion, pose key) -> whether its goal pose meets the pose
-        self._goal_cache: dict[tuple[int, tuple[float, ...]], bool] = memo[3]
+        self._goal_cache: dict[tuple[int, bytes], bool] = memo[3]
 
     def motion(self, vehicle_type: str, origin: str, destination: str, payload_kg: float) -> Motion:
         """The sampled footprint motion of a trip (built once per route table and process)."""
@@ -148,7 +148,7 @@ class LegTests:
                 held = tuple(
                     s.owner for s in standing if math.isinf(s.end_s) and self._meets(then, s)
                 )
-            near = self.near(motion, moving, t0)
+            near = self.near(motion, moving, t0) if moving else []
             if held:
                 prepared.append((goal, motion, mine, near, held, None))
                 continue
@@ -197,7 +197,7 @@ class LegTests:
             hit = self._goal_cache[key] = rect_meets(motion.goal.rect, s.rect)
         return hit
 
-    def _meets_of(self, motion: Motion) -> dict[tuple[float, ...], bool]:
+    def _meets_of(self, motion: Motion) -> dict[bytes, bool]:
         """The answers of :meth:`_meets` for ``motion`` so far, by the pose's key."""
         return self._meets_cache.setdefault(id(motion), {})
 

@@ -72,6 +72,8 @@ if TYPE_CHECKING:
 
 __all__ = ["TRAVEL_STATES", "WAIT_COLUMNS", "TrafficManager", "TrafficRecord"]
 
+_NO_GHOSTS: frozenset[str] = frozenset()
+
 
 class TrafficManager:
     """Space-time reservations of one run, and the waiting policy (see the module docstring).
@@ -257,7 +259,7 @@ class TrafficManager:
             queue = self._queues.setdefault(destination, [])
             ahead = queue[0] if queue and queue[0] != name else None
             offered = options if ahead is None else options[1:]
-            moving, standing = self.table.others(name, now, frozenset(self._ghosts.get(name, ())))
+            moving, standing = self.table.others(name, now, self._ghosts.get(name, _NO_GHOSTS))
             found, blockers = self.legs.try_legs(name, offered, moving, standing, t0, now >= ready)
             if found is not None:
                 leg = found

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Set as AbstractSet
 from typing import Any
 
 from fleet.traffic.spacetime import Placed, Pose, Standing
@@ -51,7 +52,7 @@ class ReservationTable:
         return None
 
     def others(
-        self, owner: str, now: float, skip_standing: frozenset[str] = frozenset()
+        self, owner: str, now: float, skip_standing: AbstractSet[str] = frozenset()
     ) -> tuple[list[Placed], list[Standing]]:
         """Reservations of every other AGV that end at or after ``now`` (s).
 

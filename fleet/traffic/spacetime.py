@@ -16,6 +16,7 @@ motions and standing footprints are in :mod:`fleet.traffic.conflicts`.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -346,8 +347,9 @@ class Standing:
     owner: str = ""
     box: NDArray[np.float64] = field(init=False, repr=False)
     center: NDArray[np.float64] = field(init=False, repr=False)
-    #: The pose and footprint as one flat tuple (the key of caches by pose and footprint).
-    key: tuple[float, ...] = field(init=False, repr=False)
+    #: The pose and footprint as the bytes of their six floats: the key of caches by pose and
+    #: footprint (bytes keep their hash, a tuple of floats hashes them again at every lookup).
+    key: bytes = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.end_s >= self.start_s:
@@ -364,7 +366,8 @@ class Standing:
         object.__setattr__(self, "pose", (x, y, psi))
         object.__setattr__(self, "box", np.array([cx - ex, cy - ey, cx + ex, cy + ey]))
         object.__setattr__(self, "center", np.array([cx, cy]))
-        object.__setattr__(self, "key", (x, y, psi, fp.front_m, fp.rear_m, fp.half_width_m))
+        key = struct.pack("<6d", x, y, psi, fp.front_m, fp.rear_m, fp.half_width_m)
+        object.__setattr__(self, "key", key)
 
     def until(self, end_s: float) -> Standing:
         """The same footprint held only until ``end_s`` (s, not before the start)."""
