@@ -6,8 +6,10 @@ between samples too); then, on time-aligned samples of the overlapping chunks, a
 test of the rectangle centres; then an exact intersection test of the remaining rectangles
 (:func:`fleet.traffic.spacetime.footprints_intersect`: separating axes in closed form, vectorised;
 touching counts as meeting, as in shapely). Where the answer of a pair of routes at a departure
-offset is already known (:mod:`fleet.traffic.offsets`) the existence test takes it from there.
-The search for a departure is in :mod:`fleet.traffic.departures`.
+offset is already known (:mod:`fleet.traffic.offsets`) the existence test takes it from there;
+at the offsets in between it runs the exact test's samples inside the times left open, compiled
+(:func:`fleet.traffic.kernels.band_conflict`, the same answers). The search for a departure is
+in :mod:`fleet.traffic.departures`.
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ For each committed motion a superset of the departures that may meet it is compu
 pair of routes (coarse samples, footprints grown to cover the motion between them; cached,
 shifted by the other's start), and for each standing footprint from the candidate's samples that
 meet it; the departures on the search grid outside them, and those near their edges, are
-checked exactly, in order. :func:`may_conflict` is the same superset as a cheap yes/no.
+checked exactly, in order (which ones: :func:`fleet.traffic.kernels.grid_candidates`, a
+compiled loop). :func:`may_conflict` is the same superset as a cheap yes/no.
 """
 
 from __future__ import annotations

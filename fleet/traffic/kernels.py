@@ -1,12 +1,14 @@
-"""Compiled kernels of the conflict tests (numba), each the same arithmetic as the numpy code it
-stands for, in the same order, so the same answers bit for bit.
+"""Compiled kernels of the conflict tests (numba): the arithmetic of the numpy exact test
+(:mod:`fleet.traffic.conflicts`) and of the search's supersets, in the same order, so the same
+answers bit for bit.
 
 A band test or a departure search handles a few dozen samples or intervals: in numpy that is
 some sixty calls of a few microseconds each whatever their size, compiled it is a loop of a few
 microseconds in all. Every sum, product and comparison below is the one of the numpy version
 (numba does not fuse a product and a sum into one rounding unless asked), the sines and cosines
 are the C library's, as numpy's, and positions between samples are found as ``np.interp`` finds
-them. Compiled once per machine (``cache=True``: later processes load the compiled code).
+them. Compiled once per machine (``cache=True``: later processes load the compiled code; numpy's
+own sort and search routines are left out, their compiled versions would double the compile).
 
 :func:`band_conflict` is the exact test of a departure offset in the band of a pair of routes
 (:mod:`fleet.traffic.offsets`): the samples of :func:`fleet.traffic.conflicts._windows_conflict`
