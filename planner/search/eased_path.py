@@ -165,15 +165,7 @@ def eased_path(
         poses = poses + share * (goal - poses[-1])[None, :]
         if collides is not None and collides(poses, k):
             continue
-        steps = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
-        return LatticePath(
-            poses=poses,
-            curvature=k,
-            arc_m=np.concatenate([[0.0], np.cumsum(steps)]),
-            expansions=path.expansions,
-            compute_time_s=path.compute_time_s,
-            eased=True,
-        )
+        return _eased(poses, k, path)
     return None
 
 
@@ -205,6 +197,14 @@ def _joined(head: LatticePath, path: LatticePath, a: int, b: int, tail: LatticeP
     ``tail`` (from ``b``): one path (the pieces end on the cut samples' poses)."""
     poses = np.vstack([head.poses, path.poses[a + 1 : b], tail.poses])
     kappa = np.concatenate([head.curvature, path.curvature[a + 1 : b], tail.curvature])
+    return _eased(poses, kappa, path)
+
+
+def _eased(
+    poses: NDArray[np.float64], kappa: NDArray[np.float64], path: LatticePath
+) -> LatticePath:
+    """An eased path of ``poses`` and curvatures ``kappa`` (arc lengths summed over the poses),
+    with the search figures of the lattice ``path`` it eases."""
     steps = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
     return LatticePath(
         poses=poses,
