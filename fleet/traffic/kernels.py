@@ -108,6 +108,24 @@ def _sorted_by_start(lo, hi, k, by_end):
 
 
 @njit(cache=True)
+def _merged(lo, hi, order, k, touching):
+    """The first ``k`` intervals in ``order`` (sorted by start) merged where they overlap, and
+    with ``touching`` where one starts at another's end: (starts, ends, count)."""
+    out_lo = np.empty(k)
+    out_hi = np.empty(k)
+    m = 0
+    for i in range(k):
+        a, b = lo[order[i]], hi[order[i]]
+        if m and (a < out_hi[m - 1] or (touching and a == out_hi[m - 1])):
+            if b > out_hi[m - 1]:
+                out_hi[m - 1] = b
+        else:
+            out_lo[m], out_hi[m] = a, b
+            m += 1
+    return out_lo, out_hi, m
+
+
+@njit(cache=True)
 def _moving_windows(runs, d):
     """:meth:`fleet.traffic.offsets.PairOffsets.moving_windows` at offset ``d`` (s), as arrays
     (starts, ends, count)."""
@@ -120,19 +138,7 @@ def _moving_windows(runs, d):
             lo[k] = max(runs[i, 2], runs[i, 4] - d) - _EPS
             hi[k] = min(runs[i, 3], runs[i, 5] - d) + _EPS
             k += 1
-    order = _sorted_by_start(lo, hi, k, False)
-    out_lo = np.empty(k)
-    out_hi = np.empty(k)
-    m = 0
-    for i in range(k):
-        a, b = lo[order[i]], hi[order[i]]
-        if m and a <= out_hi[m - 1]:
-            if b > out_hi[m - 1]:
-                out_hi[m - 1] = b
-        else:
-            out_lo[m], out_hi[m] = a, b
-            m += 1
-    return out_lo, out_hi, m
+    return _merged(lo, hi, _sorted_by_start(lo, hi, k, False), k, True)
 
 
 @njit(cache=True)
@@ -224,18 +230,7 @@ def _within(dep, start, w0, w1, goal, v_lo, v_hi, n_v, h, a, b, fast_a, fast_b, 
     if k == 0:
         return math.nan
     # Merged by start, then end; touching windows stay apart (their ends are sampled by both).
-    order = _sorted_by_start(lo, hi, k, True)
-    win_lo = np.empty(k)
-    win_hi = np.empty(k)
-    m = 0
-    for i in range(k):
-        x0, x1 = lo[order[i]], hi[order[i]]
-        if m and x0 < win_hi[m - 1]:
-            if x1 > win_hi[m - 1]:
-                win_hi[m - 1] = x1
-        else:
-            win_lo[m], win_hi[m] = x0, x1
-            m += 1
+    win_lo, win_hi, m = _merged(lo, hi, _sorted_by_start(lo, hi, k, True), k, False)
     n_fast = fast_a.size + fast_b.size
     best = math.inf
     pieces_lo = np.empty(m * n_v)

@@ -18,9 +18,6 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-#: Verdicts of :func:`classify_poses`.
-FREE, HIT, UNSURE, SKIPPED = 0, 1, 2, 3
-
 
 @njit(cache=True, nogil=True)
 def _cell(
@@ -70,15 +67,15 @@ def classify_poses(
     """
     x0, y0, x1, y1 = bounds[0], bounds[1], bounds[2], bounds[3]
     n = poses.shape[0]
-    verdict = np.zeros(n, dtype=np.int8)
     hit = np.zeros(n_groups, dtype=np.bool_)
+    left = np.empty(n, dtype=np.intp)  # the unsure poses, in order
+    n_left = 0
     both = dist_err + dist_up
     tol = 1e-6
     x, y = poses[:, 0], poses[:, 1]
     for i in range(n):
         gi = group[i] if group.shape[0] else i
         if hit[gi]:
-            verdict[i] = SKIPPED
             continue
         c, s = np.cos(psi[i]), np.sin(psi[i])
         need = clear[i] if clear.shape[0] > 1 else clear[0]
@@ -98,7 +95,6 @@ def classify_poses(
         if not unsure:
             continue
         if sure:
-            verdict[i] = HIT
             hit[gi] = True
             continue
         # the perimeter's bounds, both ways
@@ -115,7 +111,6 @@ def classify_poses(
             if free and not min(g - dist_err, edge) >= need + perim_half_gap + 1e-9:
                 free = False
         if sure:
-            verdict[i] = HIT
             hit[gi] = True
             continue
         if free:
@@ -131,11 +126,13 @@ def classify_poses(
                 ):
                     free = False
                     break
-        verdict[i] = FREE if free else UNSURE
-    left = np.empty(n, dtype=np.intp)
+        if not free:
+            left[n_left] = i
+            n_left += 1
+    # (a group hit by a later pose needs no exact test of its earlier unsure ones)
     k = 0
-    for i in range(n):
-        if verdict[i] == UNSURE and not hit[group[i] if group.shape[0] else i]:
+    for i in left[:n_left]:
+        if not hit[group[i] if group.shape[0] else i]:
             left[k] = i
             k += 1
     return hit, left[:k]
