@@ -71,6 +71,7 @@ from planner.timing.nlp_rows import (
     spline_coefficients,
     vehicle_dict,
 )
+from planner.timing.stall_stop import StallStop
 
 _QP_OPTIONS: dict[str, dict[str, Any]] = {
     "qrqp": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -78,8 +79,11 @@ _QP_OPTIONS: dict[str, dict[str, Any]] = {
 }
 
 #: The NLP variable is log(t / t_start) in units of this. BFGS starts from the identity, so the
-#: unit sets the length of the first steps (1: a unit step in log-time).
-LOG_TIME_UNIT = 1.0
+#: unit sets the length of the first steps: a step in log-time is about the unit squared times
+#: the objective's gradient there (each interval's share of the total). With 1, a start 15 %
+#: slow (the zones' guess) took 15-25 iterations of a few per cent each; with 2.5 the zoned
+#: runs take half the iterations to the same routes, the others about as many.
+LOG_TIME_UNIT = 2.5
 
 
 @dataclass(frozen=True)
@@ -129,6 +133,7 @@ class BuiltSolver:
     n_params: int
     lbg: NDArray[np.float64]
     ubg: NDArray[np.float64]
+    stall: StallStop
 
 
 def parameter_vector(
@@ -465,6 +470,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         ["f", "grad_f_x", "g", "jac_g_x"],
     )
     nlp = {"x": x, "p": p_all, "f": f_x, "g": constraints(t_x, off_x, p_all[:n_p])}
+    stall = StallStop("stall_stop", m + n_off, np.array(lbg), np.zeros(len(lbg)), n_p + m)
     opts: dict[str, Any] = {
         "qpsol": spec.qpsol,
         "qpsol_options": _QP_OPTIONS[spec.qpsol],
@@ -492,6 +498,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         # is never called (counted: 0 calls of nlp_grad).
         "calc_lam_p": False,
         "calc_lam_x": False,
+        "iteration_callback": stall,
     }
     if spec.hessian == "exact":
         opts["convexify_strategy"] = "eigen-clip"
@@ -516,4 +523,5 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         n_params=n_p,
         lbg=np.array(lbg),
         ubg=np.zeros(len(lbg)),
+        stall=stall,
     )

@@ -110,6 +110,7 @@ def run_sqp(
             lo = np.log(cfg.min_interval_time_s / scale)
             hi = np.log(cfg.max_interval_time_s / scale)
             lbx, ubx = np.maximum(lo, -bound), np.minimum(hi, bound)
+            built.stall.reset()
             sol = built.solver(
                 x0=np.zeros(m),
                 p=np.concatenate([par, scale]),
@@ -133,6 +134,9 @@ def run_sqp(
             if feasible and np.sum(t) < best_total:
                 best, best_total = (t, result[1], False, result[3]), float(np.sum(t))
             if not success:
+                if feasible and built.stall.stopped:
+                    # Stalled at a feasible point (:mod:`planner.timing.stall_stop`).
+                    return (t, result[1], True, STALLED, iterations)
                 if feasible and result[3] == "Search_Direction_Becomes_Too_Small":
                     # A feasible point the QP cannot improve: a vertex of the sampled rows
                     # (the usual optimum of a few intervals with many active limits).
