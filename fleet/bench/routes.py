@@ -94,14 +94,15 @@ def run(args: argparse.Namespace) -> int:
     header = (
         f"{'layout':<12} {'method':<6} {'payload':>8} {'pairs':>6} {'found':>7} "
         f"{'median ms':>10} {'p95 ms':>9} {'mean time s':>12} {'median ratio':>13} "
-        f"{'crawls':>7} {'vs baseline':>13} {'p95 baseline':>13}"
+        f"{'crawls':>7} {'vs baseline':>13} {'p95 baseline':>13} {'warm-up s':>9}"
     )
     print(
         "ratio: route time / lower bound (docs/model.md: the disc's shortest path in the layout, "
         "driven with the 1-D profile); crawls: found routes below the creep speed mid-route or "
         "failing the dense check; baseline: route time / the forward-backward speed profile "
         "along the route's own lattice path (same limits, quasi-steady), median and 95th "
-        "percentile"
+        "percentile; warm-up s: once per process, in parallel, not in the routes' compute: the "
+        "per-layout stage (the search heuristics to every station) and the solvers of every size"
     )
     print(header)
     print("-" * len(header))
@@ -142,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 _WARMED: set[tuple[str, float, str]] = set()
+_PREPARED: set[str] = set()
 
 
 @functools.lru_cache(maxsize=8)
@@ -161,8 +163,9 @@ def plan_pair(
     """
     from planner.errors import RouteError
     from planner.search.lower_bound import profile_time
-    from planner.search.route import RouteSettings, plan_route
+    from planner.search.route import RouteSettings, plan_route, prepare_goals
     from planner.timing.feasibility import check_feasibility
+    from planner.timing.min_time import build_solvers
     from planner.timing.profile import speed_profile
     from planner.timing.zone_caps import zone_caps_at
     from planner.vehicle.parameters import rbk
@@ -184,6 +187,15 @@ def plan_pair(
             base_world=layout.world(),
         )
 
+    stage_1 = math.nan
+    if path not in _PREPARED:
+        # Once per process: the per-layout stage (the search heuristics to every station) and
+        # the solvers of every size a route may need.
+        _PREPARED.add(path)
+        began = time.perf_counter()
+        prepare_goals(layout.world(), vehicle, [st.pose for _, st in sorted(stations.items())])
+        build_solvers(settings.planner)
+        stage_1 = time.perf_counter() - began
     key = (path, payload, method)
     if key not in _WARMED:
         _WARMED.add(key)
@@ -199,7 +211,14 @@ def plan_pair(
     except RouteError as exc:
         ok, message, r = False, str(exc), None
     compute = time.perf_counter() - began
-    row: dict[str, Any] = {"from": a, "to": b, "ok": ok, "compute_s": compute, "message": message}
+    row: dict[str, Any] = {
+        "from": a,
+        "to": b,
+        "ok": ok,
+        "compute_s": compute,
+        "message": message,
+        "stage_1_s": stage_1,
+    }
     if ok and r is not None and r.trajectory is not None:
         distance = _bound_distance(path, *sorted((a, b)))
         bound = profile_time(distance, vehicle)[0]
@@ -258,12 +277,14 @@ def _print_row(layout: str, method: str, payload: float, rows: list[dict[str, An
     baseline = [r["baseline_ratio"] for r in found if math.isfinite(r["baseline_ratio"])]
     crawls = sum(1 for r in found if r["crawls"] or not r["feasible"])
     mean_time = sum(route_times) / len(route_times) if route_times else math.nan
+    stage_1 = [r["stage_1_s"] for r in rows if math.isfinite(r["stage_1_s"])]
+    layout_s = f"{max(stage_1):>9.2f}" if stage_1 else f"{'(done)':>9}"
     print(
         f"{layout:<12} {method:<6} {payload:>8.0f} {len(rows):>6} "
         f"{100.0 * len(found) / len(rows):>6.1f}% "
         f"{1000 * _percentile(times, 50):>10.0f} {1000 * _percentile(times, 95):>9.0f} "
         f"{mean_time:>12.2f} {_percentile(ratios, 50):>13.3f} {crawls:>7d} "
-        f"{_percentile(baseline, 50):>13.3f} {_percentile(baseline, 95):>13.3f}",
+        f"{_percentile(baseline, 50):>13.3f} {_percentile(baseline, 95):>13.3f} {layout_s}",
         flush=True,
     )
 

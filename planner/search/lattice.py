@@ -50,6 +50,8 @@ from planner.vehicle.parameters import Vehicle
 # a quarter cell found every pair with 19% fewer expansions in the cell, 18% in the warehouse
 # and 62% on the paper site than the optimistic field alone; no slack at all, one fewer pair.
 _SNUG_SLACK_CELLS = 0.25
+#: Fields a planner keeps per kind (grid distances; heading-aware): a full cache is emptied.
+_FIELD_CACHE = 64
 
 
 @dataclass(frozen=True)
@@ -226,7 +228,7 @@ class LatticePlanner(ClearanceGrid):
             filled = np.where(np.isfinite(dist), dist, 1e18)
             filled = ndimage.grey_erosion(filled, size=(5, 5))
             dist = np.where(np.isfinite(dist), dist, np.where(filled < 1e17, filled, math.inf))
-            if len(self._goal_cache) > 64:
+            if len(self._goal_cache) >= _FIELD_CACHE:
                 self._goal_cache.clear()
             self._goal_cache[key] = dist
         return self._goal_cache[key]
@@ -242,7 +244,7 @@ class LatticePlanner(ClearanceGrid):
             return None
         key = (round(gx, 3), round(gy, 3), round(gth % (2.0 * math.pi), 4), self.radius_m, snug)
         if key not in self._heading_cache:
-            if len(self._heading_cache) > 64:
+            if len(self._heading_cache) >= _FIELD_CACHE:
                 self._heading_cache.clear()
             graph = self._heading_graphs.get((self.radius_m, snug))
             if graph is None:
@@ -262,6 +264,21 @@ class LatticePlanner(ClearanceGrid):
                 self._heading_graphs[(self.radius_m, snug)] = graph
             self._heading_cache[key] = graph.field((gx, gy, gth))
         return self._heading_cache[key]
+
+    def prepare_goals(self, goals: list[Pose3]) -> int:
+        """Compute the heuristics of searches to ``goals`` ahead: per goal pose the grid
+        distance field and the heading-aware field a search asks for first (the snug one where
+        the settings have it), as the first search to it would; the searches to these goals
+        then look them up, in this planner and the ones derived from it. The same fields as
+        computed lazily, so no route depends on whether they were prepared. Returns how many
+        goals were prepared: the first ones that fill three quarters of the caches
+        (:data:`_FIELD_CACHE`); the rest of them is left for the fields only some routes ask
+        for."""
+        fit = 3 * _FIELD_CACHE // 4
+        for gx, gy, gth in goals[:fit]:
+            self._goal_field(float(gx), float(gy))
+            self._heading_field(float(gx), float(gy), float(gth), self.settings.heading_field_snug)
+        return min(len(goals), fit)
 
     def _search_field(self, start: Pose3, gx: float, gy: float, gth: float) -> HeadingField | None:
         """The coarse field a search to the goal pose from ``start`` is guided by: the snug one

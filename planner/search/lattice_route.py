@@ -273,6 +273,20 @@ def check_docking(planner: LatticePlanner, start: Pose3, goal: Goal) -> None:
         )
 
 
+def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: PipelineSettings) -> int:
+    """The per-layout stage of the route pipeline: the heuristics of the searches that routes
+    to ``goals`` (station poses) start with, computed once (:meth:`LatticePlanner.prepare_goals`):
+    at the widest radius, to the start of the full straight lead-in of each goal, where the
+    middle search between the straights arrives (:func:`straight_lead_path`). Returns how
+    many goals were prepared."""
+    search = planner.with_radius_factor(settings.radius_factors[0])
+    lead_in = [
+        (gx - settings.straight_m * math.cos(gth), gy - settings.straight_m * math.sin(gth), gth)
+        for gx, gy, gth in goals
+    ]
+    return search.prepare_goals(lead_in)
+
+
 def lattice_paths(
     planner: LatticePlanner,
     start: Pose3,

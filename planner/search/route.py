@@ -39,6 +39,7 @@ from planner.geometry.collision import pose_obstacles
 from planner.geometry.world import World
 from planner.search.insertion import Search, usable
 from planner.search.lattice import LatticePath, LatticePlanner, NoLatticePathError
+from planner.search.lattice_route import prepare_goals as prepare_lattice_goals
 from planner.search.pipeline import PipelineSettings, route_through_lattice
 from planner.search.roadmap_seed import (
     add_leads,
@@ -194,6 +195,16 @@ def lattice_planner_for(
     if base is None or base == world:
         return _own_lattice_planner(world, geometry)
     return _own_lattice_planner(base, geometry).with_obstacles(world)
+
+
+def prepare_goals(world: World, vehicle: Vehicle, goals: list[tuple[float, float, float]]) -> int:
+    """The per-layout stage of the route pipeline: the lattice search's heuristics to every
+    pose of ``goals`` (a layout's station poses) computed once, in this process, for the
+    routes in ``world`` and in the route worlds derived from it (``base_world`` of
+    :func:`plan_route`). Routes are the same with or without it. Returns how many goals were
+    prepared (:func:`planner.search.lattice_route.prepare_goals`)."""
+    planner = lattice_planner_for(world, replace(vehicle, payload_kg=0.0))
+    return prepare_lattice_goals(planner, goals, PipelineSettings())
 
 
 def _check_poses(

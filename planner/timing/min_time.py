@@ -43,7 +43,13 @@ from planner.errors import PlannerError, TrajectoryInputError
 from planner.geometry.zones import ZoneMap
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
 from planner.timing.guess import base_samples, trapezoid_durations
-from planner.timing.knots import bucket_size, padded_to, split_at_times, violation_split_times
+from planner.timing.knots import (
+    BUCKETS,
+    bucket_size,
+    padded_to,
+    split_at_times,
+    violation_split_times,
+)
 from planner.timing.min_time_model import build_solver, parameter_vector
 from planner.timing.nlp_rows import vehicle_vector
 from planner.timing.settings import PlannerSettings, speed_limit
@@ -281,6 +287,18 @@ class _Outcome:
     report: FeasibilityReport | None = None
     active: tuple[str, ...] = ()
     points: NDArray[np.float64] | None = None
+
+
+def build_solvers(settings: PlannerSettings | None = None, max_intervals: int = 64) -> int:
+    """Build the solvers of every size bucket up to ``max_intervals`` ahead, for problems with
+    an arrival heading (a process's warm-up: its routes then never wait for a build, 0.03-0.3 s
+    each). Returns how many were built or already there."""
+    cfg = settings if settings is not None else PlannerSettings()
+    spec, k = cfg.solver_spec(), cfg.samples_per_interval
+    sizes = [m for m in BUCKETS if m <= max_intervals]
+    for m in sizes:
+        build_solver(m, k, True, spec)
+    return len(sizes)
 
 
 def _solve_and_refine(

@@ -79,9 +79,16 @@ _PLAN = """
 import json, sys
 from fleet.layout import load_layout
 from planner import plan_route, rbk
+from planner.search.route import prepare_goals
+from planner.timing.min_time import build_solvers
 layout = load_layout(sys.argv[1])
+items = sys.argv[2:]
+if items[0] == "--prepared":  # the per-layout stage and every solver first
+    items = items[1:]
+    prepare_goals(layout.world(), rbk(), [s.pose for _, s in sorted(layout.stations.items())])
+    build_solvers()
 out = []
-for item in sys.argv[2:]:
+for item in items:
     a, b, kg = item.split(":")
     world = layout.route_world(a, b, rbk())
     r = plan_route(world, rbk().with_payload(float(kg)), layout.stations[a].pose,
@@ -92,12 +99,13 @@ print(json.dumps(sorted(out, key=lambda d: d["pair"])))
 """
 
 
-def test_same_route_in_two_processes_and_two_orders() -> None:
+def test_same_route_in_two_processes_two_orders_and_with_the_layout_stage_first() -> None:
     # Pairs sharing a goal share its cached heuristics in a process: whichever asks first, the
-    # same route (they were once built from the asking pair's own keep-outs).
+    # same route (they were once built from the asking pair's own keep-outs); and the same
+    # where the per-layout stage computed them ahead and the solvers were built beforehand.
     pairs = ["M2-in:charge-2:0", "M4-in:charge-2:0", "load:M2-in:250", "M1-in:M2-in:0"]
     runs = []
-    for order in (pairs, pairs[::-1]):
+    for order in (pairs, pairs[::-1], ["--prepared", *pairs]):
         done = subprocess.run(
             [sys.executable, "-c", _PLAN, str(CELL), *order],
             capture_output=True,
@@ -106,7 +114,7 @@ def test_same_route_in_two_processes_and_two_orders() -> None:
             cwd=ROOT,
         )
         runs.append(json.loads(done.stdout))
-    assert runs[0] == runs[1]  # bit for bit: floats compare exactly through JSON
+    assert runs[0] == runs[1] == runs[2]  # bit for bit: floats compare exactly through JSON
 
 
 def test_a_dock_that_cannot_be_entered_forward_is_an_error_before_any_solve() -> None:
