@@ -7,7 +7,8 @@ front slows down before the body enters and the rear keeps the limit until it ha
 zones overlap the lowest limit applies; outside every zone the vehicle's own limits apply.
 
 The tests are exact: circles analytically (distance from the centre to the rectangle), polygons
-by shapely's intersection predicate on the footprint rectangles (an STRtree query). The speed
+by the closed rectangle-polygon test of :mod:`planner.geometry.zone_kernel` (shapely's
+``intersects``, compiled). The speed
 limit along a trajectory therefore depends on the position and the body heading, and it is
 re-evaluated wherever a trajectory is checked.
 """
@@ -21,13 +22,13 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planner.errors import WorldError
 from planner.geometry.shapes import disc, simple_polygon
+from planner.geometry.zone_kernel import quads_touch_polygons
 
 if TYPE_CHECKING:  # (the collision module imports the world, which holds the zones)
     from planner.geometry.collision import Footprint
@@ -108,21 +109,24 @@ class ZoneMap:
         return bool(self.zones)
 
     @cached_property
-    def _polygons(self) -> tuple[NDArray[np.int_], shapely.STRtree | None]:
-        index = np.array([i for i, z in enumerate(self.zones) if z.center is None], dtype=int)
-        if index.size == 0:
-            return index, None
-        geoms = [Polygon(self.zones[i].vertices) for i in index]
-        shapely.prepare(geoms)
-        return index, shapely.STRtree(geoms)
+    def _polygon_index(self) -> NDArray[np.int_]:
+        """Zone indices of the polygon zones."""
+        return np.array([i for i, z in enumerate(self.zones) if z.center is None], dtype=int)
+
+    @cached_property
+    def _polygon_arrays(self) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """The polygon zones' vertices, concatenated (v, 2), and where each starts (k + 1)."""
+        rings = [np.array(self.zones[i].vertices, dtype=float) for i in self._polygon_index]
+        starts = np.cumsum([0] + [len(r) for r in rings]).astype(np.intp)
+        verts = np.concatenate(rings) if rings else np.zeros((0, 2))
+        return verts, starts
 
     @cached_property
     def _polygon_boxes(self) -> NDArray[np.float64]:
         """Bounding boxes (k, 4: x_min, y_min, x_max, y_max) of the polygon zones (m)."""
-        index, _ = self._polygons
         rows = [
             np.r_[np.min(v, axis=0), np.max(v, axis=0)]
-            for v in (np.array(self.zones[i].vertices) for i in index)
+            for v in (np.array(self.zones[i].vertices) for i in self._polygon_index)
         ]
         return np.array(rows, dtype=float).reshape(-1, 4)
 
@@ -168,11 +172,10 @@ class ZoneMap:
             i, j = np.nonzero(gap <= 0.0)
             samples.append(i)
             which.append(circle_index[j])
-        poly_index, tree = self._polygons
-        if tree is not None:
-            # Only the poses whose footprint's bounding circle reaches a zone's bounding box go
-            # to shapely (building a rectangle per pose costs most of the test; the poses of a
-            # dense check are mostly far from every zone).
+        poly_index = self._polygon_index
+        if poly_index.size:
+            # Only the poses whose footprint's bounding circle reaches a zone's bounding box are
+            # tested (the poses of a dense check are mostly far from every zone).
             centers = fp.centers(p[:, 0], p[:, 1], p[:, 2])
             r = fp.bounding_radius_m
             box = self._polygon_boxes
@@ -186,8 +189,11 @@ class ZoneMap:
             close = np.flatnonzero(near)
             if close.size:
                 q = p[close]
-                rects = shapely.polygons(fp.corners(q[:, 0], q[:, 1], q[:, 2]))
-                i, j = tree.query(rects, predicate="intersects")
+                verts, starts = self._polygon_arrays
+                touch = quads_touch_polygons(
+                    fp.corners(q[:, 0], q[:, 1], q[:, 2]), verts, starts, self._polygon_boxes
+                )
+                i, j = np.nonzero(touch)
                 samples.append(close[i])
                 which.append(poly_index[j])
         if not samples:
