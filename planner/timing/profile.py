@@ -19,7 +19,8 @@ the cornering cap at every point. Between samples the acceleration is constant, 
 step is 2 Δs / (v_i + v_{i+1}).
 
 This is the timing the planner starts its minimum-time solve from, and the path-velocity
-baseline the route benchmark compares the planned routes with.
+baseline the route benchmark compares the planned routes with. The passes run as compiled loops
+(numba, once per machine), with the arithmetic in the order written here.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
@@ -63,7 +65,32 @@ class SpeedProfile:
         return np.asarray(np.interp(arc_m, self.arc_m, self.time_s), dtype=float)
 
 
-def _quadratic_max_root(qa: float, qb: float, qc: float) -> float:
+# The vehicle's quasi-steady limits per unit mass (so the mass cancels): the parameter vector
+# of the compiled loops below, in this order.
+_M, _G, _MU, _MUR, _LA, _LB, _WB, _H, _SHARE, _FORCE, _POWER, _VLIM = range(12)
+
+
+def _limit_vector(vehicle: Vehicle, speed_limit_mps: float) -> NDArray[np.float64]:
+    return np.array(
+        [
+            vehicle.total_mass_kg,
+            GRAVITY_MPS2,
+            vehicle.friction_coefficient,
+            vehicle.rolling_resistance_coefficient,
+            vehicle.cg_to_front_axle_m,
+            vehicle.cg_to_rear_axle_m,
+            vehicle.wheelbase_m,
+            vehicle.cg_height_m,
+            vehicle.brake_share_front,
+            vehicle.max_drive_force_n,
+            vehicle.drive_power_w,
+            speed_limit_mps,
+        ]
+    )
+
+
+@njit(cache=True, nogil=True)
+def _quadratic_max_root(qa: float, qb: float, qc: float) -> float:  # pragma: no cover
     """Largest x with qa x² + qb x + qc ≤ 0 (qa > 0), or -inf if there is none."""
     disc = qb * qb - 4.0 * qa * qc
     if disc < 0.0:
@@ -71,79 +98,101 @@ def _quadratic_max_root(qa: float, qb: float, qc: float) -> float:
     return (-qb + math.sqrt(disc)) / (2.0 * qa)
 
 
-class _Limits:
-    """The vehicle's quasi-steady acceleration bounds (per unit mass, so the mass cancels)."""
+@njit(cache=True, nogil=True)
+def _cornering_speed(p: NDArray[np.float64], kappa: float) -> float:  # pragma: no cover
+    """Highest speed on curvature κ at a = 0 inside both friction circles (m/s)."""
+    k = abs(kappa)
+    if k < 1e-12:
+        return math.inf
+    # Rear: (μ_r g)² + (a_n L_a/L)² ≤ (μ g L_a/L)²; front: a_n L_b/L ≤ μ g L_b/L (a = 0).
+    zr = p[_G] * p[_LA] / p[_WB]
+    rear = (p[_MU] * zr) ** 2 - (p[_MUR] * p[_G]) ** 2
+    an_rear = math.sqrt(max(rear, 0.0)) * p[_WB] / p[_LA]
+    an_front = p[_MU] * p[_G]
+    return math.sqrt(min(an_rear, an_front) / k)
 
-    def __init__(self, vehicle: Vehicle, speed_limit_mps: float) -> None:
-        self.m = vehicle.total_mass_kg
-        self.g = GRAVITY_MPS2
-        self.mu = vehicle.friction_coefficient
-        self.mur = vehicle.rolling_resistance_coefficient
-        self.la = vehicle.cg_to_front_axle_m
-        self.lb = vehicle.cg_to_rear_axle_m
-        self.wb = vehicle.wheelbase_m
-        self.h = vehicle.cg_height_m
-        self.share = vehicle.brake_share_front
-        self.force = vehicle.max_drive_force_n
-        self.power = vehicle.drive_power_w
-        self.v_lim = speed_limit_mps
 
-    def cornering_speed(self, kappa: float) -> float:
-        """Highest speed on curvature κ at a = 0 inside both friction circles (m/s)."""
-        k = abs(kappa)
-        if k < 1e-12:
-            return math.inf
-        # Rear: (μ_r g)² + (a_n L_a/L)² ≤ (μ g L_a/L)²; front: a_n L_b/L ≤ μ g L_b/L (a = 0).
-        zr = self.g * self.la / self.wb
-        rear = (self.mu * zr) ** 2 - (self.mur * self.g) ** 2
-        an_rear = math.sqrt(max(rear, 0.0)) * self.wb / self.la
-        an_front = self.mu * self.g
-        return math.sqrt(min(an_rear, an_front) / k)
+@njit(cache=True, nogil=True)
+def _cornering_caps(
+    p: NDArray[np.float64], kappa: NDArray[np.float64]
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The speed limit and the cornering speed, the lower at every sample (m/s)."""
+    out = np.empty(kappa.size)
+    for i in range(kappa.size):
+        out[i] = min(p[_VLIM], _cornering_speed(p, kappa[i]))
+    return out
 
-    def max_acceleration(self, v: float, kappa: float) -> float:
-        """Largest tangential acceleration (m/s², ≥ 0 or 0 if none) at speed v on curvature κ."""
-        an = v * v * abs(kappa)
-        fy_r = an * self.la / self.wb  # per unit mass
-        fy_f = an * self.lb / self.wb
-        r0 = self.mur * self.g
-        drive = min(self.force, self.power / v if v > 0.0 else math.inf) / self.m - r0
-        # Rear: (a + r0)² + fy_r² ≤ μ² ((L_a g + a h)/L)²
-        c = self.mu / self.wb
-        qa = 1.0 - (c * self.h) ** 2
-        qb = 2.0 * r0 - 2.0 * c * c * self.la * self.g * self.h
-        qc = r0 * r0 + fy_r * fy_r - (c * self.la * self.g) ** 2
-        rear = _quadratic_max_root(qa, qb, qc) if qa > 0.0 else math.inf
-        # Front: fy_f ≤ μ (L_b g − a h)/L
-        front = (self.lb * self.g - fy_f / c) / self.h if self.h > 0.0 else math.inf
-        return max(min(drive, rear, front), 0.0)
 
-    def max_deceleration(self, v: float, kappa: float) -> float:
-        """Largest deceleration magnitude d (m/s², ≥ 0) at speed v on curvature κ."""
-        an = v * v * abs(kappa)
-        c = self.mu / self.wb
-        out = math.inf
-        # Front: F_xF = −share d + μ_r (L_b g + d h)/L, F_zF = (L_b g + d h)/L (per unit mass).
-        # Rear:  F_xR = −(1 − share) d + μ_r (L_a g − d h)/L, F_zR = (L_a g − d h)/L.
-        for share, z0, dz, fy in (
-            (self.share, self.lb * self.g, self.h, an * self.lb / self.wb),
-            (1.0 - self.share, self.la * self.g, -self.h, an * self.la / self.wb),
-        ):
-            # (−share d + μ_r (z0 + dz d)/L)² + fy² ≤ μ² ((z0 + dz d)/L)²
-            kx = -share + self.mur * dz / self.wb  # F_x = kx d + x0
-            x0 = self.mur * z0 / self.wb
-            kz = c * dz  # μ F_z = kz d + z1
-            z1 = c * z0
-            qa = kx * kx - kz * kz
-            qb = 2.0 * (kx * x0 - kz * z1)
-            qc = x0 * x0 + fy * fy - z1 * z1
-            if abs(qa) < 1e-12:
-                root = -qc / qb if qb < 0.0 else math.inf
-            elif qa > 0.0:
-                root = _quadratic_max_root(qa, qb, qc)
-            else:  # the circle grows faster than the force: bounded only where it shrinks
-                root = math.inf
-            out = min(out, root)
-        return max(out, 0.0)
+@njit(cache=True, nogil=True)
+def _max_acceleration(p: NDArray[np.float64], v: float, kappa: float) -> float:  # pragma: no cover
+    """Largest tangential acceleration (m/s², ≥ 0 or 0 if none) at speed v on curvature κ."""
+    an = v * v * abs(kappa)
+    fy_r = an * p[_LA] / p[_WB]  # per unit mass
+    fy_f = an * p[_LB] / p[_WB]
+    r0 = p[_MUR] * p[_G]
+    drive = min(p[_FORCE], p[_POWER] / v if v > 0.0 else math.inf) / p[_M] - r0
+    # Rear: (a + r0)² + fy_r² ≤ μ² ((L_a g + a h)/L)²
+    c = p[_MU] / p[_WB]
+    qa = 1.0 - (c * p[_H]) ** 2
+    qb = 2.0 * r0 - 2.0 * c * c * p[_LA] * p[_G] * p[_H]
+    qc = r0 * r0 + fy_r * fy_r - (c * p[_LA] * p[_G]) ** 2
+    rear = _quadratic_max_root(qa, qb, qc) if qa > 0.0 else math.inf
+    # Front: fy_f ≤ μ (L_b g − a h)/L
+    front = (p[_LB] * p[_G] - fy_f / c) / p[_H] if p[_H] > 0.0 else math.inf
+    return max(min(drive, rear, front), 0.0)
+
+
+@njit(cache=True, nogil=True)
+def _max_deceleration(p: NDArray[np.float64], v: float, kappa: float) -> float:  # pragma: no cover
+    """Largest deceleration magnitude d (m/s², ≥ 0) at speed v on curvature κ."""
+    an = v * v * abs(kappa)
+    c = p[_MU] / p[_WB]
+    out = math.inf
+    # Front: F_xF = −share d + μ_r (L_b g + d h)/L, F_zF = (L_b g + d h)/L (per unit mass).
+    # Rear:  F_xR = −(1 − share) d + μ_r (L_a g − d h)/L, F_zR = (L_a g − d h)/L.
+    for axle in range(2):
+        if axle == 0:
+            share, z0, dz, fy = p[_SHARE], p[_LB] * p[_G], p[_H], an * p[_LB] / p[_WB]
+        else:
+            share, z0, dz, fy = 1.0 - p[_SHARE], p[_LA] * p[_G], -p[_H], an * p[_LA] / p[_WB]
+        # (−share d + μ_r (z0 + dz d)/L)² + fy² ≤ μ² ((z0 + dz d)/L)²
+        kx = -share + p[_MUR] * dz / p[_WB]  # F_x = kx d + x0
+        x0 = p[_MUR] * z0 / p[_WB]
+        kz = c * dz  # μ F_z = kz d + z1
+        z1 = c * z0
+        qa = kx * kx - kz * kz
+        qb = 2.0 * (kx * x0 - kz * z1)
+        qc = x0 * x0 + fy * fy - z1 * z1
+        if abs(qa) < 1e-12:
+            root = -qc / qb if qb < 0.0 else math.inf
+        elif qa > 0.0:
+            root = _quadratic_max_root(qa, qb, qc)
+        else:  # the circle grows faster than the force: bounded only where it shrinks
+            root = math.inf
+        out = min(out, root)
+    return max(out, 0.0)
+
+
+@njit(cache=True, nogil=True)
+def _forward_backward(
+    p: NDArray[np.float64],
+    ds: NDArray[np.float64],
+    kappa: NDArray[np.float64],
+    cap: NDArray[np.float64],
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The speeds (n,): forward from rest with the largest acceleration, backward from rest
+    with the largest deceleration, each under ``cap``."""
+    n = kappa.size
+    v = np.empty(n)
+    v[0] = 0.0
+    for i in range(n - 1):
+        # The bound of the step's start point holds over the step (Euler in v²).
+        a = _max_acceleration(p, v[i], max(abs(kappa[i]), abs(kappa[i + 1])))
+        v[i + 1] = min(cap[i + 1], math.sqrt(v[i] ** 2 + 2.0 * a * ds[i]))
+    for i in range(n - 2, -1, -1):
+        d = _max_deceleration(p, v[i + 1], max(abs(kappa[i]), abs(kappa[i + 1])))
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * d * ds[i]))
+    return v
 
 
 def speed_profile(
@@ -175,25 +224,17 @@ def speed_profile(
     ds = np.diff(s)
     if not np.all(ds > 0.0):
         raise ValueError("arc_m must be strictly increasing")
-    lim = _Limits(vehicle, vehicle.max_speed_mps if speed_limit_mps is None else speed_limit_mps)
-    n = s.size
-    cap = np.array([min(lim.v_lim, lim.cornering_speed(float(k))) for k in kappa])
+    p = _limit_vector(
+        vehicle, vehicle.max_speed_mps if speed_limit_mps is None else speed_limit_mps
+    )
+    cap = _cornering_caps(p, kappa)
     if cap_mps is not None:
         extra = np.asarray(cap_mps, dtype=float)
         if extra.shape != s.shape or np.any(~(extra > 0.0)):
             raise ValueError("cap_mps must be positive, one per sample")
         cap = np.minimum(cap, extra)
     cap[0] = cap[-1] = 0.0
-    fwd = np.empty(n)
-    fwd[0] = 0.0
-    for i in range(n - 1):
-        # The bound of the step's start point holds over the step (Euler in v²).
-        a = lim.max_acceleration(float(fwd[i]), float(max(abs(kappa[i]), abs(kappa[i + 1]))))
-        fwd[i + 1] = min(cap[i + 1], math.sqrt(fwd[i] ** 2 + 2.0 * a * ds[i]))
-    v = fwd
-    for i in range(n - 2, -1, -1):
-        d = lim.max_deceleration(float(v[i + 1]), float(max(abs(kappa[i]), abs(kappa[i + 1]))))
-        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * d * ds[i]))
+    v = _forward_backward(p, ds, kappa, cap)
     mean = v[:-1] + v[1:]
     dt = np.where(mean > 0.0, 2.0 * ds / np.maximum(mean, 1e-300), math.inf)
     times = np.concatenate([[0.0], np.cumsum(dt)])
