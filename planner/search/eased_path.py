@@ -34,6 +34,7 @@ PathTest = Callable[[NDArray[np.float64], NDArray[np.float64]], bool]
 
 _SUBSTEPS = 5  # integration steps per knot interval
 _END_WEIGHT = 100.0  # of the end pose's miss against the distance to the lattice path
+_FIT_TOL = 1e-6  # the fit's relative tolerances (cost, step, gradient)
 
 
 class _Fit:
@@ -266,9 +267,19 @@ def _fitted(
 
     lower = np.concatenate([np.full(n - 1, -kappa_max), [0.5 * total]])
     upper = np.concatenate([np.full(n - 1, kappa_max), [1.5 * total]])
-    # (lsmr: the dense SVD of the default trust-region solver is slow on a busy machine)
+    # (lsmr: the dense SVD of the default trust-region solver is slow on a busy machine;
+    # tolerances of 1e-6, not 1e-8: half the evaluations, the end pose still within a few
+    # millimetres, 3 mm at most on the paper site's routes, which the miss spread below takes)
     sol = least_squares(
-        residuals, x0, jac=jacobian, bounds=(lower, upper), method="trf", tr_solver="lsmr"
+        residuals,
+        x0,
+        jac=jacobian,
+        bounds=(lower, upper),
+        method="trf",
+        tr_solver="lsmr",
+        ftol=_FIT_TOL,
+        xtol=_FIT_TOL,
+        gtol=_FIT_TOL,
     )
     if not sol.success:
         return None
