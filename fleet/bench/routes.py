@@ -98,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
     )
     print(
         "ratio: route time / lower bound (docs/model.md: the disc's shortest path in the layout, "
-        "driven with the 1-D profile); crawls: found routes below the creep speed mid-route or "
+        "driven with the 1-D profile, capped where a station's pose is in a speed zone); "
+        "crawls: found routes below the creep speed mid-route or "
         "failing the dense check; baseline: route time / the forward-backward speed profile "
         "along the route's own lattice path (same limits, quasi-steady), median and 95th "
         "percentile; warm-up s: once per process, in parallel, not in the routes' compute: the "
@@ -162,7 +163,7 @@ def plan_pair(
     uncounted: it builds the CasADi solvers of the common sizes.
     """
     from planner.errors import RouteError
-    from planner.search.lower_bound import profile_time
+    from planner.search.lower_bound import end_zone_cap, profile_time, zoned_profile_time
     from planner.search.route import RouteSettings, plan_route, prepare_goals
     from planner.timing.feasibility import check_feasibility
     from planner.timing.min_time import build_solvers
@@ -222,6 +223,12 @@ def plan_pair(
     if ok and r is not None and r.trajectory is not None:
         distance = _bound_distance(path, *sorted((a, b)))
         bound = profile_time(distance, vehicle)[0]
+        if world.zone_map:  # the zones the two stations' poses are in (docs/model.md)
+            ends = [
+                end_zone_cap(world.zone_map, 0.5 * vehicle.width_m, stations[x].pose[:2])
+                for x in (a, b)
+            ]
+            bound = max(bound, zoned_profile_time(distance, vehicle, *ends))
         traj = r.trajectory
         # The dense check again, here, with docs/model.md's creep rule: a route that crawls between
         # its first and last 0.3 m of travel counts, whatever the planner's own check said.

@@ -5,15 +5,24 @@ path is at least as long as the disc's shortest path (computed on a roadmap whos
 are *inscribed* polygons, so the computed length never exceeds the true one). Along that length the
 vehicle accelerates at most at F_max(V)/m, brakes at most at (μ_t + μ_r)·g and never exceeds v_max;
 the fastest rest-to-rest profile under those limits is integrated in closed form.
+
+With speed zones, a start (goal) pose whose disc touches a zone keeps the zone's limit over the
+first (last) metres of travel until the disc can have left it: at least the distance from the
+pose to the boundary of the zone grown by the disc's radius (the travelled arc is at least the
+displacement). The profile then has those capped stretches at its ends
+(:func:`zoned_profile_time`); zones crossed on the way can be driven round, so they are left out.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import shapely
 from scipy.optimize import brentq
 
 from planner.geometry.world import World
+from planner.geometry.zones import ZoneMap
 from planner.search.roadmap import Roadmap
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
@@ -37,40 +46,127 @@ class LowerBound:
     peak_speed_mps: float
 
 
-def profile_time(distance_m: float, vehicle: Vehicle) -> tuple[float, float]:
-    """Fastest rest-to-rest time (s) and peak speed (m/s) over ``distance_m`` on a straight line.
+class _Limits1D:
+    """The 1-D profile's limits: acceleration F_max(V)/m (constant force up to the base speed
+    P/F, then constant power), deceleration (μ_t + μ_r)·g, speed v_max; the distance and time
+    to accelerate from rest to a speed in closed form."""
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        self.m = vehicle.total_mass_kg
+        self.power = vehicle.drive_power_w
+        self.a0 = vehicle.max_drive_force_n / self.m
+        self.vb = self.power / vehicle.max_drive_force_n
+        self.b = (vehicle.friction_coefficient + vehicle.rolling_resistance_coefficient) * (
+            GRAVITY_MPS2
+        )
+        self.vmax = vehicle.max_speed_mps
+
+    def s_acc(self, v: float) -> float:
+        if v <= self.vb:
+            return v * v / (2.0 * self.a0)
+        return self.vb * self.vb / (2.0 * self.a0) + self.m * (v**3 - self.vb**3) / (
+            3.0 * self.power
+        )
+
+    def t_acc(self, v: float) -> float:
+        if v <= self.vb:
+            return v / self.a0
+        return self.vb / self.a0 + self.m * (v * v - self.vb * self.vb) / (2.0 * self.power)
+
+    def speed_after(self, distance_m: float) -> float:
+        """Speed reached from rest over ``distance_m`` at full acceleration (m/s)."""
+        if self.s_acc(self.vmax) <= distance_m:
+            return self.vmax
+        return float(
+            brentq(lambda v: self.s_acc(v) - distance_m, 0.0, self.vmax, xtol=1e-12, rtol=1e-12)
+        )
+
+
+def profile_time(
+    distance_m: float, vehicle: Vehicle, v_in: float = 0.0, v_out: float = 0.0
+) -> tuple[float, float]:
+    """Fastest time (s) and peak speed (m/s) over ``distance_m`` on a straight line, entered
+    at ``v_in`` and left at ``v_out`` (rest to rest by default; both at most v_max).
 
     Acceleration a(V) = F_max(V)/m (constant force up to the base speed P/F, then constant power),
     deceleration (μ_t + μ_r)·g, speed at most v_max. Closed-form phases; the peak speed of a
-    profile without cruise is the root of s_acc(v) + v²/(2b) = distance.
+    profile without cruise is the root of s_acc(v) − s_acc(v_in) + (v² − v_out²)/(2b) = distance.
+    Where the distance is too short to go from one end speed to the other, the time at the
+    higher of the speeds the stretch can reach (a bound, not a profile).
     """
     if distance_m <= 0.0:
-        return 0.0, 0.0
-    m = vehicle.total_mass_kg
-    force, power = vehicle.max_drive_force_n, vehicle.drive_power_w
-    a0 = force / m
-    vb = power / force
-    b = (vehicle.friction_coefficient + vehicle.rolling_resistance_coefficient) * GRAVITY_MPS2
-    vmax = vehicle.max_speed_mps
-
-    def s_acc(v: float) -> float:
-        if v <= vb:
-            return v * v / (2.0 * a0)
-        return vb * vb / (2.0 * a0) + m * (v**3 - vb**3) / (3.0 * power)
-
-    def t_acc(v: float) -> float:
-        if v <= vb:
-            return v / a0
-        return vb / a0 + m * (v * v - vb * vb) / (2.0 * power)
+        return 0.0, max(v_in, v_out)
+    lim = _Limits1D(vehicle)
+    b, vmax = lim.b, lim.vmax
 
     def excess(v: float) -> float:
-        return s_acc(v) + v * v / (2.0 * b) - distance_m
+        return lim.s_acc(v) - lim.s_acc(v_in) + (v * v - v_out * v_out) / (2.0 * b) - distance_m
+
+    def time_at(v: float) -> float:
+        return lim.t_acc(v) - lim.t_acc(v_in) + (v - v_out) / b
 
     if excess(vmax) <= 0.0:
-        cruise = -excess(vmax)
-        return t_acc(vmax) + cruise / vmax + vmax / b, vmax
-    peak = float(brentq(excess, 0.0, vmax, xtol=1e-12, rtol=1e-12))
-    return t_acc(peak) + peak / b, peak
+        return time_at(vmax) - excess(vmax) / vmax, vmax
+    low = max(v_in, v_out)
+    if excess(low) >= 0.0:
+        # too short to reach both end speeds: no profile has them; the speed never exceeds
+        # the higher end speed plus what full acceleration adds over the stretch
+        top = min(vmax, math.sqrt(low * low + 2.0 * lim.a0 * distance_m))
+        return distance_m / top, top
+    peak = float(brentq(excess, low, vmax, xtol=1e-12, rtol=1e-12))
+    return time_at(peak), peak
+
+
+def zoned_profile_time(
+    distance_m: float,
+    vehicle: Vehicle,
+    start_cap: tuple[float, float] = (0.0, math.inf),
+    goal_cap: tuple[float, float] = (0.0, math.inf),
+) -> float:
+    """Fastest rest-to-rest time (s) over ``distance_m`` with the speed capped over the first
+    and the last metres: ``start_cap`` = (metres, m/s) from the start, ``goal_cap`` before the
+    goal (the zones the end poses are in).
+
+    The three stretches are bounded one by one: the start's from rest at full acceleration
+    under its cap, the goal's braking to rest under its cap, the middle entered and left at
+    the highest speeds those two allow (every faster way through them would break a cap).
+    """
+    lim = _Limits1D(vehicle)
+    d0, c0 = start_cap
+    d1, c1 = goal_cap
+    d0 = min(max(d0, 0.0), distance_m)
+    d1 = min(max(d1, 0.0), distance_m - d0)
+    c0, c1 = min(c0, lim.vmax), min(c1, lim.vmax)
+    if d0 <= 0.0 and d1 <= 0.0:
+        return profile_time(distance_m, vehicle)[0]
+    # start: accelerate from rest, at most c0, over d0
+    v_in = min(c0, lim.speed_after(d0))
+    t0 = lim.t_acc(v_in) + (d0 - lim.s_acc(v_in)) / v_in if v_in > 0.0 else 0.0
+    # goal: brake to rest, at most c1, over d1
+    v_out = min(c1, math.sqrt(2.0 * lim.b * d1))
+    t1 = v_out / lim.b + (d1 - v_out * v_out / (2.0 * lim.b)) / v_out if v_out > 0.0 else 0.0
+    t_mid, _ = profile_time(distance_m - d0 - d1, vehicle, v_in, v_out)
+    return t0 + t_mid + t1
+
+
+def end_zone_cap(
+    zones: ZoneMap, radius_m: float, point: tuple[float, float]
+) -> tuple[float, float]:
+    """(metres, m/s): how far a CG at ``point`` must travel before a disc of ``radius_m`` on it
+    can have left the zones it touches, and their limit; (0, inf) outside every zone. Of
+    several zones, the one that caps the longest time (metres / limit)."""
+    best = (0.0, math.inf)
+    here = shapely.Point(point)
+    for z in zones.zones:
+        # the buffer's arcs are chords inside the true grown zone: the distance out of it is
+        # never longer than the true one
+        grown = z.geometry().buffer(radius_m, quad_segs=16)
+        if not grown.covers(here):
+            continue
+        out = float(grown.exterior.distance(here))
+        if out / z.max_speed_mps > best[0] / best[1]:
+            best = (out, z.max_speed_mps)
+    return best
 
 
 def lower_bound(
@@ -92,6 +188,15 @@ def lower_bound(
         roadmap = lower_bound_roadmap(world, vehicle)
     path = roadmap.shortest_path(start, goal)
     time_s, peak = profile_time(path.length_m, vehicle)
+    if world.zone_map:
+        r = vehicle.width_m / 2.0
+        capped = zoned_profile_time(
+            path.length_m,
+            vehicle,
+            end_zone_cap(world.zone_map, r, start),
+            end_zone_cap(world.zone_map, r, goal),
+        )
+        time_s = max(time_s, capped)
     return LowerBound(path.length_m, time_s, peak)
 
 

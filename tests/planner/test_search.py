@@ -11,7 +11,8 @@ import pytest
 from planner.errors import PoseError, SearchLimitError, UnreachableGoalError
 from planner.geometry.collision import check_trajectory
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
-from planner.search.lower_bound import lower_bound, profile_time
+from planner.geometry.zones import SpeedZone
+from planner.search.lower_bound import lower_bound, profile_time, zoned_profile_time
 from planner.search.roadmap import Roadmap
 from planner.search.route import RouteResult, RouteSettings, plan_route
 from planner.timing.feasibility import check_feasibility
@@ -151,3 +152,70 @@ def test_roadmap_shortest_path_around_a_square() -> None:
     assert empty.shortest_path((2.0, 2.0), (18.0, 15.0)).length_m == pytest.approx(
         math.hypot(16.0, 13.0)
     )
+
+
+def _capped_profile_by_steps(
+    length: float, vehicle: Vehicle, caps: list[tuple[float, float, float]], ds: float = 1e-3
+) -> float:
+    """Rest-to-rest time over ``length`` with speed caps (from, to, m/s) by a fine forward-
+    backward integration (acceleration F_max(V)/m, braking (μ_t + μ_r) g), for reference."""
+    n = round(length / ds)
+    s = np.linspace(0.0, length, n + 1)
+    cap = np.full(n + 1, vehicle.max_speed_mps)
+    for lo, hi, c in caps:
+        cap[(s >= lo) & (s <= hi)] = np.minimum(cap[(s >= lo) & (s <= hi)], c)
+    m = vehicle.total_mass_kg
+    b = (vehicle.friction_coefficient + vehicle.rolling_resistance_coefficient) * GRAVITY_MPS2
+    v = np.zeros(n + 1)
+    for i in range(n):  # v dv = a ds with a at the step's end speed (v grows: a falls)
+        guess = v[i]
+        for _ in range(3):
+            a = min(vehicle.max_drive_force_n, vehicle.drive_power_w / max(guess, 1e-9)) / m
+            guess = min(cap[i + 1], math.sqrt(v[i] ** 2 + 2.0 * a * ds))
+        v[i + 1] = guess
+    v[-1] = 0.0
+    for i in range(n - 1, -1, -1):
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * b * ds))
+    mean = 0.5 * (v[1:] + v[:-1])
+    return float(np.sum(ds / np.maximum(mean, 1e-12)))
+
+
+def test_zoned_bound_against_a_fine_integration_of_the_capped_profile() -> None:
+    vehicle = V.with_payload(200.0)
+    for length, start, goal in (
+        (30.0, (3.0, 0.8), (0.0, math.inf)),  # slow out of a start zone
+        (30.0, (0.0, math.inf), (5.0, 1.2)),  # slow into a goal zone
+        (12.0, (2.0, 0.5), (4.0, 1.5)),  # both
+        (4.0, (3.0, 1.0), (3.0, 0.7)),  # overlapping: the goal's cap over the last 1 m
+    ):
+        bound = zoned_profile_time(length, vehicle, start, goal)
+        d0 = min(start[0], length)
+        d1 = min(goal[0], length - d0)
+        caps = [(0.0, d0, start[1]), (length - d1, length, goal[1])]
+        reference = _capped_profile_by_steps(length, vehicle, caps)
+        assert bound <= reference * (1 + 1e-3)  # a bound of the capped profile
+        assert bound >= 0.97 * reference  # and a tight one
+    # no caps: the rest-to-rest profile
+    assert zoned_profile_time(20.0, vehicle) == pytest.approx(profile_time(20.0, vehicle)[0])
+
+
+def test_zoned_lower_bound_holds_for_a_route_out_of_a_zone() -> None:
+    zone = SpeedZone("dock", 0.8, ((2.0, 8.0), (8.0, 8.0), (8.0, 12.0), (2.0, 12.0)))
+    world = World((0, 0, 40, 20), (), clearance_m=0.1, zones=(zone,))
+    start, goal = (4.0, 10.0, 0.0), (34.0, 10.0, 0.0)
+    plain = lower_bound(World((0, 0, 40, 20), (), clearance_m=0.1), V, start[:2], goal[:2])
+    zoned = lower_bound(world, V, start[:2], goal[:2])
+    # the disc (radius width/2) could leave the zone grown by it soonest to the west, north or
+    # south: 2 m + width/2 (to the east, ahead, 4 m + width/2)
+    d0 = 2.0 + V.width_m / 2.0
+    assert zoned.time_s == pytest.approx(
+        zoned_profile_time(30.0, V, (d0, 0.8), (0.0, math.inf)), rel=1e-9
+    )
+    assert zoned.time_s > plain.time_s + 2.0
+    r = plan_route(world, V, start, goal)
+    assert r.ok and r.trajectory is not None, r.message
+    feas = check_feasibility(
+        r.trajectory, V, start_heading=0.0, goal_heading=0.0, zones=world.zone_map
+    )
+    assert feas.feasible, feas.violated()
+    assert r.total_time >= zoned.time_s
