@@ -225,7 +225,7 @@ def plan_pair(
         bound = profile_time(distance, vehicle)[0]
         if world.zone_map:  # the zones the two stations' poses are in (docs/model.md)
             ends = [
-                end_zone_cap(world.zone_map, 0.5 * vehicle.width_m, stations[x].pose[:2])
+                end_zone_cap(_bound_world(path), 0.5 * vehicle.width_m, stations[x].pose[:2])
                 for x in (a, b)
             ]
             bound = max(bound, zoned_profile_time(distance, vehicle, *ends))
@@ -266,6 +266,12 @@ def _bound_distance(path: str, a: str, b: str) -> float:
     rm = _bound_roadmap(path)
     st = layout.stations
     return float(rm.shortest_path(st[a].pose[:2], st[b].pose[:2]).length_m)
+
+
+@functools.lru_cache(maxsize=8)
+def _bound_world(path: str) -> Any:
+    """The layout's world without the station keep-outs, as the bound's disc path."""
+    return _layout(path).world()
 
 
 @functools.lru_cache(maxsize=8)

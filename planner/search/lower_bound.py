@@ -22,7 +22,6 @@ import shapely
 from scipy.optimize import brentq
 
 from planner.geometry.world import World
-from planner.geometry.zones import ZoneMap
 from planner.search.roadmap import Roadmap
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle
 
@@ -149,21 +148,28 @@ def zoned_profile_time(
     return t0 + t_mid + t1
 
 
-def end_zone_cap(
-    zones: ZoneMap, radius_m: float, point: tuple[float, float]
-) -> tuple[float, float]:
+def end_zone_cap(world: World, radius_m: float, point: tuple[float, float]) -> tuple[float, float]:
     """(metres, m/s): how far a CG at ``point`` must travel before a disc of ``radius_m`` on it
-    can have left the zones it touches, and their limit; (0, inf) outside every zone. Of
-    several zones, the one that caps the longest time (metres / limit)."""
+    can have left the zones of ``world`` it touches, and their limit; (0, inf) outside every
+    zone. Of several zones, the one that caps the longest time (metres / limit).
+
+    A way out crosses the boundary of the zone grown by the radius at a point where the disc
+    is on the floor and clear of the obstacles: the distance is the straight one to the nearest
+    such point (an aisle between racks is left at its ends, not through the racks). The shapes
+    are inscribed (chords inside the grown zone, the obstacles grown by less than the radius),
+    so the points kept are a superset of the true ones and the distance never too long.
+    """
     best = (0.0, math.inf)
     here = shapely.Point(point)
-    for z in zones.zones:
-        # the buffer's arcs are chords inside the true grown zone: the distance out of it is
-        # never longer than the true one
+    blocked = world.union(radius_m, quad_segs=16, outer=False)
+    x0, y0, x1, y1 = world.bounds
+    floor = shapely.box(x0 + radius_m, y0 + radius_m, x1 - radius_m, y1 - radius_m)
+    for z in world.zone_map.zones:
         grown = z.geometry().buffer(radius_m, quad_segs=16)
         if not grown.covers(here):
             continue
-        out = float(grown.exterior.distance(here))
+        exits = grown.boundary.intersection(floor).difference(blocked)
+        out = math.inf if exits.is_empty else float(exits.distance(here))
         if out / z.max_speed_mps > best[0] / best[1]:
             best = (out, z.max_speed_mps)
     return best
@@ -193,8 +199,8 @@ def lower_bound(
         capped = zoned_profile_time(
             path.length_m,
             vehicle,
-            end_zone_cap(world.zone_map, r, start),
-            end_zone_cap(world.zone_map, r, goal),
+            end_zone_cap(world, r, start),
+            end_zone_cap(world, r, goal),
         )
         time_s = max(time_s, capped)
     return LowerBound(path.length_m, time_s, peak)

@@ -12,7 +12,7 @@ from planner.errors import PoseError, SearchLimitError, UnreachableGoalError
 from planner.geometry.collision import check_trajectory
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.geometry.zones import SpeedZone
-from planner.search.lower_bound import lower_bound, profile_time, zoned_profile_time
+from planner.search.lower_bound import end_zone_cap, lower_bound, profile_time, zoned_profile_time
 from planner.search.roadmap import Roadmap
 from planner.search.route import RouteResult, RouteSettings, plan_route
 from planner.timing.feasibility import check_feasibility
@@ -219,3 +219,22 @@ def test_zoned_lower_bound_holds_for_a_route_out_of_a_zone() -> None:
     )
     assert feas.feasible, feas.violated()
     assert r.total_time >= zoned.time_s
+
+
+def test_the_way_out_of_an_aisle_zone_is_along_the_aisle() -> None:
+    # an aisle 3 m wide and 10 m long between two racks, all of it a 1 m/s zone: a disc in its
+    # middle leaves the zone (grown by the disc) at either end, not through the racks
+    racks = (
+        PolygonObstacle("west", ((-1.0, 5.0), (0.0, 5.0), (0.0, 15.0), (-1.0, 15.0))),
+        PolygonObstacle("east", ((3.0, 5.0), (4.0, 5.0), (4.0, 15.0), (3.0, 15.0))),
+    )
+    aisle = SpeedZone("aisle", 1.0, ((0.0, 5.0), (3.0, 5.0), (3.0, 15.0), (0.0, 15.0)))
+    r = V.width_m / 2.0
+    world = World((-10, -10, 20, 30), racks, clearance_m=0.1, zones=(aisle,))
+    out, limit = end_zone_cap(world, r, (1.5, 10.0))
+    assert limit == 1.0
+    assert out == pytest.approx(5.0 + r, rel=1e-9)
+    # without the racks, sideways: 1.5 m + r
+    open_floor = World((-10, -10, 20, 30), (), clearance_m=0.1, zones=(aisle,))
+    assert end_zone_cap(open_floor, r, (1.5, 10.0))[0] == pytest.approx(1.5 + r, rel=1e-9)
+    assert end_zone_cap(world, r, (10.0, 25.0)) == (0.0, math.inf)  # outside every zone
