@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import solve_banded
 
 from planner.errors import TrajectoryInputError
 from planner.timing.trajectory import Trajectory
@@ -61,25 +62,54 @@ def _cross(u: NDArray[np.float64], heading: float) -> float:
     return float(u[0] * math.sin(heading) - u[1] * math.cos(heading))
 
 
-def _errors(
-    points: NDArray[np.float64],
+def _end_errors(
+    stack: NDArray[np.float64],
     durations: NDArray[np.float64],
     start_heading: float,
     goal_heading: float | None,
     flat: bool,
 ) -> NDArray[np.float64]:
-    """Cross products of the end directions (and end jerks) with the headings: zero when met."""
-    traj = Trajectory.from_points(points, durations)
-    d0, d1 = _directions(traj)
-    out = [_cross(d0, start_heading)]
-    e0, e1 = _jerks(traj) if flat else (None, None)
-    if e0 is not None:
-        out.append(_cross(e0, start_heading))
+    """Cross products of the end directions (and end jerks) with the headings, zero when met,
+    for each point set of ``stack`` (k, m+1, 2): (k, number of errors).
+
+    The spline's knot velocities of every point set in one banded solve (the matrix depends on
+    the times only), and only the first and last intervals' coefficients: the arithmetic of
+    :meth:`Trajectory.from_points` for those, column by column.
+    """
+    k, n, _ = stack.shape
+    m = n - 1
+    h = durations
+    v = np.zeros_like(stack)
+    slope = np.diff(stack, axis=1) / h[None, :, None]  # (k, m, 2)
+    if m > 1:
+        rhs = 3.0 * (h[None, 1:, None] * slope[:, :-1] + h[None, :-1, None] * slope[:, 1:])
+        ab = np.zeros((3, m - 1))
+        ab[0, 1:] = h[:-2]
+        ab[1, :] = 2.0 * (h[:-1] + h[1:])
+        ab[2, :-1] = h[2:]
+        cols = rhs.transpose(1, 0, 2).reshape(m - 1, 2 * k)
+        v[:, 1:-1] = solve_banded((1, 1), ab, cols).reshape(m - 1, k, 2).transpose(1, 0, 2)
+
+    def coefficients(j: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        hh = h[j : j + 1, None]  # (1, 1): the spline's array arithmetic, not a scalar's
+        d = (3.0 * slope[:, j] - 2.0 * v[:, j] - v[:, j + 1]) / hh
+        e = (v[:, j] + v[:, j + 1] - 2.0 * slope[:, j]) / hh**2
+        return d, e
+
+    def cross(u: NDArray[np.float64], heading: float) -> NDArray[np.float64]:
+        return u[:, 0] * math.sin(heading) - u[:, 1] * math.cos(heading)
+
+    d0, e0 = coefficients(0)
+    out = [cross(2.0 * d0, start_heading)]
+    if flat:
+        out.append(cross(e0, start_heading))
     if goal_heading is not None:
-        out.append(_cross(d1, goal_heading))
-        if e1 is not None:
-            out.append(_cross(e1, goal_heading))
-    return np.array(out)
+        dl, el = coefficients(m - 1)
+        hl = h[-1]
+        out.append(cross(-(2.0 * dl + 6.0 * el * hl), goal_heading))
+        if flat:
+            out.append(cross(el, goal_heading))
+    return np.column_stack(out)
 
 
 def meet_headings(
@@ -135,12 +165,12 @@ def meet_headings(
             moves.append((m - 1, across_goal))
             if flat:
                 moves.append((m - 2, across_goal))
-    base = _errors(p, t, start_heading, goal_heading, flat)
-    jac = np.empty((base.size, len(moves)))
+    stack = np.repeat(p[None], len(moves) + 1, axis=0)
     for c, (i, u) in enumerate(moves):  # exact columns: the errors are linear in the points
-        q = p.copy()
-        q[i] += u
-        jac[:, c] = _errors(q, t, start_heading, goal_heading, flat) - base
+        stack[c + 1, i] += u
+    errors = _end_errors(stack, t, start_heading, goal_heading, flat)
+    base = errors[0]
+    jac = (errors[1:] - base).T
     if np.linalg.cond(jac) > 1e12:
         raise TrajectoryInputError("the lead positions cannot change the heading errors")
     step = np.linalg.solve(jac, -base)
