@@ -56,7 +56,7 @@ class LegTests:
         self.vehicles = vehicles
         self.spec = spec
         memo = route_table.memo.setdefault(
-            ("traffic", spec.clearance_m, spec.spacing_m), ({}, {}, {}, {})
+            ("traffic", spec.clearance_m, spec.spacing_m), ({}, {}, {}, {}, {})
         )
         self._motions: dict[tuple[str, str, str, float], Motion] = memo[0]
         self._swept: dict[int, SweptBoxes] = memo[1]  # by id of a motion of self._motions
@@ -64,6 +64,10 @@ class LegTests:
         self._meets_cache: dict[int, dict[bytes, bool]] = memo[2]
         # (id of a motion, pose key) -> whether its goal pose meets the pose
         self._goal_cache: dict[tuple[int, bytes], bool] = memo[3]
+        # (vehicle type, here, destination, holds, payload) -> the legs offered from there
+        self._options: dict[
+            tuple[str, str, str, tuple[str, ...], float], list[tuple[str, Motion, Motion | None]]
+        ] = memo[4]
 
     def motion(self, vehicle_type: str, origin: str, destination: str, payload_kg: float) -> Motion:
         """The sampled footprint motion of a trip (built once per route table and process)."""
@@ -90,19 +94,21 @@ class LegTests:
         payload_kg: float,
     ) -> list[tuple[str, Motion, Motion | None]]:
         """The legs offered from ``here``, as (goal, motion, then): the rest of the way in one,
-        then to the next of the trip's ``holds`` (with the rest of the way from there)."""
-        out: list[tuple[str, Motion, Motion | None]] = [
-            (destination, self.motion(vehicle_type, here, destination, payload_kg), None)
-        ]
-        nxt, _ = next_legs(here, destination, holds)
-        if nxt is not None:
-            rest = self.motion(vehicle_type, nxt, destination, payload_kg)
-            out.append((nxt, self.motion(vehicle_type, here, nxt, payload_kg), rest))
-        return out
+        then to the next of the trip's ``holds`` (with the rest of the way from there).
 
-    def near(self, motion: Motion, moving: list[Placed], now: float) -> list[Placed]:
-        """The committed motions a trip departing at ``now`` or later may meet (prefilter)."""
-        return near_motions(self._swept[id(motion)], self._swept, moving, now)
+        The same list for the same arguments (built once per route table and process): it is
+        only read.
+        """
+        key = (vehicle_type, here, destination, holds, payload_kg)
+        out = self._options.get(key)
+        if out is None:
+            out = [(destination, self.motion(vehicle_type, here, destination, payload_kg), None)]
+            nxt, _ = next_legs(here, destination, holds)
+            if nxt is not None:
+                rest = self.motion(vehicle_type, nxt, destination, payload_kg)
+                out.append((nxt, self.motion(vehicle_type, here, nxt, payload_kg), rest))
+            self._options[key] = out
+        return out
 
     def try_legs(
         self,
@@ -128,27 +134,33 @@ class LegTests:
         prepared: list[
             tuple[str, Motion, list[Standing], list[Placed], tuple[str, ...], Conflict | None]
         ] = []
+        swept, meets_cache = self._swept, self._meets_cache
         for goal, motion, then in offered:
             # Prefilters: the held poses the leg meets at all (exact, cached), and the committed
             # motions it may meet by time window and swept box.
-            mine = []
-            meets = self._meets_of(motion)
-            for s in standing:
-                hit = meets.get(s.key)  # as _meets, without a call
-                if hit or (hit is None and self._meets(motion, s)):
-                    mine.append(s)
+            meets = meets_cache.get(id(motion))
+            if meets is None:
+                meets = meets_cache[id(motion)] = {}
+            get = meets.get
+            mine = [
+                s
+                for s in standing
+                if (hit := get(s.key)) or (hit is None and self._meets(motion, s))
+            ]
             # Held for good: met already (the leg cannot get past it), or at the leg's goal when
             # the leg would arrive (it stays there longer than the goal is free).
-            held = tuple(
-                s.owner
-                for s in mine
-                if math.isinf(s.end_s) and (s.start_s <= t0 or self._at_goal(motion, s))
-            )
+            held: tuple[str, ...] = ()
+            if mine:
+                held = tuple(
+                    s.owner
+                    for s in mine
+                    if s.end_s == math.inf and (s.start_s <= t0 or self._at_goal(motion, s))
+                )
             if then is not None and not held:
                 held = tuple(
                     s.owner for s in standing if math.isinf(s.end_s) and self._meets(then, s)
                 )
-            near = self.near(motion, moving, t0) if moving else []
+            near = near_motions(swept[id(motion)], swept, moving, t0) if moving else []
             if held:
                 prepared.append((goal, motion, mine, near, held, None))
                 continue

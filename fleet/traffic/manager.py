@@ -263,7 +263,8 @@ class TrafficManager:
             found, blockers = self.legs.try_legs(name, offered, moving, standing, t0, now >= ready)
             if found is not None:
                 leg = found
-                waits_on.update(dict.fromkeys(blockers))
+                if blockers:
+                    waits_on.update(dict.fromkeys(blockers))
                 break
             if now < ready:
                 yield env.timeout(ready - now)  # taken: stop at the holding point, then search
@@ -343,7 +344,8 @@ class TrafficManager:
             events = [self._change_event(b) for b in blockers]
             yield env.any_of([*events, env.timeout(spec.retry_s)])
         assert leg is not None
-        self._drop_wait(name, None)
+        self.waiting.pop(name, None)  # _drop_wait's, inline: every leg passes here
+        self._pending.pop(name, None)
         if at_start and claims.get(origin) is agv and origin != destination:
             del claims[origin]
         goal, motion, departure = leg
@@ -394,17 +396,22 @@ class TrafficManager:
     def _commit(self, name: str, motion: Motion, departure: float, destination: str) -> None:
         """Reserve ``name``'s leg to ``destination`` departing at ``departure`` (s) and tell those
         waiting on it."""
-        self._ghosts.pop(name, None)
-        for partners in self._ghosts.values():
-            partners.discard(name)
-        placed = Placed(motion, departure, name)
-        self.table.commit(placed)
-        self._leave_queue(name, destination)
+        ghosts = self._ghosts
+        if ghosts:
+            ghosts.pop(name, None)
+            for partners in ghosts.values():
+                partners.discard(name)
+        self.table.commit(Placed(motion, departure, name))
+        queue = self._queues.get(destination)
+        if queue and name in queue:
+            queue.remove(name)  # the next one waits on this AGV: the event below wakes it
         self.station_of[name] = destination
         self._n_commits += 1
         if self._n_commits % 200 == 0:
             self.table.prune(self.env.now - 1.0)
-        self._notify(name)
+        event = self._changed.pop(name, None)
+        if event is not None:
+            event.succeed()
 
     def _record_blocked(
         self, agv: Agv, place: str, destination: str, payload_kg: float, fields: dict[str, Any]

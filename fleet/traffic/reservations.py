@@ -16,39 +16,40 @@ class ReservationTable:
     Each AGV has a timeline: it stands at a pose (open-ended), commits a trip departing at some
     time (its standing ends there), and stands at the trip's end pose from its arrival on. Closing
     a standing window only shrinks it, so every plan already checked against it stays valid.
+
+    Each AGV's timeline is one entry, its motions and its held poses side by side, in the order
+    the AGVs first reserved: :meth:`others` lists the live reservations of a request in one pass.
     """
 
     def __init__(self) -> None:
-        self._moving: dict[str, list[Placed]] = {}
-        self._standing: dict[str, list[Standing]] = {}
+        # owner -> (its committed motions, its held poses), each list in time order
+        self._timelines: dict[str, tuple[list[Placed], list[Standing]]] = {}
+
+    def _timeline(self, owner: str) -> tuple[list[Placed], list[Standing]]:
+        line = self._timelines.get(owner)
+        if line is None:
+            line = self._timelines[owner] = ([], [])
+        return line
 
     def stand(self, owner: str, footprint: Footprint, pose: Pose, start_s: float) -> None:
         """``owner`` holds ``pose`` from ``start_s`` (s) on, open-ended."""
-        self._close(owner, start_s)
-        self._standing.setdefault(owner, []).append(
-            Standing(footprint, pose, start_s, math.inf, owner)
-        )
-        self._moving.setdefault(owner, [])
+        held = self._timeline(owner)[1]
+        _close(held, start_s)
+        held.append(Standing(footprint, pose, start_s, math.inf, owner))
 
     def commit(self, placed: Placed) -> None:
         """``placed.owner`` departs at ``placed.start_s`` and then stands at the trip's end."""
         owner = placed.owner
-        self._close(owner, placed.start_s)
-        self._moving.setdefault(owner, []).append(placed)
-        self._standing.setdefault(owner, []).append(
-            placed.motion.goal.held(placed.end_s, math.inf, owner)
-        )
-
-    def _close(self, owner: str, t: float) -> None:
-        held = self._standing.get(owner)
-        if held and math.isinf(held[-1].end_s):
-            held[-1] = held[-1].until(t)
+        moving, held = self._timeline(owner)
+        _close(held, placed.start_s)
+        moving.append(placed)
+        held.append(placed.motion.goal.held(placed.end_s, math.inf, owner))
 
     def open_standing(self, owner: str) -> Standing | None:
         """The pose ``owner`` holds open-ended (None while no such pose is held)."""
-        held = self._standing.get(owner)
-        if held and math.isinf(held[-1].end_s):
-            return held[-1]
+        line = self._timelines.get(owner)
+        if line and line[1] and math.isinf(line[1][-1].end_s):
+            return line[1][-1]
         return None
 
     def others(
@@ -59,15 +60,16 @@ class ReservationTable:
         ``skip_standing`` names AGVs whose standing footprints are left out.
         """
         moving: list[Placed] = []
-        for o, ps in self._moving.items():
-            if o != owner and ps and ps[-1].end_s >= now:
+        standing: list[Standing] = []
+        for o, (ps, ss) in self._timelines.items():
+            if o == owner:
+                continue
+            if ps and ps[-1].end_s >= now:
                 if len(ps) == 1 or ps[-2].end_s < now:
                     moving.append(ps[-1])  # the usual case: only the last one is live
                 else:
                     moving += _live(ps, now)
-        standing: list[Standing] = []
-        for o, ss in self._standing.items():
-            if o != owner and o not in skip_standing and ss and ss[-1].end_s >= now:
+            if ss and ss[-1].end_s >= now and o not in skip_standing:
                 if len(ss) == 1 or ss[-2].end_s < now:
                     standing.append(ss[-1])
                 else:
@@ -76,13 +78,20 @@ class ReservationTable:
 
     def prune(self, before_s: float) -> None:
         """Forget reservations that ended before ``before_s`` (s)."""
-        for o in self._moving:
-            self._moving[o] = [p for p in self._moving[o] if p.end_s >= before_s]
-        for o in self._standing:
-            self._standing[o] = [s for s in self._standing[o] if s.end_s >= before_s]
+        for ps, ss in self._timelines.values():
+            ps[:] = [p for p in ps if p.end_s >= before_s]
+            ss[:] = [s for s in ss if s.end_s >= before_s]
 
     def owners(self) -> list[str]:
-        return sorted(set(self._moving) | set(self._standing))
+        return sorted(self._timelines)
+
+
+def _close(held: list[Standing], t: float) -> None:
+    """End the open-ended pose of a timeline at ``t`` (s; not before its start)."""
+    if held:
+        last = held[-1]
+        if last.end_s == math.inf:
+            held[-1] = last.held(last.start_s, max(t, last.start_s), last.owner)
 
 
 def _live(items: list[Placed] | list[Standing], now: float) -> list[Any]:
