@@ -160,10 +160,10 @@ class LegTests:
                 held = tuple(
                     s.owner for s in standing if math.isinf(s.end_s) and self._meets(then, s)
                 )
-            near = near_motions(swept[id(motion)], swept, moving, t0) if moving else []
-            if held:
-                prepared.append((goal, motion, mine, near, held, None))
+            if held:  # waits on those AGVs, whatever moves: no motion tested
+                prepared.append((goal, motion, mine, [], held, None))
                 continue
+            near = near_motions(swept[id(motion)], swept, moving, t0) if moving else []
             if not (near or mine):
                 return (goal, motion, t0), ()
             # Most legs: at most this one exact test (conflict_free's, keeping the conflict
