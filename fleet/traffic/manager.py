@@ -124,7 +124,6 @@ class TrafficManager:
         self.n_trips = 0
         self.n_holds = 0
         self.n_deadlocks = 0
-        self._n_commits = 0
 
     # --- set-up --------------------------------------------------------------------------------
     def place(self, agv: str, vehicle_type: str, station: str, time_s: float = 0.0) -> None:
@@ -401,14 +400,12 @@ class TrafficManager:
             ghosts.pop(name, None)
             for partners in ghosts.values():
                 partners.discard(name)
-        self.table.commit(Placed(motion, departure, name))
+        # What ended over a second ago is never looked at again (the clock only moves on).
+        self.table.commit(Placed(motion, departure, name), self.env.now - 1.0)
         queue = self._queues.get(destination)
         if queue and name in queue:
             queue.remove(name)  # the next one waits on this AGV: the event below wakes it
         self.station_of[name] = destination
-        self._n_commits += 1
-        if self._n_commits % 200 == 0:
-            self.table.prune(self.env.now - 1.0)
         event = self._changed.pop(name, None)
         if event is not None:
             event.succeed()

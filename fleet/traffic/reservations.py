@@ -37,10 +37,19 @@ class ReservationTable:
         _close(held, start_s)
         held.append(Standing(footprint, pose, start_s, math.inf, owner))
 
-    def commit(self, placed: Placed) -> None:
-        """``placed.owner`` departs at ``placed.start_s`` and then stands at the trip's end."""
+    def commit(self, placed: Placed, forget_before_s: float = -math.inf) -> None:
+        """``placed.owner`` departs at ``placed.start_s`` and then stands at the trip's end.
+
+        The owner's reservations that ended before ``forget_before_s`` (s) are forgotten: a run
+        forgets what is over as it goes, so that a reservation lives about as long as its trip
+        (and the garbage collector seldom meets one).
+        """
         owner = placed.owner
         moving, held = self._timeline(owner)
+        if moving and moving[0].end_s < forget_before_s:
+            moving[:] = [p for p in moving if p.end_s >= forget_before_s]
+        if held and held[0].end_s < forget_before_s:
+            held[:] = [s for s in held if s.end_s >= forget_before_s]
         _close(held, placed.start_s)
         moving.append(placed)
         held.append(placed.motion.goal.held(placed.end_s, math.inf, owner))
@@ -75,12 +84,6 @@ class ReservationTable:
                 else:
                     standing += _live(ss, now)
         return moving, standing
-
-    def prune(self, before_s: float) -> None:
-        """Forget reservations that ended before ``before_s`` (s)."""
-        for ps, ss in self._timelines.values():
-            ps[:] = [p for p in ps if p.end_s >= before_s]
-            ss[:] = [s for s in ss if s.end_s >= before_s]
 
     def owners(self) -> list[str]:
         return sorted(self._timelines)
