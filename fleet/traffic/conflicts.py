@@ -367,11 +367,18 @@ def _first_conflicts(
 ) -> list[Conflict]:
     out: list[Conflict] = []
     end = math.inf if hold_goal else dep + cand.duration
+    cache = cand._cache
     for other in committed:
         if other.end_s < dep or other.start_s > end:
             continue
         if stop_first:
-            offsets = _offsets(cand, other.motion, hold_goal, spacing_m)
+            om = other.motion
+            hit = cache.get(("offsets", id(om), hold_goal, spacing_m))  # _offsets', inline
+            offsets = (
+                hit[1]
+                if hit is not None and hit[0] is om
+                else _offsets(cand, om, hold_goal, spacing_m)
+            )
             known = offsets.conflict(dep, other.start_s)
             if known is None:
                 continue

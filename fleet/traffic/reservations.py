@@ -45,7 +45,8 @@ class ReservationTable:
         (and the garbage collector seldom meets one).
         """
         owner = placed.owner
-        moving, held = self._timeline(owner)
+        line = self._timelines.get(owner)
+        moving, held = line if line is not None else self._timeline(owner)
         if moving and moving[0].end_s < forget_before_s:
             moving[:] = [p for p in moving if p.end_s >= forget_before_s]
         if held and held[0].end_s < forget_before_s:
