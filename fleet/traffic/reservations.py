@@ -47,10 +47,8 @@ class ReservationTable:
         owner = placed.owner
         line = self._timelines.get(owner)
         moving, held = line if line is not None else self._timeline(owner)
-        if moving and moving[0].end_s < forget_before_s:
-            moving[:] = [p for p in moving if p.end_s >= forget_before_s]
-        if held and held[0].end_s < forget_before_s:
-            held[:] = [s for s in held if s.end_s >= forget_before_s]
+        _forget(moving, forget_before_s)
+        _forget(held, forget_before_s)
         _close(held, placed.start_s)
         moving.append(placed)
         held.append(placed.motion.goal.held(placed.end_s, math.inf, owner))
@@ -96,6 +94,16 @@ def _close(held: list[Standing], t: float) -> None:
         last = held[-1]
         if last.end_s == math.inf:
             held[-1] = last.held(last.start_s, max(t, last.start_s), last.owner)
+
+
+def _forget(items: list[Placed] | list[Standing], before_s: float) -> None:
+    """Drop the items of one AGV's timeline (in order, so ending in order) that ended before
+    ``before_s`` (s)."""
+    k = 0
+    while k < len(items) and items[k].end_s < before_s:
+        k += 1
+    if k:
+        del items[:k]
 
 
 def _live(items: list[Placed] | list[Standing], now: float) -> list[Any]:
