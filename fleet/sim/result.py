@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable
@@ -89,7 +90,13 @@ def run_scenario(
     seed = scenario.spec.seed if seed is None else check_seed(seed)
     started = time.perf_counter()
     model = CellModel(scenario, route_table, seed)
-    recorder = model.run(scenario.spec.horizon_s, progress)
+    # What exists before the run (the route table, the model, compiled kernels' types) lives
+    # through it: the collector need not trace it in every full collection of the run.
+    gc.freeze()
+    try:
+        recorder = model.run(scenario.spec.horizon_s, progress)
+    finally:
+        gc.unfreeze()
     wall = time.perf_counter() - started
     events, intervals = recorder.frames()
     kpis = compute_kpis(scenario, events, intervals)

@@ -40,6 +40,16 @@ def test_same_seed_same_results_and_contract_columns(tmp_path):
     assert table.set_index("kpi").loc["throughput_per_h", "unit"] == "parts/h"
 
 
+def test_a_run_leaves_the_garbage_collector_as_it_found_it(tmp_path):
+    # the run freezes what exists before it (so full collections skip it) and unfreezes it
+    import gc
+
+    path = write_case(tmp_path, LINE_SCENARIO, LINE_LAYOUT)
+    assert gc.get_freeze_count() == 0
+    _run(path, 4)
+    assert gc.get_freeze_count() == 0 and gc.isenabled()
+
+
 def test_intervals_tile_the_horizon_per_agv(tmp_path):
     sc, r = _run(write_case(tmp_path, LINE_SCENARIO, LINE_LAYOUT))
     for _, g in r.agv_intervals.groupby("agv"):
