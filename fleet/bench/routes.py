@@ -308,6 +308,7 @@ def run_paper(args: argparse.Namespace) -> int:
     from planner.errors import RouteError
     from planner.search.lower_bound import lower_bound
     from planner.search.route import RouteSettings, plan_route
+    from planner.timing.min_time import build_solvers
     from planner.vehicle.parameters import rbk
 
     layout = load_layout(args.layout[0] if args.layout else LAYOUT_DIR / "paper-site.yaml")
@@ -318,6 +319,22 @@ def run_paper(args: argparse.Namespace) -> int:
     header = (
         f"{'example':<10} {'method':<6} {'time s':>8} {'paper s':>8} {'compute ms':>11} "
         f"{'paper ms':>9} {'intervals':>10} {'paper m':>8} {'bound s':>8} {'status':<8}"
+    )
+    # The process's warm-up, outside the compute, as a route table's planning process has it
+    # after its first routes: the solvers of every size (free arrival heading) and the
+    # layout's planner and coarse graphs, by one uncounted route between two stations that no
+    # example starts from.
+    began = time.perf_counter()
+    build_solvers(settings.planner, has_goal=False)
+    starts = {start for _, start, *_ in PAPER}
+    a, b = [n for n in sorted(layout.stations) if n not in starts][:2]
+    try:
+        plan_route(world, vehicle, layout.stations[a].pose, layout.stations[b].pose)
+    except RouteError:
+        pass
+    print(
+        f"warm-up: {time.perf_counter() - began:.1f} s (the solvers of every size, the "
+        f"layout's planner: one route {a} -> {b}, uncounted)"
     )
     print(header)
     print("-" * len(header))

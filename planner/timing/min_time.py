@@ -289,15 +289,17 @@ class _Outcome:
     points: NDArray[np.float64] | None = None
 
 
-def build_solvers(settings: PlannerSettings | None = None, max_intervals: int = 64) -> int:
+def build_solvers(
+    settings: PlannerSettings | None = None, max_intervals: int = 64, has_goal: bool = True
+) -> int:
     """Build the solvers of every size bucket up to ``max_intervals`` ahead, for problems with
-    an arrival heading (a process's warm-up: its routes then never wait for a build, 0.03-0.3 s
-    each). Returns how many were built or already there."""
+    an arrival heading (``has_goal``) or without (a process's warm-up: its routes then never
+    wait for a build, 0.03-0.3 s each). Returns how many were built or already there."""
     cfg = settings if settings is not None else PlannerSettings()
     spec, k = cfg.solver_spec(), cfg.samples_per_interval
     sizes = [m for m in BUCKETS if m <= max_intervals]
     for m in sizes:
-        build_solver(m, k, True, spec)
+        build_solver(m, k, has_goal, spec)
     return len(sizes)
 
 
