@@ -161,6 +161,37 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
     assert max(off) > 0.02
 
 
+def test_a_moved_route_does_not_depend_on_what_the_solvers_ran_before() -> None:
+    """The SQP's stall stop keeps a window of its run's iterates: every run starts it afresh.
+    Here each cached solver's window is first filled with a flat, feasible history (as a run
+    that ended stalled at the same total leaves it); the moved route is the same to the bit."""
+    import casadi as ca
+    import numpy as np
+
+    from planner.timing import min_time_model
+
+    layout = load_layout(CELL)
+    vehicle = rbk()
+    a, b = "M3-out", "M6-out"
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    settings = RouteSettings(move_points=True)
+    first = plan_route(world, vehicle, start, goal, settings=settings).require()
+    names = [str(n) for n in ca.nlpsol_out()]
+    for built in min_time_model._SOLVERS.values():
+        args = [ca.DM(0.0) for _ in names]
+        args[names.index("f")] = ca.DM(1.0)
+        met = np.maximum(np.where(np.isfinite(built.lbg), built.lbg, -np.inf), 0.0)
+        args[names.index("g")] = ca.DM(np.minimum(met, built.ubg))
+        for _ in range(5):
+            built.stall.eval(args)
+    again = plan_route(world, vehicle, start, goal, settings=settings).require()
+    assert np.array_equal(again.points, first.points)
+    assert np.array_equal(again.durations, first.durations)
+    feas = check_feasibility(again, vehicle, start_heading=start[2], goal_heading=goal[2])
+    assert feas.feasible, feas.violated()
+
+
 def test_a_bend_that_needs_walking_pace_is_slowed_locally_not_the_whole_route() -> None:
     """Warehouse A3-13 -> A4-13 with 500 kg: its lattice spline has a bend that no uniform time
     scaling passes without the rest of the route crawling below the creep speed; the start
