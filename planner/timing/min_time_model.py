@@ -107,7 +107,8 @@ class BuiltSolver:
     ----------
     solver : casadi.Function
         ``nlpsol`` over x = log(t / scale) / LOG_TIME_UNIT (m relative log times); its parameter
-        vector is the problem's (length ``n_params``) followed by the m scales (s).
+        vector is the problem's (length ``n_params``) followed by the m scales (s). Run it
+        through :meth:`solve`, which starts its stall stop afresh.
     crossings : casadi.Function
         (t, p) → [τ_c, σ_e]: creep-speed crossing after the start (time into interval 1) and
         before the stop (time before the end of interval m).
@@ -122,6 +123,8 @@ class BuiltSolver:
     row_interval : ndarray of int, shape (n_g,)
         Interval of every row (−1 for the heading rows).
     n_params : int
+    stall : StallStop
+        The solver's ``iteration_callback`` (:mod:`planner.timing.stall_stop`).
     """
 
     solver: Any
@@ -134,6 +137,12 @@ class BuiltSolver:
     lbg: NDArray[np.float64]
     ubg: NDArray[np.float64]
     stall: StallStop
+
+    def solve(self, **args: Any) -> Any:
+        """One run of the solver (``args`` as ``solver``'s), its stall stop started afresh: the
+        stop's window holds this run's iterates only, so no run depends on the one before."""
+        self.stall.reset()
+        return self.solver(**args)
 
 
 def parameter_vector(

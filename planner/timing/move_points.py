@@ -105,8 +105,7 @@ def move_points(
     hi_t = np.minimum(np.log(settings.max_interval_time_s / durations), _LOG_TIME_BOUND)
     # x and y of each interior position: a box inside the disc of radius ``room``
     box = np.repeat(room / math.sqrt(2.0), 2)
-    built.stall.reset()  # the stall stop's window is this run's iterates only
-    sol = built.solver(
+    sol = built.solve(
         x0=np.zeros(m + box.size),
         p=np.concatenate([par, durations]),
         lbx=np.concatenate([lo_t / LOG_TIME_UNIT, -box]),

@@ -110,8 +110,7 @@ def run_sqp(
             lo = np.log(cfg.min_interval_time_s / scale)
             hi = np.log(cfg.max_interval_time_s / scale)
             lbx, ubx = np.maximum(lo, -bound), np.minimum(hi, bound)
-            built.stall.reset()
-            sol = built.solver(
+            sol = built.solve(
                 x0=np.zeros(m),
                 p=np.concatenate([par, scale]),
                 lbx=lbx / LOG_TIME_UNIT,
