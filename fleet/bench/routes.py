@@ -163,7 +163,7 @@ def plan_pair(
     uncounted: it builds the CasADi solvers of the common sizes.
     """
     from planner.errors import RouteError
-    from planner.search.lower_bound import end_zone_cap, profile_time, zoned_profile_time
+    from planner.search.lower_bound import profile_time, zoned_profile_time
     from planner.search.route import RouteSettings, plan_route, prepare_goals
     from planner.timing.feasibility import check_feasibility
     from planner.timing.min_time import build_solvers
@@ -188,7 +188,7 @@ def plan_pair(
             base_world=layout.world(),
         )
 
-    stage_1 = math.nan
+    warm_up = math.nan
     if path not in _PREPARED:
         # Once per process: the per-layout stage (the search heuristics to every station) and
         # the solvers of every size a route may need.
@@ -196,7 +196,7 @@ def plan_pair(
         began = time.perf_counter()
         prepare_goals(layout.world(), vehicle, [st.pose for _, st in sorted(stations.items())])
         build_solvers(settings.planner)
-        stage_1 = time.perf_counter() - began
+        warm_up = time.perf_counter() - began
     key = (path, payload, method)
     if key not in _WARMED:
         _WARMED.add(key)
@@ -218,16 +218,13 @@ def plan_pair(
         "ok": ok,
         "compute_s": compute,
         "message": message,
-        "stage_1_s": stage_1,
+        "warm_up_s": warm_up,
     }
     if ok and r is not None and r.trajectory is not None:
         distance = _bound_distance(path, *sorted((a, b)))
         bound = profile_time(distance, vehicle)[0]
         if world.zone_map:  # the zones the two stations' poses are in (docs/model.md)
-            ends = [
-                end_zone_cap(_bound_world(path), 0.5 * vehicle.width_m, stations[x].pose[:2])
-                for x in (a, b)
-            ]
+            ends = [_end_zone_cap(path, x) for x in (a, b)]
             bound = max(bound, zoned_profile_time(distance, vehicle, *ends))
         traj = r.trajectory
         # The dense check again, here, with docs/model.md's creep rule: a route that crawls between
@@ -268,10 +265,16 @@ def _bound_distance(path: str, a: str, b: str) -> float:
     return float(rm.shortest_path(st[a].pose[:2], st[b].pose[:2]).length_m)
 
 
-@functools.lru_cache(maxsize=8)
-def _bound_world(path: str) -> Any:
-    """The layout's world without the station keep-outs, as the bound's disc path."""
-    return _layout(path).world()
+@functools.lru_cache(maxsize=1024)
+def _end_zone_cap(path: str, station: str) -> tuple[float, float]:
+    """The zone limit a station's pose keeps a route to near it, and over how far
+    (:func:`planner.search.lower_bound.end_zone_cap`): on the layout without the station
+    keep-outs, as the bound's disc path; the same for every pair and payload."""
+    from planner.search.lower_bound import end_zone_cap
+    from planner.vehicle.parameters import rbk
+
+    layout = _layout(path)
+    return end_zone_cap(layout.world(), 0.5 * rbk().width_m, layout.stations[station].pose[:2])
 
 
 @functools.lru_cache(maxsize=8)
@@ -290,14 +293,14 @@ def _print_row(layout: str, method: str, payload: float, rows: list[dict[str, An
     baseline = [r["baseline_ratio"] for r in found if math.isfinite(r["baseline_ratio"])]
     crawls = sum(1 for r in found if r["crawls"] or not r["feasible"])
     mean_time = sum(route_times) / len(route_times) if route_times else math.nan
-    stage_1 = [r["stage_1_s"] for r in rows if math.isfinite(r["stage_1_s"])]
-    layout_s = f"{max(stage_1):>9.2f}" if stage_1 else f"{'(done)':>9}"
+    warm_up = [r["warm_up_s"] for r in rows if math.isfinite(r["warm_up_s"])]
+    warm_up_col = f"{max(warm_up):>9.2f}" if warm_up else f"{'(done)':>9}"
     print(
         f"{layout:<12} {method:<6} {payload:>8.0f} {len(rows):>6} "
         f"{100.0 * len(found) / len(rows):>6.1f}% "
         f"{1000 * _percentile(times, 50):>10.0f} {1000 * _percentile(times, 95):>9.0f} "
         f"{mean_time:>12.2f} {_percentile(ratios, 50):>13.3f} {crawls:>7d} "
-        f"{_percentile(baseline, 50):>13.3f} {_percentile(baseline, 95):>13.3f} {layout_s}",
+        f"{_percentile(baseline, 50):>13.3f} {_percentile(baseline, 95):>13.3f} {warm_up_col}",
         flush=True,
     )
 

@@ -174,28 +174,15 @@ class ZoneMap:
             which.append(circle_index[j])
         poly_index = self._polygon_index
         if poly_index.size:
-            # Only the poses whose footprint's bounding circle reaches a zone's bounding box are
-            # tested (the poses of a dense check are mostly far from every zone).
-            centers = fp.centers(p[:, 0], p[:, 1], p[:, 2])
-            r = fp.bounding_radius_m
-            box = self._polygon_boxes
-            near = np.any(
-                (centers[:, 0:1] >= box[None, :, 0] - r)
-                & (centers[:, 0:1] <= box[None, :, 2] + r)
-                & (centers[:, 1:2] >= box[None, :, 1] - r)
-                & (centers[:, 1:2] <= box[None, :, 3] + r),
-                axis=1,
+            # (the kernel skips a pose and zone whose bounding boxes are apart: the poses of a
+            # dense check are mostly far from every zone)
+            verts, starts = self._polygon_arrays
+            touch = quads_touch_polygons(
+                fp.corners(p[:, 0], p[:, 1], p[:, 2]), verts, starts, self._polygon_boxes
             )
-            close = np.flatnonzero(near)
-            if close.size:
-                q = p[close]
-                verts, starts = self._polygon_arrays
-                touch = quads_touch_polygons(
-                    fp.corners(q[:, 0], q[:, 1], q[:, 2]), verts, starts, self._polygon_boxes
-                )
-                i, j = np.nonzero(touch)
-                samples.append(close[i])
-                which.append(poly_index[j])
+            i, j = np.nonzero(touch)
+            samples.append(i)
+            which.append(poly_index[j])
         if not samples:
             return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
         return np.concatenate(samples), np.concatenate(which)

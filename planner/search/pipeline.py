@@ -405,10 +405,11 @@ def _time_path(
         if not _heads_forward(fixed, durations, th0, lead_th1):
             why = "the lead positions cannot make the spline leave and arrive forward"
             return why, fixed, arcs, None
-        if widen is not None and pose_test is not None:
+        if widen is not None:
             # Where a widened guess's spline hits something, its optimum nearly always does
             # too (seeded cell pairs: 21 of 23 optimum hits, 1 guess hit of 120 without one):
-            # the narrower widening next, without solving this one.
+            # the narrower widening next, without solving this one (a room is measured in the
+            # planner's own world, so the grid's pose test is at hand).
             guessed = Trajectory.from_points(fixed, durations)
             if check_trajectory(world, vehicle, guessed, pose_test=pose_test).collides:
                 return "the widened guess hits something", fixed, arcs, None

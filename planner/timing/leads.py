@@ -23,10 +23,9 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_banded
 
 from planner.errors import TrajectoryInputError
-from planner.timing.trajectory import Trajectory
+from planner.timing.trajectory import Trajectory, knot_velocities
 
 
 def end_directions(
@@ -58,8 +57,9 @@ def _jerks(traj: Trajectory) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     )
 
 
-def _cross(u: NDArray[np.float64], heading: float) -> float:
-    return float(u[0] * math.sin(heading) - u[1] * math.cos(heading))
+def _cross(u: NDArray[np.float64], heading: float) -> NDArray[np.float64]:
+    """u × the heading's direction, per row of u (k, 2): zero where u points along it."""
+    return u[:, 0] * math.sin(heading) - u[:, 1] * math.cos(heading)
 
 
 def _end_errors(
@@ -72,23 +72,14 @@ def _end_errors(
     """Cross products of the end directions (and end jerks) with the headings, zero when met,
     for each point set of ``stack`` (k, m+1, 2): (k, number of errors).
 
-    The spline's knot velocities of every point set in one banded solve (the matrix depends on
-    the times only), and only the first and last intervals' coefficients: the arithmetic of
-    :meth:`Trajectory.from_points` for those, column by column.
+    The spline's knot velocities of every point set in one banded solve
+    (:func:`planner.timing.trajectory.knot_velocities`), and only the first and last
+    intervals' coefficients, with the arithmetic of :meth:`Trajectory.from_points`.
     """
-    k, n, _ = stack.shape
-    m = n - 1
+    m = stack.shape[1] - 1
     h = durations
-    v = np.zeros_like(stack)
+    v = knot_velocities(stack, h)
     slope = np.diff(stack, axis=1) / h[None, :, None]  # (k, m, 2)
-    if m > 1:
-        rhs = 3.0 * (h[None, 1:, None] * slope[:, :-1] + h[None, :-1, None] * slope[:, 1:])
-        ab = np.zeros((3, m - 1))
-        ab[0, 1:] = h[:-2]
-        ab[1, :] = 2.0 * (h[:-1] + h[1:])
-        ab[2, :-1] = h[2:]
-        cols = rhs.transpose(1, 0, 2).reshape(m - 1, 2 * k)
-        v[:, 1:-1] = solve_banded((1, 1), ab, cols).reshape(m - 1, k, 2).transpose(1, 0, 2)
 
     def coefficients(j: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         hh = h[j : j + 1, None]  # (1, 1): the spline's array arithmetic, not a scalar's
@@ -96,19 +87,16 @@ def _end_errors(
         e = (v[:, j] + v[:, j + 1] - 2.0 * slope[:, j]) / hh**2
         return d, e
 
-    def cross(u: NDArray[np.float64], heading: float) -> NDArray[np.float64]:
-        return u[:, 0] * math.sin(heading) - u[:, 1] * math.cos(heading)
-
     d0, e0 = coefficients(0)
-    out = [cross(2.0 * d0, start_heading)]
+    out = [_cross(2.0 * d0, start_heading)]
     if flat:
-        out.append(cross(e0, start_heading))
+        out.append(_cross(e0, start_heading))
     if goal_heading is not None:
         dl, el = coefficients(m - 1)
         hl = h[-1]
-        out.append(cross(-(2.0 * dl + 6.0 * el * hl), goal_heading))
+        out.append(_cross(-(2.0 * dl + 6.0 * el * hl), goal_heading))
         if flat:
-            out.append(cross(el, goal_heading))
+            out.append(_cross(el, goal_heading))
     return np.column_stack(out)
 
 

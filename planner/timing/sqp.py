@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from planner.errors import SearchLimitError
 from planner.timing.min_time_model import LOG_TIME_UNIT, BuiltSolver
+from planner.timing.stall_stop import FEASIBLE
 from planner.timing.zone_caps import graded
 
 if TYPE_CHECKING:
@@ -26,10 +27,7 @@ if TYPE_CHECKING:
 # fails is repeated from the same start with the next, smaller bound.
 _STEP_BOUNDS = (2.5, 0.7, 0.25)
 _FEASIBLE = 1e-9  # a scaled constraint value up to this counts as met by a start point
-# An SQP iterate whose scaled rows are over by at most this meets them: 1e-4 of a limit, far
-# inside the dense check's tolerance (which decides), where the SQP's own tolerance 1e-7 often
-# stalls at a few 1e-5 with tiny steps.
-MET = 1e-4
+MET = FEASIBLE  # the scaled violation up to which an iterate meets the rows (stall_stop)
 _RESTARTS = 6
 # Relative change of the total time over a whole SQP run below which a feasible run that ran out
 # of iterations counts as converged ("acceptable level", as IPOPT calls it).

@@ -18,7 +18,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-#: Largest scaled row violation an iterate may have to count as feasible (as ``sqp.MET``).
+#: An SQP iterate whose scaled rows are over by at most this meets them: 1e-4 of a limit, far
+#: inside the dense check's tolerance (which decides), where the SQP's own tolerance 1e-7 often
+#: stalls at a few 1e-5 with tiny steps (the SQP's runs use it too, as ``sqp.MET``).
 FEASIBLE = 1e-4
 #: Relative change of the objective over the window below which a feasible run has stalled.
 REL_TOL = 1e-6

@@ -74,22 +74,27 @@ def _as_durations(durations: npt.ArrayLike, m: int) -> NDArray[np.float64]:
     return h
 
 
-def _knot_velocities(p: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Velocities (m+1, 2) at the knots of the clamped spline (zero at both ends)."""
-    m = h.size
-    v = np.zeros_like(p)
+def knot_velocities(p: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Velocities (m+1, 2) at the knots of the clamped spline (zero at both ends); for a stack
+    of point sets (k, m+1, 2) with the same times, all of them (k, m+1, 2) in one banded solve
+    (the matrix depends on the times only; each column's result is the one it has alone)."""
+    stack = p if p.ndim == 3 else p[None]
+    k, n, _ = stack.shape
+    m = n - 1
+    v = np.zeros_like(stack)
     if m == 1:
-        return v
-    slope = np.diff(p, axis=0) / h[:, None]  # (m, 2)
+        return v if p.ndim == 3 else v[0]
+    slope = np.diff(stack, axis=1) / h[None, :, None]  # (k, m, 2)
     # Interior knot i = 1..m-1: h_i v_{i-1} + 2 (h_{i-1} + h_i) v_i + h_{i-1} v_{i+1}
     #                          = 3 (h_i s_{i-1} + h_{i-1} s_i)
-    rhs = 3.0 * (h[1:, None] * slope[:-1] + h[:-1, None] * slope[1:])
+    rhs = 3.0 * (h[None, 1:, None] * slope[:, :-1] + h[None, :-1, None] * slope[:, 1:])
     ab = np.zeros((3, m - 1))
     ab[0, 1:] = h[:-2]  # super-diagonal: coefficient of v_{i+1} in row i is h_{i-1}
     ab[1, :] = 2.0 * (h[:-1] + h[1:])
     ab[2, :-1] = h[2:]  # sub-diagonal: coefficient of v_{i-1} in row i is h_i
-    v[1:-1] = solve_banded((1, 1), ab, rhs)
-    return v
+    cols = rhs.transpose(1, 0, 2).reshape(m - 1, 2 * k)
+    v[:, 1:-1] = solve_banded((1, 1), ab, cols).reshape(m - 1, k, 2).transpose(1, 0, 2)
+    return v if p.ndim == 3 else v[0]
 
 
 def _freeze(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -153,7 +158,7 @@ class Trajectory:
         """
         p = _as_points(points)
         h = _as_durations(durations, p.shape[0] - 1)
-        v = _knot_velocities(p, h)
+        v = knot_velocities(p, h)
         dp = np.diff(p, axis=0)
         hh = h[:, None]
         slope = dp / hh
