@@ -246,24 +246,30 @@ class LatticePlanner(ClearanceGrid):
         if key not in self._heading_cache:
             if len(self._heading_cache) >= _FIELD_CACHE:
                 self._heading_cache.clear()
-            graph = self._heading_graphs.get((self.radius_m, snug))
-            if graph is None:
-                # The coarse lattice depends on the world and the radius only: one per radius
-                # and kind, and one Dijkstra per goal.
-                extra = s.extra_clearance_m if snug else 0.0
-                graph = HeadingGraph(
-                    self.world.bounds,
-                    self._heuristic_distance,
-                    self.footprint.half_width_m + self.world.clearance_m + extra,
-                    self.radius_m,
-                    cell_m=s.heading_field_cell_m,
-                    n_headings=s.heading_field_bins,
-                    offsets_m=self._axis_offsets,
-                    slack_cells=_SNUG_SLACK_CELLS if snug else 0.5,
-                )
-                self._heading_graphs[(self.radius_m, snug)] = graph
+            graph = self.heading_graph(snug)
             self._heading_cache[key] = graph.field((gx, gy, gth))
         return self._heading_cache[key]
+
+    def heading_graph(self, snug: bool) -> HeadingGraph:
+        """The coarse lattice of the heading-aware fields of this radius, optimistic or
+        ``snug`` (built once: it depends on the world and the radius only, and each goal's
+        field is one Dijkstra over it)."""
+        graph = self._heading_graphs.get((self.radius_m, snug))
+        if graph is None:
+            s = self.settings
+            extra = s.extra_clearance_m if snug else 0.0
+            graph = HeadingGraph(
+                self.world.bounds,
+                self._heuristic_distance,
+                self.footprint.half_width_m + self.world.clearance_m + extra,
+                self.radius_m,
+                cell_m=s.heading_field_cell_m,
+                n_headings=s.heading_field_bins,
+                offsets_m=self._axis_offsets,
+                slack_cells=_SNUG_SLACK_CELLS if snug else 0.5,
+            )
+            self._heading_graphs[(self.radius_m, snug)] = graph
+        return graph
 
     def prepare_goals(self, goals: list[Pose3]) -> int:
         """Compute the heuristics of searches to ``goals`` ahead: per goal pose the grid

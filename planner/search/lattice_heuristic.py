@@ -20,8 +20,8 @@ least the half-width from the body's ends lie inside the footprint. With a small
 than half a cell the field is no longer optimistic in gaps a few centimetres wider than the
 body: it then passes only the gaps a pose near the cell centre fits through, as those of the
 fine search, whose poses in such a gap must lie within centimetres of its middle.
-The field is the backward Dijkstra (scipy's csgraph) from the goal state and its two neighbouring
-heading bins.
+The field is the backward Dijkstra from the goal state and its two neighbouring heading bins
+(:mod:`planner.search.bucket_dijkstra`: every move is at least half a cell long).
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+
+from planner.search.bucket_dijkstra import bucket_distances
 
 Bounds = tuple[float, float, float, float]
 
@@ -115,8 +116,8 @@ class HeadingGraph:
                 wts.append(np.full(int(ok.sum()), length))
         n = ny * nx * n_headings
         self.free_states = free3  # (ny, nx, n_headings): which coarse states are free
-        self._graph = csr_matrix(
-            (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        self._graph = _shortest_edges(
+            np.concatenate(rows), np.concatenate(cols), np.concatenate(wts), n
         )
 
     def field(self, goal: tuple[float, float, float]) -> HeadingField:
@@ -127,7 +128,8 @@ class HeadingGraph:
         gk = gi % nh
         base = gi - gk
         goals = [base + (gk + d) % nh for d in (-1, 0, 1)]
-        dist = dijkstra(self._graph, directed=True, indices=goals, min_only=True)
+        g = self._graph
+        dist = bucket_distances(g.indptr, g.indices, g.data, np.array(goals, dtype=np.int64))
         return HeadingField.of_distances(
             self.bounds, self.cell_m, np.asarray(dist, dtype=float).reshape(self.shape)
         )
@@ -193,6 +195,25 @@ class HeadingField:
     def distance(self, x: float, y: float, th: float) -> float:
         """Coarse forward-path length (m) from pose (x, y, th) to the goal; inf if none."""
         return float(self._flat.item(_state_index(self.bounds, self.shape, self.cell_m, x, y, th)))
+
+
+def _shortest_edges(
+    rows: NDArray[np.int_], cols: NDArray[np.int_], weights: NDArray[np.float64], n: int
+) -> csr_matrix:
+    """The (n, n) CSR graph of the edges, the shortest of those that join the same two states.
+
+    Two moves can: on a diagonal heading the straight of one cell and that of the arc's length
+    round to the same neighbour. A sparse matrix built from both would hold the sum of their
+    lengths (COO to CSR adds duplicates): a quarter of the paper site's entries were such
+    pairs, and the field was then no shortest path along those headings.
+    """
+    key = rows.astype(np.int64) * n + cols
+    order = np.lexsort((weights, key))
+    key = key[order]
+    first = np.ones(key.size, dtype=bool)
+    first[1:] = key[1:] != key[:-1]
+    keep = order[first]
+    return csr_matrix((weights[keep], (rows[keep], cols[keep])), shape=(n, n))
 
 
 def _state_index(

@@ -277,8 +277,14 @@ def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: Pipelin
     """The per-layout stage of the route pipeline: the heuristics of the searches that routes
     to ``goals`` (station poses) start with, computed once (:meth:`LatticePlanner.prepare_goals`):
     at the widest radius, to the start of the full straight lead-in of each goal, where the
-    middle search between the straights arrives (:func:`straight_lead_path`). Returns how
-    many goals were prepared."""
+    middle search between the straights arrives (:func:`straight_lead_path`); and the coarse
+    lattices of those fields at every radius and of both kinds, from which the fields other
+    searches ask for are one Dijkstra each. Returns how many goals were prepared."""
+    if planner.settings.heading_field_weight > 0.0:
+        kinds = (True, False) if planner.settings.heading_field_snug else (False,)
+        for factor in settings.radius_factors:
+            for snug in kinds:
+                planner.with_radius_factor(factor).heading_graph(snug)
     search = planner.with_radius_factor(settings.radius_factors[0])
     lead_in = [
         (gx - settings.straight_m * math.cos(gth), gy - settings.straight_m * math.sin(gth), gth)

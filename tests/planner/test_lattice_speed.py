@@ -196,9 +196,18 @@ def _reference_field(
         else:
             wts.append(np.full(int(ok.sum()), length))
     n = ny * nx * n_headings
-    graph = csr_matrix(
-        (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    # Two moves between the same states are one edge of the shorter length.
+    shortest: dict[tuple[int, int], float] = {}
+    edges = zip(
+        np.concatenate(rows).tolist(),
+        np.concatenate(cols).tolist(),
+        np.concatenate(wts).tolist(),
+        strict=True,
     )
+    for r, c, w in edges:
+        shortest[(r, c)] = min(w, shortest.get((r, c), math.inf))
+    ends = np.array(list(shortest.keys()), dtype=int).reshape(-1, 2)
+    graph = csr_matrix((list(shortest.values()), (ends[:, 0], ends[:, 1])), shape=(n, n))
     kx = min(max(int((goal[0] - x0) / cell_m), 0), nx - 1)
     ky = min(max(int((goal[1] - y0) / cell_m), 0), ny - 1)
     gk = round((goal[2] % (2.0 * math.pi)) / bin_rad) % n_headings
