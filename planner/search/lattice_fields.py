@@ -1,0 +1,192 @@
+"""The search heuristics of :class:`planner.search.lattice.LatticePlanner`: the distance fields
+to a goal that guide its A*, computed once per goal and shared by the planners derived from one.
+
+- The grid distance (m) to the goal position over the free space of a disc of the half-width
+  plus clearance: a Dijkstra over a fine 2-D grid (8-connected).
+- The heading-aware distance to the goal pose (:mod:`planner.search.lattice_heuristic`): one
+  backward Dijkstra over the coarse (x, y, heading) lattice of the search's arc radius, built
+  once per radius and kind (optimistic, or snug: of the search's own clearance).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from planner.geometry.collision import Footprint
+from planner.geometry.dubins import Pose3
+from planner.geometry.world import World
+from planner.search.clearance_grid import ClearanceGrid
+from planner.search.lattice_heuristic import HeadingField, HeadingGraph
+from planner.search.lattice_types import LatticeSettings
+
+# The slack of the snug coarse field, in cells. Over every ordered pair of the shipped layouts
+# a quarter cell found every pair with 19% fewer expansions in the cell, 18% in the warehouse
+# and 62% on the paper site than the optimistic field alone; no slack at all, one fewer pair.
+_SNUG_SLACK_CELLS = 0.25
+#: Fields a planner keeps per kind (grid distances; heading-aware): a full cache is emptied.
+_FIELD_CACHE = 64
+
+
+class LatticeFields(ClearanceGrid):
+    """The goal-distance fields of a lattice planner (its base class; the attributes below are
+    set by :class:`planner.search.lattice.LatticePlanner`)."""
+
+    world: World
+    settings: LatticeSettings
+    footprint: Footprint
+    radius_m: float
+    _axis_offsets: tuple[float, ...]
+    _heuristic_distance: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
+    _goal_cache: dict[tuple[int, int, float], NDArray[np.float64]]
+    _heading_cache: dict[tuple[float, ...], HeadingField]
+    _heading_graphs: dict[tuple[float, bool], HeadingGraph]
+
+    def _build_heuristic_graph(self) -> None:
+        h = self.settings.heuristic_cell_m
+        x0, y0, x1, y1 = self.world.bounds
+        nx, ny = math.ceil((x1 - x0) / h), math.ceil((y1 - y0) / h)
+        cx = x0 + h * (np.arange(nx) + 0.5)
+        cy = y0 + h * (np.arange(ny) + 0.5)
+        gx, gy = np.meshgrid(cx, cy)
+        need = self.footprint.half_width_m + self.world.clearance_m
+        free = self.obstacle_distance(gx.ravel(), gy.ravel()).reshape(ny, nx) >= need - 0.5 * h
+        idx = np.arange(nx * ny).reshape(ny, nx)
+        rows, cols, wts = [], [], []
+        for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+            # Pairs (row r, col q) -> (r + dy, q + dx) inside the grid.
+            q0, q1 = max(0, -dx), nx - max(0, dx)
+            a, ia = free[: ny - dy, q0:q1], idx[: ny - dy, q0:q1]
+            b, ib = free[dy:, q0 + dx : q1 + dx], idx[dy:, q0 + dx : q1 + dx]
+            both = a & b
+            rows.append(ia[both])
+            cols.append(ib[both])
+            wts.append(np.full(int(both.sum()), h * math.hypot(dx, dy)))
+        r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(wts)
+        self._graph = csr_matrix(
+            (np.concatenate((w, w)), (np.concatenate((r, c)), np.concatenate((c, r)))),
+            shape=(nx * ny, nx * ny),
+        )
+        self._hshape = (ny, nx)
+        self._hfree = free
+
+    def _hcell(self, x: float, y: float) -> tuple[int, int]:
+        h = self.settings.heuristic_cell_m
+        x0, y0, _, _ = self.world.bounds
+        ny, nx = self._hshape
+        return (
+            min(max(int((y - y0) / h), 0), ny - 1),
+            min(max(int((x - x0) / h), 0), nx - 1),
+        )
+
+    def _goal_field(self, gx: float, gy: float) -> NDArray[np.float64]:
+        """Grid distance (ny, nx) to the goal (m); inf where unreachable."""
+        iy, ix = self._hcell(gx, gy)
+        key = (iy, ix, 0.0)
+        if key not in self._goal_cache:
+            ny, nx = self._hshape
+            if not self._hfree[iy, ix]:
+                # A goal close to a wall: start from the nearest free cell within 1.5 m.
+                r = math.ceil(1.5 / self.settings.heuristic_cell_m)
+                ys, xs = np.nonzero(
+                    self._hfree[max(iy - r, 0) : iy + r + 1, max(ix - r, 0) : ix + r + 1]
+                )
+                if ys.size:
+                    k = int(
+                        np.argmin((ys + max(iy - r, 0) - iy) ** 2 + (xs + max(ix - r, 0) - ix) ** 2)
+                    )
+                    iy, ix = int(ys[k]) + max(iy - r, 0), int(xs[k]) + max(ix - r, 0)
+            dist = dijkstra(self._graph, directed=False, indices=iy * nx + ix).reshape(ny, nx)
+            # Poses near a wall sit in cells the disc does not clear: take their neighbours'.
+            filled = np.where(np.isfinite(dist), dist, 1e18)
+            filled = ndimage.grey_erosion(filled, size=(5, 5))
+            dist = np.where(np.isfinite(dist), dist, np.where(filled < 1e17, filled, math.inf))
+            if len(self._goal_cache) >= _FIELD_CACHE:
+                self._goal_cache.clear()
+            self._goal_cache[key] = dist
+        return self._goal_cache[key]
+
+    def _heading_field(
+        self, gx: float, gy: float, gth: float, snug: bool = False
+    ) -> HeadingField | None:
+        """The coarse heading-aware field to the goal pose (cached per goal, radius and kind):
+        optimistic, or with ``snug`` of the search's own clearance and a quarter cell of slack
+        (:attr:`LatticeSettings.heading_field_snug`)."""
+        s = self.settings
+        if s.heading_field_weight <= 0.0:
+            return None
+        key = (round(gx, 3), round(gy, 3), round(gth % (2.0 * math.pi), 4), self.radius_m, snug)
+        if key not in self._heading_cache:
+            if len(self._heading_cache) >= _FIELD_CACHE:
+                self._heading_cache.clear()
+            graph = self.heading_graph(snug)
+            self._heading_cache[key] = graph.field((gx, gy, gth))
+        return self._heading_cache[key]
+
+    def heading_graph(self, snug: bool) -> HeadingGraph:
+        """The coarse lattice of the heading-aware fields of this radius, optimistic or
+        ``snug`` (built once: it depends on the world and the radius only, and each goal's
+        field is one Dijkstra over it)."""
+        graph = self._heading_graphs.get((self.radius_m, snug))
+        if graph is None:
+            s = self.settings
+            extra = s.extra_clearance_m if snug else 0.0
+            graph = HeadingGraph(
+                self.world.bounds,
+                self._heuristic_distance,
+                self.footprint.half_width_m + self.world.clearance_m + extra,
+                self.radius_m,
+                cell_m=s.heading_field_cell_m,
+                n_headings=s.heading_field_bins,
+                offsets_m=self._axis_offsets,
+                slack_cells=_SNUG_SLACK_CELLS if snug else 0.5,
+            )
+            self._heading_graphs[(self.radius_m, snug)] = graph
+        return graph
+
+    def prepare_goals(self, goals: list[Pose3]) -> int:
+        """Compute the heuristics of searches to ``goals`` ahead: per goal pose the grid
+        distance field and the heading-aware field a search asks for first (the snug one where
+        the settings have it), as the first search to it would; the searches to these goals
+        then look them up, in this planner and the ones derived from it. The same fields as
+        computed lazily, so no route depends on whether they were prepared. Returns how many
+        goals were prepared: the first ones that fill three quarters of the caches
+        (:data:`_FIELD_CACHE`); the rest of them is left for the fields only some routes ask
+        for."""
+        fit = 3 * _FIELD_CACHE // 4
+        for gx, gy, gth in goals[:fit]:
+            self._goal_field(float(gx), float(gy))
+            self._heading_field(float(gx), float(gy), float(gth), self.settings.heading_field_snug)
+        return min(len(goals), fit)
+
+    def _search_field(self, start: Pose3, gx: float, gy: float, gth: float) -> HeadingField | None:
+        """The coarse field a search to the goal pose from ``start`` is guided by: the snug one
+        where it joins the start to the goal, else the optimistic one where that does, else
+        none (the coarse lattice misses a passage the fine one may find)."""
+        kinds = (True, False) if self.settings.heading_field_snug else (False,)
+        for snug in kinds:
+            field_ = self._heading_field(gx, gy, gth, snug)
+            if field_ is not None and math.isfinite(field_.distance(*start)):
+                return field_
+        return None
+
+    def coarsely_joined(self, start: Pose3, goal: Pose3) -> bool:
+        """Whether the coarse heading-aware lattice of this radius joins ``start`` to the ``goal``
+        pose (True when that lattice is switched off).
+
+        Coarse cells and heading bins make it a hint, not a proof: the route pipeline uses it to
+        skip a search variant that would most likely spend its whole budget.
+        """
+        if self.settings.heading_field_weight <= 0.0:
+            return True
+        # The snug field's free states and moves are a subset of the optimistic one's: where it
+        # joins the two, so does the optimistic one, and the search asks the snug one first too
+        # (one Dijkstra per goal instead of two).
+        pose = (float(start[0]), float(start[1]), float(start[2]))
+        return self._search_field(pose, float(goal[0]), float(goal[1]), float(goal[2])) is not None
