@@ -4,9 +4,8 @@ coarse lattice's edges against the moves they stand for.
 - Random graphs (weights with and without ties, unreachable states, several sources) and the
   coarse lattice of a shipped layout: the same distances as
   ``scipy.sparse.csgraph.dijkstra(..., min_only=True)``, bit for bit.
-- Two moves that join the same two states give one edge of the shorter length (a sparse matrix
-  built from both would hold their sum), and in an open floor no edge is longer than the
-  longest single move.
+- Two moves that join the same two states give one edge of their summed length, and in an open
+  floor every edge has the length of one move or of two such moves.
 """
 
 from __future__ import annotations
@@ -22,7 +21,7 @@ from scipy.sparse.csgraph import dijkstra
 from fleet.layout import load_layout
 from planner.geometry.world import World
 from planner.search.bucket_dijkstra import bucket_distances
-from planner.search.lattice_heuristic import HeadingGraph, _shortest_edges
+from planner.search.lattice_heuristic import HeadingGraph, _summed_edges
 from planner.search.route import lattice_planner_for
 from planner.vehicle.parameters import Vehicle, rbk
 
@@ -38,7 +37,7 @@ def _random_graph(rng: np.random.Generator, n: int, edges: int, ties: bool) -> c
         w = rng.choice([0.5, 0.75, 0.805, 1.0, 1.25], rows.size)
     else:
         w = rng.uniform(0.3, 3.0, rows.size)
-    return _shortest_edges(rows, cols, w, n)
+    return _summed_edges(rows, cols, w, n)
 
 
 @pytest.mark.parametrize("ties", [False, True])
@@ -76,20 +75,22 @@ def test_bucket_distances_on_the_coarse_lattice_of_a_shipped_layout() -> None:
         assert np.array_equal(got, want)
 
 
-def test_two_moves_between_the_same_states_give_the_shorter_edge() -> None:
-    rows = np.array([1, 1, 2, 1, 3])
-    cols = np.array([0, 0, 0, 0, 2])
-    weights = np.array([0.9, 0.5, 0.7, 0.8, 1.1])
-    graph = _shortest_edges(rows, cols, weights, 4)
+def test_two_moves_between_the_same_states_give_one_edge_of_their_summed_length() -> None:
+    rows = np.array([1, 1, 2, 3])
+    cols = np.array([0, 0, 0, 2])
+    weights = np.array([0.9, 0.5, 0.7, 1.1])
+    graph = _summed_edges(rows, cols, weights, 4)
     assert graph.nnz == 3
-    assert graph[1, 0] == 0.5 and graph[2, 0] == 0.7 and graph[3, 2] == 1.1
+    assert graph[1, 0] == 1.4 and graph[2, 0] == 0.7 and graph[3, 2] == 1.1
 
 
 @pytest.mark.parametrize("factor", [1.3, 1.6])
-def test_every_edge_of_the_open_floor_lattice_is_one_move(factor: float) -> None:
-    """Every edge's length is that of one move: a turn of one bin (its arc length) or a
-    straight of the arc's length or of one cell (its displacement snapped to cells, at least
-    half the step), never the sum of two."""
+def test_every_edge_of_the_open_floor_lattice_is_one_move_or_two_that_coincide(
+    factor: float,
+) -> None:
+    """A turn of one bin (its arc length), a straight of the arc's length or of one cell (its
+    displacement snapped to cells, at least half the step), or both straights where they snap
+    to the same neighbour (their sum)."""
     vehicle = Vehicle()
     cell, bins = 0.5, 36
     radius = factor * vehicle.wheelbase_m / math.tan(vehicle.max_steering_angle_rad)
@@ -101,11 +102,18 @@ def test_every_edge_of_the_open_floor_lattice_is_one_move(factor: float) -> None
 
     graph = HeadingGraph(world.bounds, free, 0.5, radius, cell_m=cell, n_headings=bins)
     moves = {round(arc, 9)}
+    coincide = 0
     for k in range(bins):
         th = k * 2.0 * math.pi / bins
+        straights = {}
         for step in (arc, cell):
             ox, oy = round(step * math.cos(th) / cell), round(step * math.sin(th) / cell)
             if (ox, oy) != (0, 0):
-                moves.add(round(max(cell * math.hypot(ox, oy), 0.5 * step), 9))
+                length = max(cell * math.hypot(ox, oy), 0.5 * step)
+                straights.setdefault((ox, oy), []).append(length)
+        for lengths in straights.values():
+            moves.add(round(sum(lengths), 9))
+            coincide += len(lengths) > 1
+    assert coincide > 0  # near-diagonal headings, where the sum is what the field counts
     lengths = set(np.round(graph._graph.data, 9).tolist())
     assert lengths <= moves, sorted(lengths - moves)

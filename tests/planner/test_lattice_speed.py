@@ -196,8 +196,8 @@ def _reference_field(
         else:
             wts.append(np.full(int(ok.sum()), length))
     n = ny * nx * n_headings
-    # Two moves between the same states are one edge of the shorter length.
-    shortest: dict[tuple[int, int], float] = {}
+    # Two moves between the same states are one edge of their summed length.
+    summed: dict[tuple[int, int], float] = {}
     edges = zip(
         np.concatenate(rows).tolist(),
         np.concatenate(cols).tolist(),
@@ -205,9 +205,9 @@ def _reference_field(
         strict=True,
     )
     for r, c, w in edges:
-        shortest[(r, c)] = min(w, shortest.get((r, c), math.inf))
-    ends = np.array(list(shortest.keys()), dtype=int).reshape(-1, 2)
-    graph = csr_matrix((list(shortest.values()), (ends[:, 0], ends[:, 1])), shape=(n, n))
+        summed[(r, c)] = summed.get((r, c), 0.0) + w
+    ends = np.array(list(summed.keys()), dtype=int).reshape(-1, 2)
+    graph = csr_matrix((list(summed.values()), (ends[:, 0], ends[:, 1])), shape=(n, n))
     kx = min(max(int((goal[0] - x0) / cell_m), 0), nx - 1)
     ky = min(max(int((goal[1] - y0) / cell_m), 0), ny - 1)
     gk = round((goal[2] % (2.0 * math.pi)) / bin_rad) % n_headings
