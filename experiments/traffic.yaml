@@ -8,8 +8,9 @@
 #   fleet compare results/traffic          # intervals, pairs, the traffic factor per fleet size
 # The study dashboard (results/traffic/dashboard.html) draws the traffic factor (throughput with
 # traffic over without, paired-seed 95% interval) against the fleet size. Small on purpose:
-# 10 configurations x 3 replications of 3 simulated hours (30 min warm-up). Raise horizon_s and
-# replications for tighter intervals.
+# 10 configurations x 3 replications of 3 simulated hours. No warm-up: the twins start alike, and
+# a warm-up cut would count an exit that traffic moved across it with traffic and not without
+# (docs/model.md). Raise horizon_s and replications for tighter intervals.
 study:
   name: traffic
   scenario: default.yaml
@@ -18,5 +19,5 @@ study:
     traffic.enabled: [true, false]
   replications: 3
   seed: 2026
-  warmup_s: 1800
+  warmup_s: 0
   horizon_s: 10800

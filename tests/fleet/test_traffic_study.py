@@ -148,7 +148,10 @@ def test_dashboard_of_a_csv_only_study_folder_has_the_traffic_factor(tmp_path: P
 def test_corridor_traffic_study_end_to_end(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    study, cache = write_corridor_study(tmp_path, sizes=(1, 3), replications=2, horizon_s=2400)
+    # every exit counted from the start (docs/model.md: a warm-up cut can move an exit across it)
+    study, cache = write_corridor_study(
+        tmp_path, sizes=(1, 3), replications=2, horizon_s=2400, warmup_s=0.0
+    )
     results = tmp_path / "results"
     args = ["study", str(study), "--serial", "--no-progress", "--results", str(results)]
     assert main([*args, "--cache", str(cache)]) == 0
@@ -173,6 +176,8 @@ def test_corridor_traffic_study_end_to_end(
         assert written.loc[size, "traffic_factor"] == pytest.approx(
             on.mean() / off.loc[on.index].mean(), rel=1e-12
         )
+        # traffic management only delays trips: never more parts than the twin without it
+        assert (on <= off.loc[on.index]).all(), (size, on.to_dict(), off.to_dict())
     # a lone AGV has nobody to wait for: the same run with and without traffic management
     assert written.loc[1, "traffic_factor"] == 1.0
     assert written.loc[1, "traffic_factor_low"] == written.loc[1, "traffic_factor_high"] == 1.0
