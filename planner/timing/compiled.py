@@ -1,7 +1,7 @@
 """The SQP's per-interval row function as machine code, compiled once per machine.
 
 The minimum-time NLP maps one function over its intervals: the k samples' rows of an interval
-and their derivatives (:func:`planner.timing.min_time_model._interval_function`). In CasADi's
+and their derivatives (:func:`planner.timing.nlp_blocks.interval_function`). In CasADi's
 virtual machine that function is about two thirds of an SQP iteration. Here CasADi generates
 its C code, the machine's C compiler builds it once (about 3 s at 12 samples; the library is
 kept under a name that hashes the code, the compiler and its flags, so a changed function gets a

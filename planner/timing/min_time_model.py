@@ -49,7 +49,6 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
-from functools import cache
 from typing import Any
 
 import casadi as ca
@@ -57,19 +56,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.timing.compiled import compiled
+from planner.timing.nlp_blocks import (
+    REST_KINDS,
+    chained,
+    interval_function,
+    rest_function,
+    sample_function,
+    spline_functions,
+)
 from planner.timing.nlp_rows import (
     CREEP_KINDS,
-    CROSSING_CAP,
     EPS_H,
     JERK_KINDS,
     LATERAL_KINDS,
     N_VEHICLE,
     SPEED_LIMIT_INDEX,
-    creep_crossing,
-    interval_derivatives,
-    sample_rows,
-    spline_coefficients,
-    vehicle_dict,
 )
 from planner.timing.stall_stop import StallStop
 
@@ -204,129 +205,6 @@ def build_solver(
     return built
 
 
-# Per interval: the spline coefficients b, d, e (x then y each), the ends lo, hi of its sampled
-# stretch (local time) and the vehicle vector followed by the creep speed.
-_N_COEF = 6
-_N_CHAIN = _N_COEF + 2  # coefficients, lo, hi: what an interval's rows depend on through t
-# Rows at the rest points that are not trivially met there.
-_REST_KINDS = ("drive", "friction_rear", "friction_front")
-
-
-def _spline_and_stretches(t: Any, pts: Any, creep: Any, m: int) -> tuple[Any, Any, Any]:
-    """SX coefficients (6, m), sampled stretches [lo; hi] (2, m) and crossings [τ_c; σ_e]."""
-    (bs, ds), es = spline_coefficients(pts, t, m)
-    coef = ca.vertcat(*[ca.horzcat(bs[j], ds[j], es[j]) for j in range(m)]).T
-    acc_end = 2.0 * ds[-1] + 6.0 * es[-1] * t[m - 1]
-    tau_c = creep_crossing(2.0 * ds[0], 3.0 * es[0], creep, CROSSING_CAP * t[0])
-    sig_e = creep_crossing(-acc_end, 3.0 * es[-1], creep, CROSSING_CAP * t[m - 1])
-    lo = ca.vertcat(tau_c, ca.SX.zeros(m - 1, 1))
-    hi = t - ca.vertcat(ca.SX.zeros(m - 1, 1), sig_e)
-    return coef, ca.horzcat(lo, hi).T, ca.vertcat(tau_c, sig_e)
-
-
-@cache
-def _spline_functions(m: int, move: bool = False) -> tuple[Any, Any]:
-    """The spline of m intervals as SX functions of (t, points (m+1, 2), creep).
-
-    ``values`` → coefficients (6, m), stretches (2, m), crossings (2); ``chain`` → (8, m·n): per
-    interval j (columns j·n to j·n + n − 1) the derivatives of its coefficients, lo and hi in
-    the n variables: the m times, and with ``move`` also the interior points (x₁, y₁, x₂, …, in
-    that order; n = m + 2(m − 1)). Two functions, so the derivatives of the small rows
-    (headings, rest points) never differentiate the chain blocks.
-    """
-    t = ca.SX.sym("t", m)
-    pts = ca.SX.sym("pts", m + 1, 2)
-    creep = ca.SX.sym("creep")
-    coef, stretch, cross = _spline_and_stretches(t, pts, creep, m)
-    wrt = ca.vertcat(t, ca.vec(pts[1:m, :].T)) if move else t
-    d_coef = ca.jacobian(ca.vec(coef), wrt)  # (6m, n), interval by interval
-    d_stretch = ca.jacobian(ca.vec(stretch), wrt)  # (2m, n)
-    blocks = [
-        ca.vertcat(d_coef[_N_COEF * j : _N_COEF * (j + 1), :], d_stretch[2 * j : 2 * j + 2, :])
-        for j in range(m)
-    ]
-    values = ca.Function("spline", [t, pts, creep], [coef, stretch, cross])
-    chain = ca.Function("spline_chain", [t, pts, creep], [ca.horzcat(*blocks)])
-    return values, chain
-
-
-@cache
-def _interval_function(k: int) -> Any:
-    """(coefficients (6), lo, hi, sample positions (k), speed caps (k), vehicle) → rows (6k),
-    ∂rows/∂(c, lo, hi).
-
-    The k samples of one interval at τ = lo + s (hi − lo), rows kind by kind (LATERAL_KINDS), each
-    over the k samples. Built once per k and mapped over the intervals of every solver size, so
-    building a solver costs about its spline; the Jacobian in t is assembled by the chain rule
-    (this block times the spline's ∂(c, lo, hi)/∂t).
-
-    The rows' block is itself a product: a sample's rows depend on (c, lo, hi) only through its
-    velocity and acceleration and the interval's jerk, so the rows are differentiated in those
-    (6 directions, the samples' columns structurally apart) and multiplied by their sparse
-    derivatives in (c, lo, hi): 24 % fewer instructions than differentiating in the 8 directly
-    (the same values).
-    """
-    coef = ca.SX.sym("coef", _N_COEF)
-    lo, hi = ca.SX.sym("lo"), ca.SX.sym("hi")
-    s = ca.SX.sym("s", k)
-    cap = ca.SX.sym("cap", k)
-    veh = ca.SX.sym("veh", N_VEHICLE + 1)
-    vel, acc, jerk = interval_derivatives(coef[0:2].T, coef[2:4].T, coef[4:6].T, lo + s * (hi - lo))
-    v_s, a_s, j_s = ca.SX.sym("v", k, 2), ca.SX.sym("a", k, 2), ca.SX.sym("j", 1, 2)
-    rows_at = ca.vertcat(
-        *sample_rows(v_s, a_s, ca.repmat(j_s, k, 1), vehicle_dict(veh), True, cap=cap)
-    )
-    derivs = ca.vertcat(ca.vec(v_s), ca.vec(a_s), j_s.T)
-    rows_fn = ca.Function(
-        "sample_rows", [v_s, a_s, j_s, cap, veh], [rows_at, ca.jacobian(rows_at, derivs)]
-    )
-    rows, d_rows = rows_fn(vel, acc, jerk[0, :], cap, veh)
-    d_derivs = ca.jacobian(
-        ca.vertcat(ca.vec(vel), ca.vec(acc), jerk[0, :].T), ca.vertcat(coef, lo, hi)
-    )
-    return ca.Function(
-        f"interval_rows_{k}", [coef, lo, hi, s, cap, veh], [rows, ca.mtimes(d_rows, d_derivs)]
-    )
-
-
-@cache
-def _sample_function() -> Any:
-    """(coefficients (6), τ, vehicle) → the longitudinal rows (CREEP_KINDS) of one sample."""
-    coef = ca.SX.sym("coef", _N_COEF)
-    tau = ca.SX.sym("tau")
-    veh = ca.SX.sym("veh", N_VEHICLE + 1)
-    vel, acc, jerk = interval_derivatives(coef[0:2].T, coef[2:4].T, coef[4:6].T, tau)
-    rows = sample_rows(vel, acc, jerk, vehicle_dict(veh), False)
-    return ca.Function("creep_rows", [coef, tau, veh], [ca.vertcat(*rows)])
-
-
-@cache
-def _rest_function() -> Any:
-    """(acceleration (2), direction of motion (2), vehicle) → the rows of a rest point."""
-    acc = ca.SX.sym("acc", 2)
-    direction = ca.SX.sym("dir", 2)
-    veh = ca.SX.sym("veh", N_VEHICLE + 1)
-    zero = ca.SX.zeros(1, 2)
-    rows = sample_rows(zero, acc.T, zero, vehicle_dict(veh), False, direction.T)
-    kept = [r for kind, r in zip(CREEP_KINDS, rows, strict=True) if kind in _REST_KINDS]
-    return ca.Function("rest_rows", [acc, direction, veh], [ca.vertcat(*kept)])
-
-
-@cache
-def _block_product(rows: int, m: int) -> Any:
-    """(A (rows, 8), B (8, m)) → A B, mapped over the intervals of the chain rule."""
-    a = ca.MX.sym("a", rows, _N_CHAIN)
-    b = ca.MX.sym("b", _N_CHAIN, m)
-    return ca.Function("block_product", [a, b], [ca.mtimes(a, b)])
-
-
-def _chained(rows_jac: Any, chain: Any, rows: int, m: int, n: int) -> Any:
-    """∂rows/∂z (n·rows, m) of n intervals from their blocks (rows, 8n) and chains (8, n·m),
-    for m variables z."""
-    products = _block_product(rows, m).map(n)(rows_jac, chain)  # (rows, n·m)
-    return ca.vertcat(*ca.horzsplit(products, m))
-
-
 def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False) -> BuiltSolver:
     """Build the SQP over m interval times with k samples per interval.
 
@@ -373,7 +251,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         pts = pts + ca.vertcat(ca.MX.zeros(1, 2), moved, ca.MX.zeros(1, 2))
     z = ca.vertcat(t, off)  # what the constraint Jacobian is taken in
     n_z = m + n_off
-    values, chain_fn = _spline_functions(m, move)
+    values, chain_fn = spline_functions(m, move)
     coef, stretch, cross = values(t, pts, creep)
     tau_c, sig_e = cross[0], cross[1]
     d_first = coef[2:4, 0].T
@@ -415,11 +293,11 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     # start-up and stopping stretches.
     rest_acc = ca.horzcat(2.0 * d_first.T, acc_end.T)
     rest_dir = ca.horzcat(u_start.T, (-acc_end if u_goal is None else u_goal).T)
-    small.append(ca.vec(_rest_function().map(2)(rest_acc, rest_dir, veh)))
-    label(list(_REST_KINDS) * 2, [-1] * 2 * len(_REST_KINDS))
+    small.append(ca.vec(rest_function().map(2)(rest_acc, rest_dir, veh)))
+    label(list(REST_KINDS) * 2, [-1] * 2 * len(REST_KINDS))
     creep_coef = ca.horzcat(coef[:, 0], coef[:, m - 1])
     creep_tau = ca.horzcat(0.5 * tau_c, t[m - 1] - 0.5 * sig_e)
-    small.append(ca.vec(_sample_function().map(2)(creep_coef, creep_tau, veh)))
+    small.append(ca.vec(sample_function().map(2)(creep_coef, creep_tau, veh)))
     label(list(CREEP_KINDS) * 2, [-1] * 2 * len(CREEP_KINDS))
     g_small = ca.vertcat(*small)
 
@@ -431,14 +309,14 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     n_rows = len(LATERAL_KINDS)
     # The row functions as machine code where a compiler is at hand (the same values): then the
     # graph stays MX around them (an external function cannot be expanded to SX).
-    rows_fn, knot_fn = _interval_function(k), _interval_function(1)
+    rows_fn, knot_fn = interval_function(k), interval_function(1)
     machine = compiled(rows_fn), compiled(knot_fn)
     expand = machine[0] is None or machine[1] is None
     if not expand:
         rows_fn, knot_fn = machine
     interval_rows, interval_jac = rows_fn.map(m)(coef, lo, hi, sam, caps, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
-    jac_parts = [ca.jacobian(g_small, z), _chained(interval_jac, chain, n_rows * k, n_z, m)]
+    jac_parts = [ca.jacobian(g_small, z), chained(interval_jac, chain, n_rows * k, n_z, m)]
     for j in range(m):
         label([kind for kind in LATERAL_KINDS for _ in range(k)], [j] * n_rows * k)
     if m > 1:
@@ -449,7 +327,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         )
         g_parts.append(ca.vec(knot_rows[jerk_rows, :]))
         knot_chain = chain[:, 0 : n_z * (m - 1)]
-        jac_parts.append(_chained(knot_jac[jerk_rows, :], knot_chain, len(jerk_rows), n_z, m - 1))
+        jac_parts.append(chained(knot_jac[jerk_rows, :], knot_chain, len(jerk_rows), n_z, m - 1))
         for j in range(m - 1):
             label(list(JERK_KINDS), [j] * len(JERK_KINDS))
 

@@ -9,7 +9,7 @@ import pytest
 from fleet.layout import load_layout
 from planner import plan_route, rbk
 from planner.geometry import check_trajectory
-from planner.timing import check_feasibility, compiled, min_time_model
+from planner.timing import check_feasibility, compiled, min_time_model, nlp_blocks
 from planner.timing.nlp_rows import N_VEHICLE
 
 CELL = Path(__file__).resolve().parents[2] / "layouts" / "fmc-cell.yaml"
@@ -20,7 +20,7 @@ pytestmark = pytest.mark.skipif(compiled.compiler() is None, reason="no C compil
 def test_the_compiled_row_function_gives_the_virtual_machines_values_to_the_bit() -> None:
     rng = np.random.default_rng(3)
     for k in (1, 12):
-        fn = min_time_model._interval_function(k)
+        fn = nlp_blocks.interval_function(k)
         machine = compiled.compiled(fn)
         assert machine is not None
         for _ in range(50):
