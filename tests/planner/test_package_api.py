@@ -53,6 +53,7 @@ def test_every_planner_module_is_importable_on_its_own() -> None:
     """No import cycle between the subpackages, whichever module is imported first."""
     import subprocess
     import sys
+    from concurrent.futures import ThreadPoolExecutor
     from pathlib import Path
 
     import planner
@@ -64,6 +65,14 @@ def test_every_planner_module_is_importable_on_its_own() -> None:
         if p.name != "__init__.py"
     ]
     code = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\n"
-    for module in modules:
+
+    def imported(module: str) -> str:
+        """Why a fresh interpreter failed to import ``module`` alone ('' if it did not)."""
         done = subprocess.run([sys.executable, "-c", code, module], capture_output=True, text=True)
-        assert done.returncode == 0, f"{module}: {done.stderr[-400:]}"
+        return "" if done.returncode == 0 else f"{module}: {done.stderr[-400:]}"
+
+    # One interpreter per module, a few at a time: each spends most of its 3-5 s importing
+    # numpy, scipy, casadi and numba from disk, one after the other they took 3 minutes.
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        failures = [why for why in pool.map(imported, modules) if why]
+    assert len(modules) > 40 and not failures, failures
