@@ -60,7 +60,7 @@ def _dial(
     dist = np.full(n, np.inf)
     done = np.zeros(n, dtype=np.bool_)
     # The buckets as linked lists in one pool of entries (a state may sit in several buckets,
-    # once per time its distance fell; only the entry of its final bucket counts). A circular
+    # once per time its distance fell; its lowest one comes first and settles it). A circular
     # array of heads: no edge reaches further than n_buckets − 1 buckets ahead.
     capacity = weights.size + sources.size + 1
     entry_state = np.empty(capacity, dtype=np.int64)
@@ -85,14 +85,13 @@ def _dial(
             u = entry_state[e]
             e = entry_next[e]
             pending -= 1
-            if done[u] or int(dist[u] / width) != current:
-                continue  # settled, or moved to an earlier-found bucket's entry
+            if done[u]:
+                continue  # an earlier entry of the same state, settled already
             done[u] = True
             du = dist[u]
             for j in range(indptr[u], indptr[u + 1]):
+                # (a settled state keeps its distance: it is below du + the bucket width)
                 v = indices[j]
-                if done[v]:
-                    continue
                 dv = du + weights[j]
                 if dv < dist[v]:
                     dist[v] = dv

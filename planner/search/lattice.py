@@ -39,7 +39,6 @@ from planner.geometry.dubins import (
 )
 from planner.geometry.world import World
 from planner.search.lattice_fields import LatticeFields
-from planner.search.lattice_heuristic import HeadingField, HeadingGraph
 from planner.search.lattice_types import LatticePath, LatticeSettings, NoLatticePathError
 from planner.vehicle.parameters import Vehicle
 
@@ -134,16 +133,9 @@ class LatticePlanner(LatticeFields):
             self._axis_offsets = (0.5 * (first + last),)
         self._build_distance_grid()
         self._build_footprint_bounds()
-        self._build_heuristic_graph()
+        self._init_fields()
         self._primitives = self._build_primitives()
         self._pset = _PrimitiveSet.of(self._primitives, self._lb, s.turn_penalty)
-        self._goal_cache: dict[tuple[int, int, float], NDArray[np.float64]] = {}
-        self._heading_cache: dict[tuple[float, ...], HeadingField] = {}
-        self._heading_graphs: dict[tuple[float, bool], HeadingGraph] = {}
-        # The heuristics are built from this planner's obstacle distances, also in the planners
-        # derived from it (with_obstacles), which share the caches: a field must not depend on
-        # which derived planner asked for it first.
-        self._heuristic_distance = self.obstacle_distance
         # A time.perf_counter() value past which every query stops (the route's deadline).
         self.deadline: float | None = None
 

@@ -35,18 +35,28 @@ _FIELD_CACHE = 64
 
 
 class LatticeFields(ClearanceGrid):
-    """The goal-distance fields of a lattice planner (its base class; the attributes below are
-    set by :class:`planner.search.lattice.LatticePlanner`)."""
+    """The goal-distance fields of a lattice planner (its base class: the world, settings,
+    footprint, radius and body-axis discs are set by :class:`planner.search.lattice.LatticePlanner`,
+    which then calls :meth:`_init_fields`)."""
 
     world: World
     settings: LatticeSettings
     footprint: Footprint
     radius_m: float
     _axis_offsets: tuple[float, ...]
-    _heuristic_distance: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
-    _goal_cache: dict[tuple[int, int, float], NDArray[np.float64]]
-    _heading_cache: dict[tuple[float, ...], HeadingField]
-    _heading_graphs: dict[tuple[float, bool], HeadingGraph]
+
+    def _init_fields(self) -> None:
+        """The 2-D grid of the distance fields and the empty caches of every kind of field."""
+        self._build_heuristic_graph()
+        self._goal_cache: dict[tuple[int, int, float], NDArray[np.float64]] = {}
+        self._heading_cache: dict[tuple[float, ...], HeadingField] = {}
+        self._heading_graphs: dict[tuple[float, bool], HeadingGraph] = {}
+        # The heuristics are built from this planner's obstacle distances, also in the planners
+        # derived from it (with_obstacles), which share the caches: a field must not depend on
+        # which derived planner asked for it first.
+        self._heuristic_distance: Callable[
+            [NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]
+        ] = self.obstacle_distance
 
     def _build_heuristic_graph(self) -> None:
         h = self.settings.heuristic_cell_m
