@@ -1,9 +1,10 @@
 """``fleet bench traffic``: what traffic management costs in wall time, and what it measures.
 
 The run of ``fleet bench sim`` (24 simulated hours of the shipped cell, warm route cache) with
-traffic management off and on, same seed, for each fleet size asked (default 6 and 10 AGVs): the
-wall and CPU time of each (median over repeats; CPU time is the fairer figure on a shared
-machine), their ratio (target ≤ 2×), the throughputs and the measured traffic factor, the share
+traffic management off and on, same seed, for each fleet size asked (default 6 and 10 AGVs),
+after an untimed warm-up of each, the two alternating: the wall and CPU time of each (medians
+over the repeats; CPU time is the fairer figure on a shared machine), their ratio (the median of
+the repeats' own ratios, target ≤ 2×), the throughputs and the measured traffic factor, the share
 of delayed trips and their mean delay, the blocked share of AGV time, stops at holding points on
 the way, cycles of waits resolved, forced departures, the load average while it ran, and
 (``--check``) the whole-run overlap check at the scenario's clearance.
@@ -28,7 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--agvs", type=str, default="6,10", help="fleet sizes, comma-separated (default 6,10)"
     )
     parser.add_argument("--hours", type=float, default=24.0, help="simulated hours (default 24)")
-    parser.add_argument("--repeats", type=int, default=3, help="repeats (median reported)")
+    parser.add_argument(
+        "--repeats", type=int, default=5, help="timed repeats after a warm-up (median reported)"
+    )
     parser.add_argument(
         "--cache", type=Path, default=Path(".cache") / "routes.sqlite", help="warm route cache"
     )
@@ -78,20 +81,26 @@ def _bench(
     from fleet.traffic import check_no_overlap
 
     results = {}
-    walls: dict[bool, float] = {}
-    cpus: dict[bool, float] = {}
-    load_before = os.getloadavg()[0]
+    walls: dict[bool, list[float]] = {False: [], True: []}
+    cpus: dict[bool, list[float]] = {False: [], True: []}
+    scenarios = {}
     for on in (False, True):
         traffic = base.spec.traffic.model_copy(update={"enabled": on})
-        scenario = replace(base, spec=base.spec.model_copy(update={"traffic": traffic}))
-        times, cpu_times = [], []
-        for _ in range(max(1, args.repeats)):
+        scenarios[on] = replace(base, spec=base.spec.model_copy(update={"traffic": traffic}))
+    for on in (False, True):  # warm-up, untimed: the legs' motions built, kernels loaded
+        run_scenario(scenarios[on], table)
+    load_before = os.getloadavg()[0]
+    # Off and on alternate, so that a machine that speeds up or slows down during the benchmark
+    # weighs on both alike; each repeat's ratio is of its own pair.
+    for _ in range(max(1, args.repeats)):
+        for on in (False, True):
             started, cpu = time.perf_counter(), time.process_time()
-            results[on] = run_scenario(scenario, table)
-            times.append(time.perf_counter() - started)
-            cpu_times.append(time.process_time() - cpu)
-        walls[on] = statistics.median(times)
-        cpus[on] = statistics.median(cpu_times)
+            results[on] = run_scenario(scenarios[on], table)
+            walls[on].append(time.perf_counter() - started)
+            cpus[on].append(time.process_time() - cpu)
+    ratios = [b / a for a, b in zip(walls[False], walls[True], strict=True)]
+    cpu_ratios = [b / a for a, b in zip(cpus[False], cpus[True], strict=True)]
+    wall_off, wall_on = statistics.median(walls[False]), statistics.median(walls[True])
     off, on_ = results[False], results[True]
     k = on_.kpis
     thr_off, thr_on = off.kpis["throughput_per_h"], k["throughput_per_h"]
@@ -99,11 +108,21 @@ def _bench(
     rows = [
         ("scenario", f"{base.name}, {n_agvs} AGVs, {args.hours:g} h, dynamic travel model"),
         ("transport requests", f"{off.n_requests} without traffic, {on_.n_requests} with"),
-        ("wall time, traffic off", f"{walls[False]:.2f} s (median of {args.repeats})"),
-        ("wall time, traffic on", f"{walls[True]:.2f} s"),
-        ("ratio on / off", f"{walls[True] / walls[False]:.2f} (target ≤ 2)"),
-        ("CPU time, off / on", f"{cpus[False]:.2f} s / {cpus[True]:.2f} s"),
-        ("CPU ratio on / off", f"{cpus[True] / cpus[False]:.2f}"),
+        ("wall time, traffic off", f"{wall_off:.2f} s (median of {len(ratios)}, alternating)"),
+        ("wall time, traffic on", f"{wall_on:.2f} s"),
+        (
+            "ratio on / off",
+            f"{statistics.median(ratios):.2f} (target ≤ 2; median of the repeats' ratios, "
+            f"{min(ratios):.2f}-{max(ratios):.2f})",
+        ),
+        (
+            "CPU time, off / on",
+            f"{statistics.median(cpus[False]):.2f} s / {statistics.median(cpus[True]):.2f} s",
+        ),
+        (
+            "CPU ratio on / off",
+            f"{statistics.median(cpu_ratios):.2f} ({min(cpu_ratios):.2f}-{max(cpu_ratios):.2f})",
+        ),
         ("load average", f"{load_before:.2f} before, {os.getloadavg()[0]:.2f} after"),
         ("throughput", f"{thr_off:.1f} -> {thr_on:.1f} parts/h"),
         ("traffic factor", f"{thr_on / thr_off:.3f}" if thr_off else "nan"),

@@ -9,6 +9,9 @@ from typing import Any
 from fleet.traffic.spacetime import Placed, Pose, Standing
 from planner.geometry.collision import Footprint
 
+#: Items a timeline holds before a commit forgets those that are over.
+_KEPT = 4
+
 
 class ReservationTable:
     """Committed motions and standing footprints, per AGV.
@@ -47,9 +50,16 @@ class ReservationTable:
         owner = placed.owner
         line = self._timelines.get(owner)
         moving, held = line if line is not None else self._timeline(owner)
-        _forget(moving, forget_before_s)
-        _forget(held, forget_before_s)
-        _close(held, placed.start_s)
+        # Forgotten in batches: a timeline keeps its last few items (which :meth:`others` reads
+        # from the end), and a commit seldom pays for the scan.
+        if len(moving) > _KEPT:
+            _forget(moving, forget_before_s)
+        if len(held) > _KEPT:
+            _forget(held, forget_before_s)
+        if held:
+            last = held[-1]
+            if last.end_s == math.inf:  # _close's, inline: every commit ends a standing
+                held[-1] = last.held(last.start_s, max(placed.start_s, last.start_s), last.owner)
         moving.append(placed)
         held.append(placed.motion.goal.held(placed.end_s, math.inf, owner))
 
