@@ -12,6 +12,7 @@ from planner.errors import (
 )
 from planner.geometry.collision import CollisionReport, Footprint, check_trajectory, pose_collisions
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
+from planner.memory import avoid_hugepage_stalls
 from planner.search.lower_bound import LowerBound, lower_bound
 from planner.search.route import RouteResult, RouteSettings, plan_route
 from planner.timing.feasibility import FeasibilityReport, check_feasibility
@@ -25,6 +26,8 @@ from planner.vehicle.dynamics import (
     traction_energy_j,
 )
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
+
+avoid_hugepage_stalls()  # before the planner's first large array (planner.memory says why)
 
 __all__ = [
     "GRAVITY_MPS2",

@@ -75,7 +75,6 @@ class ClearanceGrid:
             (i0, i1, j0, j1), d = patch
             np.minimum(dist[i0:i1, j0:j1], d, out=dist[i0:i1, j0:j1])
         other._dist = dist
-        other._dist_low = (dist - self._dist_err).ravel()
         other._dist_flat = dist.ravel()
         other._build_footprint_bounds()
         return other
@@ -130,7 +129,8 @@ class ClearanceGrid:
             dist = np.full((ny, nx), math.inf)
         self._dist = np.asarray(dist, dtype=float)
         self._dist_err = e * math.sqrt(2.0)
-        self._dist_low = (self._dist - self._dist_err).ravel()  # lower bounds, flat
+        # (the lower bounds are the grid minus _dist_err, subtracted where they are read: one
+        # full grid fewer per route world)
         self._dist_flat = self._dist.ravel()
         # Upper bound: a point is within half a cell diagonal of its cell centre, that centre is
         # the grid distance from an occupied centre, and an occupied centre lies in an obstacle
@@ -179,7 +179,7 @@ class ClearanceGrid:
     ) -> NDArray[np.float64]:
         """Lower bounds (n,) on the distance (m) from points to the obstacles and the floor edge."""
         x0, y0, x1, y1 = self.world.bounds
-        d = self._dist_low[self._cells(x, y)]
+        d = self._dist_flat[self._cells(x, y)] - self._dist_err
         edge = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
         return np.asarray(np.minimum(d, edge), dtype=float)
 
@@ -268,7 +268,6 @@ class ClearanceGrid:
             n if group is None else n_groups,
             self._bounds,
             self._dist_flat,
-            self._dist_low,
             nx,
             ny,
             self.settings.distance_cell_m,

@@ -39,7 +39,6 @@ def classify_poses(
     n_groups: int,
     bounds: NDArray[np.float64],
     grid: NDArray[np.float64],
-    grid_low: NDArray[np.float64],
     nx: int,
     ny: int,
     cell_m: float,
@@ -60,10 +59,10 @@ def classify_poses(
 
     Parameters as the vectorised test's: poses (n, 3+: CG x, y), body headings, clearance per
     pose (n,) or one (1,), group per pose (n,) or none (0,: each pose its own group), floor
-    bounds (x0, y0, x1, y1), the distance grid and its lower bounds (flat), its shape and cell
-    size, its error bounds, the disc cover, the perimeter samples (body frame) and half their
-    spacing, the anchors of the obstacles that fit inside the rectangle, and the rectangle's
-    extents from the CG.
+    bounds (x0, y0, x1, y1), the distance grid (flat; its lower bounds are it minus
+    ``dist_err``), its shape and cell size, its error bounds, the disc cover, the perimeter
+    samples (body frame) and half their spacing, the anchors of the obstacles that fit inside
+    the rectangle, and the rectangle's extents from the CG.
     """
     x0, y0, x1, y1 = bounds[0], bounds[1], bounds[2], bounds[3]
     n = poses.shape[0]
@@ -86,7 +85,7 @@ def classify_poses(
             px = x[i] + disc_offsets[k] * c
             py = y[i] + disc_offsets[k] * s
             edge = min(min(px - x0, x1 - px), min(py - y0, y1 - py))
-            d = min(grid_low[_cell(px, py, x0, y0, cell_m, nx, ny)], edge)
+            d = min(grid[_cell(px, py, x0, y0, cell_m, nx, ny)] - dist_err, edge)
             if d < reach:
                 unsure = True
             if d + both < need - 1e-9:

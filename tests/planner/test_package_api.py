@@ -76,3 +76,35 @@ def test_every_planner_module_is_importable_on_its_own() -> None:
     with ThreadPoolExecutor(max_workers=4) as pool:
         failures = [why for why in pool.map(imported, modules) if why]
     assert len(modules) > 40 and not failures, failures
+
+
+_HINT = """
+import numpy
+try:
+    from numpy._core.multiarray import _get_madvise_hugepage
+except ImportError:
+    from numpy.core.multiarray import _get_madvise_hugepage
+before = _get_madvise_hugepage()
+import planner
+print(before, _get_madvise_hugepage())
+"""
+
+
+def test_importing_the_planner_turns_numpys_huge_page_hint_off_unless_the_user_chose() -> None:
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    done = subprocess.run(
+        [sys.executable, "-c", _HINT], capture_output=True, text=True, check=True, env=env
+    )
+    assert done.stdout.split()[1] == "False"  # whatever numpy chose for this kernel
+    chosen = subprocess.run(
+        [sys.executable, "-c", _HINT],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**env, "NUMPY_MADVISE_HUGEPAGE": "1"},
+    )
+    assert chosen.stdout.split() == ["True", "True"]  # the user's choice stands
