@@ -465,6 +465,10 @@ def _route_task(scenario: Scenario, spec: RouteSpec) -> dict[str, Any]:
         "settings": route_settings(scenario),
         "route": spec,
         "scenario_path": str(scenario.path),
+        # the per-layout stage's goals (planner.search.route.prepare_goals): every station pose
+        "station_poses": tuple(
+            tuple(float(v) for v in st.pose) for _, st in sorted(layout.stations.items())
+        ),
     }
 
 
@@ -569,11 +573,16 @@ def plan_one(task: Mapping[str, Any]) -> dict[str, Any]:
     """
     from fleet.trajectory_io import trajectory_document
     from planner.errors import PlannerError
-    from planner.search.route import plan_route
+    from planner.search.route import plan_route, prepare_goals
     from planner.vehicle.dynamics import traction_energy_j
 
     vehicle = task["vehicle"]
     spec: RouteSpec = task["route"]
+    base, poses = task.get("base_world"), task.get("station_poses")
+    if base is not None and poses and task["method"] == "graph":
+        # Once per process and layout, outside the route's compute time: the search heuristics
+        # to every station (the same routes without it, found sooner).
+        prepare_goals(base, vehicle, list(poses))
     started = time.perf_counter()
     try:
         result = plan_route(

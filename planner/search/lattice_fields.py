@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,8 +31,10 @@ from planner.search.lattice_types import LatticeSettings
 # a quarter cell found every pair with 19% fewer expansions in the cell, 18% in the warehouse
 # and 62% on the paper site than the optimistic field alone; no slack at all, one fewer pair.
 _SNUG_SLACK_CELLS = 0.25
-#: Fields a planner keeps per kind (grid distances; heading-aware): a full cache is emptied.
-_FIELD_CACHE = 64
+#: Bytes of fields a planner keeps per kind (grid distances; heading-aware): a cache that would
+#: grow past it is emptied first. 512 MiB hold 61 heading-aware fields of the paper's site
+#: (90 m x 80 m, 8.3 MB each) and 196 of the cell's.
+_FIELD_BYTES = 512 * 2**20
 
 
 class LatticeFields(ClearanceGrid):
@@ -117,8 +120,7 @@ class LatticeFields(ClearanceGrid):
             filled = np.where(np.isfinite(dist), dist, 1e18)
             filled = ndimage.grey_erosion(filled, size=(5, 5))
             dist = np.where(np.isfinite(dist), dist, np.where(filled < 1e17, filled, math.inf))
-            if len(self._goal_cache) >= _FIELD_CACHE:
-                self._goal_cache.clear()
+            _make_room(self._goal_cache, dist.nbytes)
             self._goal_cache[key] = dist
         return self._goal_cache[key]
 
@@ -133,10 +135,10 @@ class LatticeFields(ClearanceGrid):
             return None
         key = (round(gx, 3), round(gy, 3), round(gth % (2.0 * math.pi), 4), self.radius_m, snug)
         if key not in self._heading_cache:
-            if len(self._heading_cache) >= _FIELD_CACHE:
-                self._heading_cache.clear()
             graph = self.heading_graph(snug)
-            self._heading_cache[key] = graph.field((gx, gy, gth))
+            field_ = graph.field((gx, gy, gth))
+            _make_room(self._heading_cache, field_.nbytes)
+            self._heading_cache[key] = field_
         return self._heading_cache[key]
 
     def heading_graph(self, snug: bool) -> HeadingGraph:
@@ -160,20 +162,24 @@ class LatticeFields(ClearanceGrid):
             self._heading_graphs[(self.radius_m, snug)] = graph
         return graph
 
-    def prepare_goals(self, goals: list[Pose3]) -> int:
-        """Compute the heuristics of searches to ``goals`` ahead: per goal pose the grid
-        distance field and the heading-aware field a search asks for first (the snug one where
-        the settings have it), as the first search to it would; the searches to these goals
-        then look them up, in this planner and the ones derived from it. The same fields as
-        computed lazily, so no route depends on whether they were prepared. Returns how many
-        goals were prepared: the first ones that fill three quarters of the caches
-        (:data:`_FIELD_CACHE`); the rest of them is left for the fields only some routes ask
-        for."""
-        fit = 3 * _FIELD_CACHE // 4
-        for gx, gy, gth in goals[:fit]:
+    def prepare_goals(self, requests: list[tuple[Pose3, bool]]) -> int:
+        """Compute the heuristics of searches to goal poses ahead: for each (pose, snug) of
+        ``requests``, in order, the grid distance field to the pose's position and its
+        heading-aware field (snug or optimistic), as the first search to it would; the searches
+        to these goals then look them up, in this planner and the ones derived from it. The
+        same fields as computed lazily, so no route depends on whether they were prepared.
+        Returns how many requests were prepared: those that fill three quarters of the caches
+        (:data:`_FIELD_BYTES`); the rest is left for the fields only some routes ask for."""
+        room = 3 * _FIELD_BYTES // 4
+        done = 0
+        for (gx, gy, gth), snug in requests:
+            if max(_cached_bytes(self._heading_cache), _cached_bytes(self._goal_cache)) >= room:
+                break
             self._goal_field(float(gx), float(gy))
-            self._heading_field(float(gx), float(gy), float(gth), self.settings.heading_field_snug)
-        return min(len(goals), fit)
+            if self.settings.heading_field_weight > 0.0:
+                self._heading_field(float(gx), float(gy), float(gth), snug)
+            done += 1
+        return done
 
     def _search_field(self, start: Pose3, gx: float, gy: float, gth: float) -> HeadingField | None:
         """The coarse field a search to the goal pose from ``start`` is guided by: the snug one
@@ -200,3 +206,14 @@ class LatticeFields(ClearanceGrid):
         # (one Dijkstra per goal instead of two).
         pose = (float(start[0]), float(start[1]), float(start[2]))
         return self._search_field(pose, float(goal[0]), float(goal[1]), float(goal[2])) is not None
+
+
+def _cached_bytes(cache: dict[Any, Any]) -> int:
+    return sum(int(getattr(v, "nbytes", 0)) for v in cache.values())
+
+
+def _make_room(cache: dict[Any, Any], nbytes: int) -> None:
+    """Empty ``cache`` if adding ``nbytes`` would take it past :data:`_FIELD_BYTES` (fields are
+    pure functions of the planner and the goal: emptying only costs time)."""
+    if cache and _cached_bytes(cache) + nbytes > _FIELD_BYTES:
+        cache.clear()

@@ -192,6 +192,11 @@ class HeadingField:
         self._dist = dist
         self._flat = self._dist.reshape(-1)  # a view; .item() gives a Python float cheaply
 
+    @property
+    def nbytes(self) -> int:
+        """Memory of the distances (bytes)."""
+        return int(self._dist.nbytes)
+
     def distance(self, x: float, y: float, th: float) -> float:
         """Coarse forward-path length (m) from pose (x, y, th) to the goal; inf if none."""
         return float(self._flat.item(_state_index(self.bounds, self.shape, self.cell_m, x, y, th)))

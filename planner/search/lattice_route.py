@@ -277,20 +277,31 @@ def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: Pipelin
     """The per-layout stage of the route pipeline: the heuristics of the searches that routes
     to ``goals`` (station poses) start with, computed once (:meth:`LatticePlanner.prepare_goals`):
     at the widest radius, to the start of the full straight lead-in of each goal, where the
-    middle search between the straights arrives (:func:`straight_lead_path`); and the coarse
-    lattices of those fields at every radius and of both kinds, from which the fields other
-    searches ask for are one Dijkstra each. Returns how many goals were prepared."""
+    middle search between the straights arrives (:func:`straight_lead_path`), of the kind a
+    search asks for first; then, for every goal, the fields a search asks for next where that
+    one does not join its start or its straights do not fit (the optimistic field there, and the
+    field to the half lead-in's start); and the coarse lattices of those fields at every radius
+    and of both kinds, from which the fields other searches ask for are one Dijkstra each.
+    Returns how many fields were prepared."""
+    first = planner.settings.heading_field_snug
     if planner.settings.heading_field_weight > 0.0:
-        kinds = (True, False) if planner.settings.heading_field_snug else (False,)
+        kinds = (True, False) if first else (False,)
         for factor in settings.radius_factors:
             for snug in kinds:
                 planner.with_radius_factor(factor).heading_graph(snug)
     search = planner.with_radius_factor(settings.radius_factors[0])
-    lead_in = [
-        (gx - settings.straight_m * math.cos(gth), gy - settings.straight_m * math.sin(gth), gth)
-        for gx, gy, gth in goals
-    ]
-    return search.prepare_goals(lead_in)
+
+    def lead_in(goal: Pose3, length_m: float) -> Pose3:
+        gx, gy, gth = goal
+        return (gx - length_m * math.cos(gth), gy - length_m * math.sin(gth), gth)
+
+    full, half = settings.straight_m, 0.5 * settings.straight_m
+    requests = [(lead_in(g, full), first) for g in goals]
+    for g in goals:
+        if first:
+            requests.append((lead_in(g, full), False))
+        requests.append((lead_in(g, half), first))
+    return search.prepare_goals(requests)
 
 
 def lattice_paths(

@@ -201,10 +201,19 @@ def prepare_goals(world: World, vehicle: Vehicle, goals: list[tuple[float, float
     """The per-layout stage of the route pipeline: the lattice search's heuristics to every
     pose of ``goals`` (a layout's station poses) computed once, in this process, for the
     routes in ``world`` and in the route worlds derived from it (``base_world`` of
-    :func:`plan_route`). Routes are the same with or without it. Returns how many goals were
-    prepared (:func:`planner.search.lattice_route.prepare_goals`)."""
-    planner = lattice_planner_for(world, replace(vehicle, payload_kg=0.0))
-    return prepare_lattice_goals(planner, goals, PipelineSettings())
+    :func:`plan_route`); a second call with the same world, vehicle geometry and goals does
+    nothing. Routes are the same with or without it. Returns how many fields were prepared
+    (:func:`planner.search.lattice_route.prepare_goals`)."""
+    poses = tuple((float(x), float(y), float(th)) for x, y, th in goals)
+    return _prepared_goals(world, replace(vehicle, payload_kg=0.0), poses)
+
+
+@lru_cache(maxsize=8)
+def _prepared_goals(
+    world: World, geometry: Vehicle, goals: tuple[tuple[float, float, float], ...]
+) -> int:
+    planner = lattice_planner_for(world, geometry)
+    return prepare_lattice_goals(planner, list(goals), PipelineSettings())
 
 
 def _check_poses(
