@@ -33,6 +33,8 @@ _RESTARTS = 6
 # of iterations counts as converged ("acceptable level", as IPOPT calls it).
 STALL = 1e-4
 STALLED = "Solved_To_Acceptable_Level"
+#: The SQP's status where a QP's constraint rows are degenerate (its first step is garbage).
+_DEGENERATE = "Non_Regular_Sensitivities"
 
 
 #: A run from the guess that ends above this multiple of the guess's total time is checked
@@ -145,6 +147,11 @@ def run_sqp(
                     if abs(np.sum(scale) - np.sum(t)) <= STALL * np.sum(t):
                         return (t, result[1], True, STALLED, iterations)
                     continue
+                if result[3] == _DEGENERATE and int(stats.get("iter_count", 0)) <= 1:
+                    # The first QP at the start failed (degenerate rows there): a smaller
+                    # trust region asks the same QP in a smaller box. Over the shipped layouts
+                    # no such run recovered with one (11 of 11 tried all three bounds in vain).
+                    return (*best, iterations)
                 break
             on_bound = ((x <= lbx + 1e-6) & (lbx > lo)) | ((x >= ubx - 1e-6) & (ubx < hi))
             if not on_bound.any():
