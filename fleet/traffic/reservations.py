@@ -56,10 +56,7 @@ class ReservationTable:
             _forget(moving, forget_before_s)
         if len(held) > _KEPT:
             _forget(held, forget_before_s)
-        if held:
-            last = held[-1]
-            if last.end_s == math.inf:  # _close's, inline: every commit ends a standing
-                held[-1] = last.held(last.start_s, max(placed.start_s, last.start_s), last.owner)
+        _close(held, placed.start_s)
         moving.append(placed)
         held.append(placed.motion.goal.held(placed.end_s, math.inf, owner))
 

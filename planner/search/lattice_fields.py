@@ -176,8 +176,7 @@ class LatticeFields(ClearanceGrid):
             if max(_cached_bytes(self._heading_cache), _cached_bytes(self._goal_cache)) >= room:
                 break
             self._goal_field(float(gx), float(gy))
-            if self.settings.heading_field_weight > 0.0:
-                self._heading_field(float(gx), float(gy), float(gth), snug)
+            self._heading_field(float(gx), float(gy), float(gth), snug)  # None when switched off
             done += 1
         return done
 
@@ -209,7 +208,7 @@ class LatticeFields(ClearanceGrid):
 
 
 def _cached_bytes(cache: dict[Any, Any]) -> int:
-    return sum(int(getattr(v, "nbytes", 0)) for v in cache.values())
+    return sum(int(v.nbytes) for v in cache.values())
 
 
 def _make_room(cache: dict[Any, Any], nbytes: int) -> None:
