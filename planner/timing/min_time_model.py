@@ -57,6 +57,7 @@ from numpy.typing import NDArray
 
 from planner.timing.compiled import compiled
 from planner.timing.nlp_blocks import (
+    N_CHAIN,
     REST_KINDS,
     chained,
     interval_function,
@@ -304,7 +305,11 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     # Every interval above creep, kind by kind over its k samples; then the left limits at the
     # interior knots: the jerk (so ω̇, β, δ and the lateral forces) jumps at a knot, and the
     # sample at a knot above is the right limit (the start of the next interval).
-    chain = chain_fn(t, pts, creep)  # (8, m·n_z)
+    # The Jacobian comes out in the NLP's variables: each column c of z scaled by w_c (the
+    # chain rule's d z_c / d x_c), applied to the chain's 8 rows per interval rather than to
+    # the assembled rows (a tenth of the products).
+    w = ca.MX.sym("w", n_z)
+    chain = chain_fn(t, pts, creep) * ca.repmat(w.T, N_CHAIN, m)  # (8, m·n_z)
     lo, hi = stretch[0, :], stretch[1, :]
     n_rows = len(LATERAL_KINDS)
     # The row functions as machine code where a compiler is at hand (the same values): then the
@@ -316,7 +321,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         rows_fn, knot_fn = machine
     interval_rows, interval_jac = rows_fn.map(m)(coef, lo, hi, sam, caps, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
-    jac_parts = [ca.jacobian(g_small, z), chained(interval_jac, chain, n_rows * k, n_z, m)]
+    jac_parts = [ca.jacobian(g_small, z) * ca.repmat(w.T, g_small.numel(), 1), chained(interval_jac, chain, n_rows * k, n_z, m)]
     for j in range(m):
         label([kind for kind in LATERAL_KINDS for _ in range(k)], [j] * n_rows * k)
     if m > 1:
@@ -334,7 +339,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     g_rows = ca.vertcat(*g_parts)
     g_jac = ca.vertcat(*jac_parts)
     constraints = ca.Function("constraints", [t, off, p], [g_rows])
-    constraint_jacobian = ca.Function("constraint_jacobian", [t, off, p], [g_rows, g_jac])
+    constraint_jacobian = ca.Function("constraint_jacobian", [t, off, p, w], [g_rows, g_jac])
 
     # The NLP works in log-times relative to a per-interval scale (the starting times):
     # t = scale · exp(x). Accelerations go like 1/t², so they are far closer to linear in x.
@@ -344,10 +349,8 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     t_x = p_all[n_p:] * ca.exp(LOG_TIME_UNIT * x[:m])
     off_x = x[m:]
     f_x = ca.sum1(t_x) * p_all[inv_scale_index]
-    g_x, jac_z = constraint_jacobian(t_x, off_x, p_all[:n_p])
-    jac_x = ca.mtimes(jac_z[:, :m], ca.diag(LOG_TIME_UNIT * t_x))
-    if move:
-        jac_x = ca.horzcat(jac_x, jac_z[:, m:])
+    w_x = ca.vertcat(LOG_TIME_UNIT * t_x, ca.MX.ones(n_off))
+    g_x, jac_x = constraint_jacobian(t_x, off_x, p_all[:n_p], w_x)
     grad_f = ca.vertcat(LOG_TIME_UNIT * t_x * p_all[inv_scale_index], ca.MX.zeros(n_off))
     jac_fg = ca.Function(
         "nlp_jac_fg",
