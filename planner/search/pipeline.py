@@ -71,14 +71,21 @@ class PipelineSettings:
     radius_factors : tuple of float
         Arc radii of the lattice searches tried in turn (units of the minimum turning radius).
     spacing_m, max_turn_rad, lead_m : float
-        Passing positions every ``spacing_m`` on straights, sooner after a turn of
-        ``max_turn_rad``; lead positions ``lead_m`` and 2 ``lead_m`` after the start and
-        before the goal.
+        Passing positions on straights every ``spacing_m`` at most (see
+        ``straight_intervals``), sooner after a turn of ``max_turn_rad``; lead positions
+        ``lead_m`` and 2 ``lead_m`` after the start and before the goal.
+    straight_intervals : float
+        The path's length over this is the spacing on straights, within ``dense_spacing_m``
+        and ``spacing_m``: a short route gets denser positions (a cubic interval ramps its
+        acceleration linearly, so fewer of them cost time where the route switches from
+        driving to braking), a long one keeps its solve small (the SQP's cost grows about
+        with the cube of the intervals).
     straight_m : float
         The path leaves and arrives along straights of this length where they are free (the
         spline's ends have zero curvature; its two leads lie on them, with room to spare).
     dense_spacing_m : float
-        Passing positions of the second try, where the sparse ones give no feasible route.
+        Passing positions of the second try, where the sparse ones give no feasible route
+        (none where the first try's were as dense).
     max_repairs : int
         Lattice positions inserted after collisions, per try.
     max_expansions : int
@@ -113,6 +120,7 @@ class PipelineSettings:
 
     radius_factors: tuple[float, ...] = (1.6, 1.3)
     spacing_m: float = 4.0
+    straight_intervals: float = 20.0
     max_turn_rad: float = 0.5
     lead_m: float = 0.6
     straight_m: float = 2.0
@@ -226,7 +234,8 @@ def _seed(
 ) -> NDArray[np.float64]:
     """Arc lengths of passing positions with two lead positions at each end (the lead fix
     moves them)."""
-    spacing = min(spacing_m, path.length_m / 6.0)
+    spread = min(spacing_m, max(cfg.dense_spacing_m, path.length_m / cfg.straight_intervals))
+    spacing = min(spread, path.length_m / 6.0)
     turn = cfg.eased_max_turn_rad if path.eased else cfg.max_turn_rad
     return seed_arcs(path, spacing, turn, lead, leads=2)
 
@@ -432,8 +441,10 @@ def _time_path(
         hit = check_trajectory(world, vehicle, res.trajectory, pose_test=pose_test)
         return res, fixed, arcs, hit
 
-    for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
-        arcs = _seed(path, spacing, lead, cfg)
+    tries = [_seed(path, spacing, lead, cfg) for spacing in (cfg.spacing_m, cfg.dense_spacing_m)]
+    if np.array_equal(tries[0], tries[1]):
+        tries.pop()  # the first try's positions were as dense already
+    for arcs in tries:
         for _ in range(cfg.max_repairs + 1):
             res, fixed, tried, hit = attempt(arcs)
             while widen is not None and (isinstance(res, str) or hit is None or hit.collides):

@@ -321,7 +321,10 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         rows_fn, knot_fn = machine
     interval_rows, interval_jac = rows_fn.map(m)(coef, lo, hi, sam, caps, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
-    jac_parts = [ca.jacobian(g_small, z) * ca.repmat(w.T, g_small.numel(), 1), chained(interval_jac, chain, n_rows * k, n_z, m)]
+    jac_parts = [
+        ca.jacobian(g_small, z) * ca.repmat(w.T, g_small.numel(), 1),
+        chained(interval_jac, chain, n_rows * k, n_z, m),
+    ]
     for j in range(m):
         label([kind for kind in LATERAL_KINDS for _ in range(k)], [j] * n_rows * k)
     if m > 1:

@@ -116,7 +116,8 @@ def test_moves_stay_in_the_box_of_the_room_and_zero_room_moves_nothing() -> None
 def test_widened_corners_make_a_cell_route_faster_and_it_passes_the_dense_checks() -> None:
     """The same pair timed on the path's own positions and on widened ones: the widened route
     passes the dense feasibility check (creep rule) and the dense polygon collision check, and
-    is faster by more than noise."""
+    is faster by more than noise. Positions 4 m apart, as on a long route (this 28 m route's
+    own spacing is denser, and its denser spline already follows the arcs about as fast)."""
     layout = load_layout(CELL)
     vehicle = rbk()
     a, b = "M3-out", "M6-out"
@@ -132,7 +133,7 @@ def test_widened_corners_make_a_cell_route_faster_and_it_passes_the_dense_checks
             start,
             goal,
             PlannerSettings(),
-            PipelineSettings(widen_share=share),
+            PipelineSettings(widen_share=share, straight_intervals=1.0),
         )
         assert r.ok, r.message
         assert r.min_time is not None and r.min_time.trajectory is not None
