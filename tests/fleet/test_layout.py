@@ -33,7 +33,9 @@ def _with(**changes: Any) -> dict[str, Any]:
     return data
 
 
-@pytest.mark.parametrize("name", ["fmc-cell", "fmc-cell-zones", "paper-site", "warehouse"])
+@pytest.mark.parametrize(
+    "name", ["fmc-cell", "fmc-cell-zones", "paper-site", "warehouse", "warehouse-zones"]
+)
 def test_shipped_layouts_load_and_every_station_is_free(name: str) -> None:
     layout = load_layout(LAYOUTS / f"{name}.yaml")
     assert layout.name == name
@@ -42,6 +44,18 @@ def test_shipped_layouts_load_and_every_station_is_free(name: str) -> None:
     for st in layout.stations.values():
         assert st.kind in STATION_KINDS
         assert pose_obstacles(world, Vehicle(), st.pose) == []
+
+
+@pytest.mark.parametrize("base", ["fmc-cell", "warehouse"])
+def test_zoned_variants_are_their_layouts_with_zones_added(base: str) -> None:
+    plain = load_layout(LAYOUTS / f"{base}.yaml")
+    zoned = load_layout(LAYOUTS / f"{base}-zones.yaml")
+    a, b = plain.world(), zoned.world()
+    assert a.bounds == b.bounds and a.obstacles == b.obstacles
+    assert plain.stations == zoned.stations
+    assert not a.zones and b.zones
+    # the zones change the route cache's key (routes through them differ)
+    assert plain.content_hash() != zoned.content_hash()
 
 
 def test_fmc_cell_has_the_stations_a_cell_needs() -> None:
