@@ -11,13 +11,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fleet.layout import load_layout
 from planner import plan_route, rbk
 from planner.errors import PlannerError
 from planner.geometry import PolygonObstacle, World, check_trajectory
+from planner.search.lattice_types import LatticePath
 from planner.search.lower_bound import lower_bound
+from planner.search.pipeline import PipelineSettings, _seed
 from planner.search.route import RouteSettings
 from planner.timing import check_feasibility
 
@@ -213,3 +216,31 @@ def test_an_edge_dock_entered_on_the_tightest_arc_is_timed_at_the_maximum_payloa
     after the start. The start point is then taken from that uniform slow-down and sped up only
     where it crawls. The route passes the dense checks of docs/model.md."""
     _plan_and_check(ROOT / "layouts" / "paper-site.yaml", "garage", "ex3-start", 500.0)
+
+
+@pytest.mark.parametrize(("length_m", "spacing_m"), [(20.0, 2.0), (60.0, 3.0), (100.0, 4.0)])
+def test_positions_on_a_straight_are_a_twentieth_of_its_length_apart_within_2_and_4_m(
+    length_m: float, spacing_m: float
+) -> None:
+    """Between the leads, a straight path's passing positions lie length / 20 apart (at least
+    2 m, at most 4 m: the settings' dense and sparse spacings), to the path's 1 cm samples."""
+    arc = np.linspace(0.0, length_m, round(length_m / 0.01) + 1)
+    path = LatticePath(
+        poses=np.column_stack([arc, np.zeros_like(arc), np.zeros_like(arc)]),
+        curvature=np.zeros_like(arc),
+        arc_m=arc,
+        expansions=0,
+        compute_time_s=0.0,
+    )
+    cfg = PipelineSettings()
+    arcs = _seed(path, cfg.spacing_m, cfg.lead_m, cfg)
+    inner = np.diff(
+        arcs[(arcs >= 2.0 * cfg.lead_m - 1e-9) & (arcs <= length_m - 2.0 * cfg.lead_m + 1e-9)]
+    )
+    assert inner.size >= 3
+    # every gap is the spacing, but for the last one before the lead (at least a third of it)
+    assert np.allclose(inner[:-1], spacing_m, atol=0.011)
+    assert spacing_m / 3.0 - 0.011 <= inner[-1] <= 4.0 / 3.0 * spacing_m + 0.011
+    # the second try's positions (every 2 m) only where the first's were sparser
+    dense = _seed(path, cfg.dense_spacing_m, cfg.lead_m, cfg)
+    assert np.array_equal(dense, arcs) == (spacing_m == cfg.dense_spacing_m)
