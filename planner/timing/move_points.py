@@ -47,7 +47,7 @@ def move_points(
     settings: PlannerSettings,
     room_m: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     fixed_end_m: float = 1.5,
-    iterations: int = 20,
+    iterations: int = 10,
 ) -> MinTimeResult | None:
     """The minimum-time trajectory with the interior passing positions moved, or None.
 
@@ -63,8 +63,10 @@ def move_points(
         positions that make the spline leave and arrive straight along the headings.
     iterations : int
         SQP iterations of the moving solve. Where it ends just outside the sampled rows, the
-        fixed-position solve times the moved positions from its last iterate (measured on cell
-        routes: 20 iterations give nearly all of the gain that 60 give, at a third of the cost).
+        fixed-position solve times the moved positions from its last iterate (measured on 60
+        seeded cell pairs, empty: 10 iterations give 94 % of the route time that 20 save, at
+        two thirds of the compute; 5 give 87 % at about as much as 10; 20 give nearly all of
+        what 60 give).
 
     Returns
     -------
