@@ -156,11 +156,13 @@ def parameter_vector(
     samples: NDArray[np.float64],
     time_scale_s: float,
     speed_caps: NDArray[np.float64] | None = None,
+    normals: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Pack the NLP parameters (see :func:`build_solver` for the layout).
 
     ``speed_caps`` (m, k) is the speed limit of every sample (m/s, speed zones); default the
-    vehicle vector's speed limit everywhere.
+    vehicle vector's speed limit everywhere. ``normals`` (m - 1, 2): the unit directions the
+    interior points move along, for a solver built with ``move``.
     """
     goal = [] if goal_heading is None else [math.cos(goal_heading), math.sin(goal_heading)]
     if speed_caps is None:
@@ -174,6 +176,7 @@ def parameter_vector(
             [creep_speed_mps, 1.0 / time_scale_s],
             samples.ravel(),
             np.asarray(speed_caps, dtype=float).reshape(samples.shape).ravel(),
+            np.zeros(0) if normals is None else np.asarray(normals, dtype=float).ravel(),
         ]
     )
 
@@ -191,9 +194,9 @@ def build_solver(
     """Build (once per key, least recently used first out) the SQP over m times, k samples each.
 
     With ``move`` the m − 1 interior passing points are variables too (offsets from the points
-    of the parameter vector, m). See :func:`_build` for the formulation and the parameter
-    layout. The cache is bounded by :data:`SOLVER_CACHE_BUDGET` (sum of m·k), not by a count:
-    solvers grow with their size.
+    of the parameter vector along their normals, m). See :func:`_build` for the formulation and
+    the parameter layout. The cache is bounded by :data:`SOLVER_CACHE_BUDGET` (sum of m·k), not
+    by a count: solvers grow with their size.
     """
     key = (m, k, has_goal, spec, move)
     if key in _SOLVERS:
@@ -210,14 +213,15 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     """Build the SQP over m interval times with k samples per interval.
 
     With ``move``, the NLP variables are followed by the offsets (m) of the m − 1 interior
-    points from those of the parameter vector (x₁, y₁, x₂, …); the helper functions are those
-    of the unmoved points.
+    points from those of the parameter vector, each along its unit normal; the helper functions
+    are those of the unmoved points.
 
     Parameter vector layout: points (m+1, 2) row-major; the vehicle vector (N_VEHICLE); cos, sin of
     the start heading; cos, sin of the goal heading (only if ``has_goal``); creep speed (m/s);
     1/time scale (1/s, objective scaling); sample positions (m, k) in [0, 1] row-major, each
     interval's positions spanning its sampled stretch (above creep in the first and last); the
-    speed limit of every sample (m, k) row-major (m/s: the vehicle's, or a speed zone's).
+    speed limit of every sample (m, k) row-major (m/s: the vehicle's, or a speed zone's); with
+    ``move``, the unit normals (m − 1, 2) row-major of the interior points.
 
     The problem is an MX graph of the symbolic spline (O(m)) and per-interval row functions
     mapped over the intervals; the Jacobian of the sample rows is assembled by the chain rule,
@@ -225,6 +229,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     """
     t = ca.MX.sym("t", m)
     n_p = 2 * (m + 1) + N_VEHICLE + 2 + (2 if has_goal else 0) + 2 + 2 * m * k
+    n_p += 2 * (m - 1) if move else 0
     p = ca.MX.sym("p", n_p)
     pos = 0
     pts = ca.reshape(p[pos : pos + 2 * (m + 1)], 2, m + 1).T
@@ -245,10 +250,15 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     pos += m * k
     caps = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): the samples' speed limits
 
-    n_off = 2 * (m - 1) if move else 0
+    pos += m * k
+    # With ``move``: each interior point moves along its unit normal (the last 2(m - 1)
+    # parameters): one variable a point, not two (the QP's cost grows with their square, and
+    # a move along the path barely changes the spline's shape).
+    n_off = m - 1 if move else 0
     off = ca.MX.sym("off", n_off)
+    normals = ca.reshape(p[pos : pos + 2 * n_off], 2, n_off).T
     if move:
-        moved = ca.reshape(off, 2, m - 1).T
+        moved = ca.horzcat(off * normals[:, 0], off * normals[:, 1])
         pts = pts + ca.vertcat(ca.MX.zeros(1, 2), moved, ca.MX.zeros(1, 2))
     z = ca.vertcat(t, off)  # what the constraint Jacobian is taken in
     n_z = m + n_off
@@ -309,7 +319,18 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     # chain rule's d z_c / d x_c), applied to the chain's 8 rows per interval rather than to
     # the assembled rows (a tenth of the products).
     w = ca.MX.sym("w", n_z)
-    chain = chain_fn(t, pts, creep) * ca.repmat(w.T, N_CHAIN, m)  # (8, m·n_z)
+    chain = chain_fn(t, pts, creep)  # (8, m·n_z); with move, in the points' x and y
+    if move:  # in the normal offsets: d/d off_j = n_jx d/dx_j + n_jy d/dy_j
+        along = ca.MX(
+            ca.Sparsity.triplet(
+                2 * n_off, n_off, list(range(2 * n_off)), [j for j in range(n_off) for _ in (0, 1)]
+            ),
+            ca.vec(normals.T),
+        )
+        to_off = ca.diagcat(ca.MX.eye(m), along)
+        blocks = ca.horzsplit(chain, 3 * m - 2)
+        chain = ca.horzcat(*[ca.mtimes(b, to_off) for b in blocks])
+    chain = chain * ca.repmat(w.T, N_CHAIN, m)
     lo, hi = stretch[0, :], stretch[1, :]
     n_rows = len(LATERAL_KINDS)
     # The row functions as machine code where a compiler is at hand (the same values): then the

@@ -4,16 +4,16 @@ The paper keeps the passing positions fixed and minimises the interval times onl
 through fixed positions on a lattice path bends where the path bends, and often tighter (it
 overshoots the arcs between sparse positions), so the friction circles cap the speed there. Here
 one more SQP, warm-started at the optimum of the fixed positions, moves the interior positions
-too, each within a box of half-side ``radius`` around its place (the room the caller measured
-there, e.g. in the free corridor of the lattice path), and minimises the same total time under
-the same sampled rows. The result is dense-checked like every other solve; the caller checks
-the footprint against the obstacles (the boxes bound the positions, not the spline between
-them).
+too, each along the normal of the spline there by up to the room the caller measured there (e.g.
+in the free corridor of the lattice path), and minimises the same total time under the same
+sampled rows. Along the normal only: a move along the path barely changes the spline's shape,
+and the QP's cost grows with the square of the variables (one a position, not two). The result
+is dense-checked like every other solve; the caller checks the footprint against the obstacles
+(the room bounds the positions, not the spline between them).
 """
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -86,7 +86,9 @@ def move_points(
         < fixed_end_m
     )
     vel = Trajectory.from_points(points, durations).evaluate(np.cumsum(durations)[:-1], 1)
-    poses = np.column_stack([inner, np.arctan2(vel[:, 1], vel[:, 0])])
+    heading = np.arctan2(vel[:, 1], vel[:, 0])
+    poses = np.column_stack([inner, heading])
+    normals = np.column_stack([-np.sin(heading), np.cos(heading)])  # left of travel
     room = np.where(near_end, 0.0, np.maximum(np.asarray(room_m(poses), dtype=float), 0.0))
     if not np.any(room > 0.0):
         return None
@@ -102,11 +104,12 @@ def move_points(
         settings.creep_speed_mps,
         base_samples(m, k),
         float(np.sum(durations)),
+        normals=normals,
     )
     lo_t = np.maximum(np.log(settings.min_interval_time_s / durations), -_LOG_TIME_BOUND)
     hi_t = np.minimum(np.log(settings.max_interval_time_s / durations), _LOG_TIME_BOUND)
-    # x and y of each interior position: a box inside the disc of radius ``room``
-    box = np.repeat(room / math.sqrt(2.0), 2)
+    # each interior position along its normal, within the disc of radius ``room``
+    box = room
     sol = built.solve(
         x0=np.zeros(m + box.size),
         p=np.concatenate([par, durations]),
@@ -127,7 +130,7 @@ def move_points(
     if np.sum(t) >= (1.0 - _MIN_GAIN) * result.total_time:
         return None
     moved = points.copy()
-    moved[1:m] += np.clip(x[m:], -box, box).reshape(m - 1, 2)
+    moved[1:m] += np.clip(x[m:], -box, box)[:, None] * normals
     if violation(g, built) > MET:
         # Out of iterations just outside the sampled rows: the times of the moved positions
         # from there, by the fixed-position solve.
