@@ -441,10 +441,12 @@ def _time_path(
         hit = check_trajectory(world, vehicle, res.trajectory, pose_test=pose_test)
         return res, fixed, arcs, hit
 
-    tries = [_seed(path, spacing, lead, cfg) for spacing in (cfg.spacing_m, cfg.dense_spacing_m)]
-    if np.array_equal(tries[0], tries[1]):
-        tries.pop()  # the first try's positions were as dense already
-    for arcs in tries:
+    first: NDArray[np.float64] | None = None
+    for spacing in (cfg.spacing_m, cfg.dense_spacing_m):
+        arcs = _seed(path, spacing, lead, cfg)
+        if first is not None and np.array_equal(arcs, first):
+            break  # the first try's positions were as dense already
+        first = arcs
         for _ in range(cfg.max_repairs + 1):
             res, fixed, tried, hit = attempt(arcs)
             while widen is not None and (isinstance(res, str) or hit is None or hit.collides):

@@ -249,15 +249,15 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     sam = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): column j holds interval j's positions
     pos += m * k
     caps = ca.reshape(p[pos : pos + m * k], k, m)  # (k, m): the samples' speed limits
-
     pos += m * k
+
     # With ``move``: each interior point moves along its unit normal (the last 2(m - 1)
     # parameters): one variable a point, not two (the QP's cost grows with their square, and
     # a move along the path barely changes the spline's shape).
     n_off = m - 1 if move else 0
     off = ca.MX.sym("off", n_off)
-    normals = ca.reshape(p[pos : pos + 2 * n_off], 2, n_off).T
     if move:
+        normals = ca.reshape(p[pos : pos + 2 * n_off], 2, n_off).T
         moved = ca.horzcat(off * normals[:, 0], off * normals[:, 1])
         pts = pts + ca.vertcat(ca.MX.zeros(1, 2), moved, ca.MX.zeros(1, 2))
     z = ca.vertcat(t, off)  # what the constraint Jacobian is taken in
@@ -328,7 +328,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
             ca.vec(normals.T),
         )
         to_off = ca.diagcat(ca.MX.eye(m), along)
-        blocks = ca.horzsplit(chain, 3 * m - 2)
+        blocks = ca.horzsplit(chain, m + 2 * n_off)  # per interval: the times, then x, y
         chain = ca.horzcat(*[ca.mtimes(b, to_off) for b in blocks])
     chain = chain * ca.repmat(w.T, N_CHAIN, m)
     lo, hi = stretch[0, :], stretch[1, :]

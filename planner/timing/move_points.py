@@ -109,12 +109,11 @@ def move_points(
     lo_t = np.maximum(np.log(settings.min_interval_time_s / durations), -_LOG_TIME_BOUND)
     hi_t = np.minimum(np.log(settings.max_interval_time_s / durations), _LOG_TIME_BOUND)
     # each interior position along its normal, within the disc of radius ``room``
-    box = room
     sol = built.solve(
-        x0=np.zeros(m + box.size),
+        x0=np.zeros(m + room.size),
         p=np.concatenate([par, durations]),
-        lbx=np.concatenate([lo_t / LOG_TIME_UNIT, -box]),
-        ubx=np.concatenate([hi_t / LOG_TIME_UNIT, box]),
+        lbx=np.concatenate([lo_t / LOG_TIME_UNIT, -room]),
+        ubx=np.concatenate([hi_t / LOG_TIME_UNIT, room]),
         lbg=built.lbg,
         ubg=built.ubg,
     )
@@ -130,7 +129,7 @@ def move_points(
     if np.sum(t) >= (1.0 - _MIN_GAIN) * result.total_time:
         return None
     moved = points.copy()
-    moved[1:m] += np.clip(x[m:], -box, box)[:, None] * normals
+    moved[1:m] += np.clip(x[m:], -room, room)[:, None] * normals
     if violation(g, built) > MET:
         # Out of iterations just outside the sampled rows: the times of the moved positions
         # from there, by the fixed-position solve.
