@@ -8,7 +8,8 @@ paper's constraints (i)–(v) in the forms of docs/model.md, sampled along every
    guess, whose lead positions already meet the headings) or the default guess (a trapezoidal
    speed profile on the chords), Gauss-Newton steps (minimum norm, in log-times, backtracking)
    zero what heading error is left. If the headings cannot be met: status "infeasible".
-2. CasADi's ``sqpmethod`` (BFGS, DAQP as QP solver) from there (the guess is a few per cent
+2. The SQP (:mod:`planner.timing.screened_sqp`: BFGS, DAQP as QP solver, each QP holding
+   the rows near their limits and the rows its step breaks) from there (the guess is a few per cent
    short of the optimum and breaks some sampled rows, which the SQP restores); where that run
    fails or ends outside the rows, again from a feasible start: all times scaled by the
    smallest factor that meets every sampled limit but the creep rows (scaling keeps the path,

@@ -73,6 +73,7 @@ from planner.timing.nlp_rows import (
     N_VEHICLE,
     SPEED_LIMIT_INDEX,
 )
+from planner.timing.screened_sqp import ScreenedSQP
 from planner.timing.stall_stop import StallStop
 
 _QP_OPTIONS: dict[str, dict[str, Any]] = {
@@ -99,6 +100,10 @@ class SolverSpec:
     qpsol: str = "daqp"
     max_iter_ls: int = 10
     min_step_size: float = 1e-10
+    #: Run :class:`planner.timing.screened_sqp.ScreenedSQP` (QPs of the rows near their
+    #: limits) instead of ``sqpmethod`` where the Hessian is BFGS's; ``sqpmethod`` for
+    #: comparison and for the exact Hessian.
+    screened: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +132,9 @@ class BuiltSolver:
     n_params : int
     stall : StallStop
         The solver's ``iteration_callback`` (:mod:`planner.timing.stall_stop`).
+    screened : ScreenedSQP or None
+        The SQP that :meth:`solve` runs instead of ``solver`` (its QPs hold the rows near their
+        limits, :mod:`planner.timing.screened_sqp`); None: ``solver`` itself.
     """
 
     solver: Any
@@ -139,12 +147,21 @@ class BuiltSolver:
     lbg: NDArray[np.float64]
     ubg: NDArray[np.float64]
     stall: StallStop
+    screened: ScreenedSQP | None = None
 
     def solve(self, **args: Any) -> Any:
         """One run of the solver (``args`` as ``solver``'s), its stall stop started afresh: the
         stop's window holds this run's iterates only, so no run depends on the one before."""
         self.stall.reset()
+        if self.screened is not None:
+            return self.screened(**{k: np.asarray(v, dtype=float).ravel() for k, v in args.items()})
         return self.solver(**args)
+
+    def stats(self) -> dict[str, Any]:
+        """The last run's statistics (``iter_count``, ``success``, ``return_status``)."""
+        if self.screened is not None:
+            return self.screened.stats()
+        return dict(self.solver.stats())
 
 
 def parameter_vector(
@@ -438,4 +455,16 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         lbg=np.array(lbg),
         ubg=np.zeros(len(lbg)),
         stall=stall,
+        screened=ScreenedSQP(
+            solver.get_function("nlp_fg"),
+            solver.get_function("nlp_jac_fg"),
+            spec.max_iter,
+            spec.tol_pr,
+            spec.tol_du,
+            spec.max_iter_ls,
+            spec.min_step_size,
+            stall,
+        )
+        if spec.screened and spec.hessian == "limited-memory"
+        else None,
     )

@@ -118,7 +118,7 @@ def move_points(
         ubg=built.ubg,
     )
     try:
-        used = int(built.solver.stats().get("iter_count", 0))
+        used = int(built.stats().get("iter_count", 0))
     except RuntimeError:  # CasADi cannot report some failed QPs: that run failed
         return None
     x = np.array(sol["x"]).reshape(-1)

@@ -1,9 +1,10 @@
 """The SQP runs of the minimum-time problem and their start point (:mod:`planner.timing.min_time`).
 
 :func:`first_solve` is the first SQP of a problem: :func:`met_headings` meets the headings by
-Gauss-Newton steps in log-times, :func:`run_sqp` runs CasADi's ``sqpmethod`` from there with a
-crude trust region in log-times, restarts and an iteration budget, and :func:`feasible_start`
-(the times also scaled uniformly to the sampled limits) is the start where that run fails.
+Gauss-Newton steps in log-times, :func:`run_sqp` runs the SQP (:mod:`planner.timing.screened_sqp`)
+from there with a crude trust region in log-times, restarts and an iteration budget, and
+:func:`feasible_start` (the times also scaled uniformly to the sampled limits) is the start
+where that run fails.
 """
 
 from __future__ import annotations
@@ -119,7 +120,7 @@ def run_sqp(
                 ubg=built.ubg,
             )
             try:
-                stats = built.solver.stats()
+                stats = built.stats()
             except RuntimeError:
                 # CasADi cannot report the status of some failed QPs ("construction from null"):
                 # that run failed.

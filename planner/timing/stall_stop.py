@@ -1,4 +1,5 @@
-"""Stop an SQP run that has stalled at a feasible point (CasADi's ``iteration_callback``).
+"""Stop an SQP run that has stalled at a feasible point (:meth:`StallStop.observe`, also
+CasADi's ``iteration_callback`` for ``sqpmethod``).
 
 With the speed zones' limits held over whole stretches, ``sqpmethod`` with limited-memory BFGS
 reaches the optimum's total time to 1e-6 within about ten iterations and then spends dozens
@@ -77,15 +78,19 @@ class StallStop(ca.Callback):
     def eval(self, arg: Sequence[ca.DM]) -> list[Any]:
         f = float(arg[self._at_f])
         g = np.array(arg[self._at_g]).ravel()
+        return [1 if self.observe(f, g) else 0]
+
+    def observe(self, f: float, g: NDArray[np.float64]) -> bool:
+        """Take one iterate's objective and rows; True (stop) once the run has stalled."""
         over = np.maximum(np.maximum(g - self._ubg, self._lbg - g), 0.0)
         if not np.isfinite(f) or not np.all(np.isfinite(g)) or np.max(over, initial=0.0) > FEASIBLE:
             self._history = []  # the window counts feasible iterates in a row only
-            return [0]
+            return False
         self._history.append(f)
         if len(self._history) <= self._window:
-            return [0]
+            return False
         first = self._history[-1 - self._window]
         if abs(first - f) <= self._rel_tol * max(abs(f), 1e-12):
             self.stopped = True
-            return [1]
-        return [0]
+            return True
+        return False

@@ -1,0 +1,326 @@
+"""An SQP whose QPs hold only the constraint rows that can matter (constraint generation).
+
+The minimum-time problem has few variables (the interval times: at most 48 a bucket) and
+thousands of sampled rows (3,575 at 40 intervals, 8 samples), most of them far from their
+limits. A dense QP solver's cost grows with rows x variables², so in CasADi's ``sqpmethod``
+half of every iteration went into a QP that nearly all rows leave untouched (4.6 of 9 ms at 40
+intervals). Here each QP gets the rows within :data:`MARGIN` of their limits; its step is checked
+against every row's linearisation, the rows it breaks are added and the QP solved again. A
+relaxed convex QP whose solution meets every row is the full QP's solution, so every step is the
+full QP's step. ``sqpmethod`` takes no subset of rows per iteration, which is why this loop is
+written here; its parts are ``sqpmethod``'s: Powell-damped BFGS of the Lagrangian's Hessian from
+the identity, an l1 merit whose penalty stays above the multipliers, backtracking with a merit
+memory, and the same statuses.
+
+The QP solver is DAQP, as in ``sqpmethod``, with its primal tolerance tightened: DAQP scales
+each row to unit norm, and the rows' gradients reach a few hundred, so its default tolerance
+let the QP's steps break rows by 1e-4 of their limits and the iterates never settled.
+
+Same inputs, same outputs: the rows chosen, their order and the QP sizes depend only on the
+iterate, and the functions (one QP per variables x rows size, built on first use) keep no state
+from one call to the next that enters a result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+#: A row enters an iteration's first QP when it is within this of its bound (rows are scaled
+#: by their limits). Rows outside that the step breaks join in the next round.
+MARGIN = 0.05
+_ROW_TOL = 1e-9  # a linearised row over its bound by more than this joins the QP
+_QP_TOL = 1e-6  # a QP's answer may break its rows or bounds by this and count as solved
+_MAX_ROUNDS = 8
+_ARMIJO = 1e-4
+_BACKTRACK = 0.5
+_MERIT_MEMORY = 4
+_QP_OPTIONS: dict[str, Any] = {"error_on_fail": False, "daqp": {"primal_tol": 1e-10}}
+
+
+class _Buffered:
+    """A CasADi function evaluated in place: inputs and outputs are numpy arrays it keeps."""
+
+    def __init__(self, fn: Any) -> None:
+        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        self._buf, self._eval = fn.buffer()
+        for i, a in enumerate(self.args):
+            self._buf.set_arg(i, memoryview(a.data))
+        for i, r in enumerate(self.res):
+            self._buf.set_res(i, memoryview(r.data))
+
+    def __call__(self, *args: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        for slot, value in zip(self.args, args, strict=False):
+            slot[:] = value
+        self._eval()
+        return self.res
+
+
+class _DenseQP:
+    """DAQP over n variables and a fixed number of dense rows (padded with rows 0 ≤ 1)."""
+
+    def __init__(self, n: int, rows: int) -> None:
+        fn = ca.conic(
+            "screened_qp",
+            "daqp",
+            {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity.dense(rows, n)},
+            _QP_OPTIONS,
+        )
+        self.fn = fn
+        self.call = _Buffered(fn)
+        self.rows = rows
+        names = [fn.name_in(i) for i in range(fn.n_in())]
+        self._at = {name: i for i, name in enumerate(names)}
+        self._out = {fn.name_out(i): i for i in range(fn.n_out())}
+
+    def solve(
+        self,
+        hess: NDArray[np.float64],
+        grad: NDArray[np.float64],
+        a: NDArray[np.float64],
+        lba: NDArray[np.float64],
+        uba: NDArray[np.float64],
+        lbx: NDArray[np.float64],
+        ubx: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], bool]:
+        """(step, row multipliers, bound multipliers, solved) for the first ``len(lba)`` rows.
+
+        Evaluated in place, DAQP reports no status: solved means a finite step that meets the
+        rows and the bounds (an infeasible QP's answer does not)."""
+        used = lba.size
+        args = self.call.args
+        at = self._at
+        args[at["h"]][:] = hess.ravel(order="F")
+        args[at["g"]][:] = grad
+        full = args[at["a"]].reshape(a.shape[1], self.rows)  # column-major (rows x n)
+        full[:] = 0.0
+        full[:, :used] = a.T
+        lo, hi = args[at["lba"]], args[at["uba"]]
+        lo[:], hi[:] = -1.0, 1.0
+        lo[:used], hi[:used] = lba, uba
+        args[at["lbx"]][:] = lbx
+        args[at["ubx"]][:] = ubx
+        self.call._eval()
+        res = self.call.res
+        x = res[self._out["x"]].copy()
+        lin = a @ x
+        solved = bool(
+            np.all(np.isfinite(x))
+            and np.all(lin <= uba + _QP_TOL)
+            and np.all(lin >= lba - _QP_TOL)
+            and np.all(x <= ubx + _QP_TOL)
+            and np.all(x >= lbx - _QP_TOL)
+        )
+        return (
+            x,
+            res[self._out["lam_a"]][:used].copy(),
+            res[self._out["lam_x"]].copy(),
+            solved,
+        )
+
+
+_QPS: dict[tuple[int, int], _DenseQP] = {}
+
+
+def _qp(n: int, rows: int) -> _DenseQP:
+    """The QP of n variables and ``rows`` rows, built once per size and process."""
+    key = (n, rows)
+    if key not in _QPS:
+        _QPS[key] = _DenseQP(n, rows)
+    return _QPS[key]
+
+
+def _padded(count: int, total: int) -> int:
+    """The QP size for ``count`` rows: the next power of two from 16, at most ``total``."""
+    size = 16
+    while size < count:
+        size *= 2
+    return min(size, total)
+
+
+@dataclass
+class RunStats:
+    """What ``sqpmethod``'s ``stats()`` reports, for the SQP's callers; and the QPs' rows."""
+
+    iter_count: int = 0
+    success: bool = False
+    return_status: str = ""
+    qp_rows: list[int] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "iter_count": self.iter_count,
+            "success": self.success,
+            "return_status": self.return_status,
+        }
+
+
+class ScreenedSQP:
+    """The SQP over one built problem: ``fg`` (x, p) → (f, g) and ``jac_fg`` (x, p) → (f, ∇f,
+    g, ∂g/∂x) as CasADi functions; called like ``sqpmethod`` with x0, p, lbx, ubx, lbg, ubg.
+
+    ``stall`` (:class:`planner.timing.stall_stop.StallStop`) sees every iterate and may stop the
+    run, as ``sqpmethod``'s iteration callback does.
+    """
+
+    def __init__(
+        self,
+        fg: Any,
+        jac_fg: Any,
+        max_iter: int,
+        tol_pr: float,
+        tol_du: float,
+        max_iter_ls: int,
+        min_step_size: float,
+        stall: Any = None,
+    ) -> None:
+        self._fg, self._jac_fg = _Buffered(fg), _Buffered(jac_fg)
+        self.max_iter, self.tol_pr, self.tol_du = max_iter, tol_pr, tol_du
+        self.max_iter_ls, self.min_step_size = max_iter_ls, min_step_size
+        self.stall = stall
+        self.last = RunStats()
+
+    def stats(self) -> dict[str, Any]:
+        """The last run's ``iter_count``, ``success`` and ``return_status``."""
+        return self.last.as_dict()
+
+    def __call__(
+        self,
+        x0: NDArray[np.float64],
+        p: NDArray[np.float64],
+        lbx: NDArray[np.float64],
+        ubx: NDArray[np.float64],
+        lbg: NDArray[np.float64],
+        ubg: NDArray[np.float64],
+    ) -> dict[str, NDArray[np.float64]]:
+        stats = RunStats()
+        self.last = stats
+        x = np.clip(np.asarray(x0, dtype=float), lbx, ubx)
+        f, grad, g, jac = self._jac(x, p)
+        lam = np.zeros(g.size)
+        lam_x = np.zeros(x.size)
+        hess = np.eye(x.size)
+        sigma = 0.0
+        merits: list[float] = []
+        equality = lbg == ubg
+        before: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        while True:
+            if before is not None:  # the Lagrangian's gradients, both with the new multipliers
+                hess = _damped_bfgs(hess, x - before[0], grad + jac.T @ lam + lam_x - before[1])
+            over = _violation(g, lbg, ubg)
+            if self.stall is not None and self.stall.observe(f, g):
+                stats.return_status = "User_Requested_Stop"
+                break
+            pr = float(np.max(over, initial=0.0))
+            du = float(np.max(np.abs(grad + jac.T @ lam + lam_x), initial=0.0))
+            if pr < self.tol_pr and du < self.tol_du:
+                stats.success, stats.return_status = True, "Solve_Succeeded"
+                break
+            if stats.iter_count >= self.max_iter:
+                stats.return_status = "Maximum_Iterations_Exceeded"
+                break
+            step = self._step(hess, grad, g, jac, lbg, ubg, lbx - x, ubx - x, equality, stats)
+            if step is None:
+                stats.return_status = "QP_Failed"
+                break
+            dx, lam_qp, lam_x_qp = step
+            stats.iter_count += 1
+            if float(np.max(np.abs(dx), initial=0.0)) < self.min_step_size:
+                stats.return_status = "Search_Direction_Becomes_Too_Small"
+                break
+            # l1 merit; a penalty above every multiplier makes the QP's step a descent direction
+            sigma = max(sigma, 1.01 * float(np.max(np.abs(lam_qp), initial=0.0)))
+            l1 = float(np.sum(over))
+            merits = [*merits, f + sigma * l1][-_MERIT_MEMORY:]
+            slope = min(float(grad @ dx) - sigma * l1, 0.0)
+            t = 1.0
+            for _ in range(self.max_iter_ls):
+                f_new, g_new = self._f_g(x + t * dx, p)
+                merit = f_new + sigma * float(np.sum(_violation(g_new, lbg, ubg)))
+                if math.isfinite(merit) and merit <= max(merits) + _ARMIJO * t * slope:
+                    break
+                t *= _BACKTRACK
+            else:
+                t /= _BACKTRACK  # no step was accepted: go on with the last one tried
+            lam = (1.0 - t) * lam + t * lam_qp
+            lam_x = lam_x_qp
+            before = (x, grad + jac.T @ lam + lam_x)
+            x = np.clip(x + t * dx, lbx, ubx)
+            f, grad, g, jac = self._jac(x, p)
+        return {"x": x, "f": np.array([f]), "g": g}
+
+    def _jac(
+        self, x: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        f, grad, g, jac = self._jac_fg(x, p)
+        # (the Jacobian's values come column by column: transposed, a row-major rows x n view)
+        return float(f[0]), grad.copy(), g.copy(), jac.reshape(x.size, g.size).T.copy()
+
+    def _f_g(
+        self, x: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> tuple[float, NDArray[np.float64]]:
+        f, g = self._fg(x, p)
+        return float(f[0]), g.copy()
+
+    def _step(
+        self,
+        hess: NDArray[np.float64],
+        grad: NDArray[np.float64],
+        g: NDArray[np.float64],
+        jac: NDArray[np.float64],
+        lbg: NDArray[np.float64],
+        ubg: NDArray[np.float64],
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        equality: NDArray[np.bool_],
+        stats: RunStats,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+        """The full QP's step and the multipliers of every row and bound; None if it fails."""
+        chosen = equality | (g > ubg - MARGIN) | (g < lbg + MARGIN)
+        for _ in range(_MAX_ROUNDS):
+            idx = np.flatnonzero(chosen)
+            qp = _qp(grad.size, _padded(idx.size, g.size))
+            dx, lam_rows, lam_x, solved = qp.solve(
+                hess, grad, jac[idx], lbg[idx] - g[idx], ubg[idx] - g[idx], lo, hi
+            )
+            stats.qp_rows.append(idx.size)
+            if not solved or not np.all(np.isfinite(dx)):
+                return None
+            lin = g + jac @ dx
+            broken = ~chosen & ((lin > ubg + _ROW_TOL) | (lin < lbg - _ROW_TOL))
+            if not broken.any():
+                lam = np.zeros(g.size)
+                lam[idx] = lam_rows
+                return dx, lam, lam_x
+            chosen |= broken
+        return None
+
+
+def _violation(
+    g: NDArray[np.float64], lbg: NDArray[np.float64], ubg: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    return np.maximum(np.maximum(g - ubg, lbg - g), 0.0)
+
+
+def _damped_bfgs(
+    hess: NDArray[np.float64], s: NDArray[np.float64], y: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Powell's damped BFGS update: stays positive definite."""
+    bs = hess @ s
+    sbs = float(s @ bs)
+    if not sbs > 1e-300:
+        return hess
+    sy = float(s @ y)
+    if sy < 0.2 * sbs:
+        theta = 0.8 * sbs / (sbs - sy)
+        y = theta * y + (1.0 - theta) * bs
+        sy = float(s @ y)
+    if not sy > 1e-300:
+        return hess
+    return hess - np.outer(bs, bs) / sbs + np.outer(y, y) / sy
