@@ -102,23 +102,37 @@ def run(args: argparse.Namespace) -> int:
         "crawls: found routes below the creep speed mid-route or "
         "failing the dense check; baseline: route time / the forward-backward speed profile "
         "along the route's own lattice path (same limits, quasi-steady), median and 95th "
-        "percentile; warm-up s: once per process, in parallel, not in the routes' compute: the "
-        "per-layout stage (the search heuristics to every station) and the solvers of every size"
+        "percentile; warm-up s: once per process, before its first route is timed, not in the "
+        "routes' compute: the per-layout stage (the search heuristics to every station) and the "
+        "solvers of every size"
     )
     print(header)
     print("-" * len(header))
-    pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     limits = (args.time_limit, args.move_points)
     if args.move_points:
         print("route_settings.move_points: passing positions moved once the times are optimal")
+    runs = []
+    for path in paths:
+        layout = load_layout(path)
+        pairs = list(itertools.permutations(sorted(layout.stations), 2))
+        if args.max_pairs and len(pairs) > args.max_pairs:
+            rng = np.random.default_rng(args.seed)
+            pick = rng.choice(len(pairs), size=args.max_pairs, replace=False)
+            pairs = [pairs[i] for i in sorted(pick)]
+        runs.append((path, layout, pairs))
+    plan = [
+        (str(path), payload, method, limits, pairs[0])
+        for path, _, pairs in runs
+        for payload in payloads
+        for method in methods
+    ]
+    pool = (
+        ProcessPoolExecutor(args.workers, initializer=_prepare_worker, initargs=(plan,))
+        if args.workers > 1
+        else None
+    )
     try:
-        for path in paths:
-            layout = load_layout(path)
-            pairs = list(itertools.permutations(sorted(layout.stations), 2))
-            if args.max_pairs and len(pairs) > args.max_pairs:
-                rng = np.random.default_rng(args.seed)
-                pick = rng.choice(len(pairs), size=args.max_pairs, replace=False)
-                pairs = [pairs[i] for i in sorted(pick)]
+        for path, layout, pairs in runs:
             for payload in payloads:
                 for method in methods:
                     tasks = [(str(path), a, b, payload, method, limits, pairs[0]) for a, b in pairs]
@@ -146,6 +160,66 @@ def run(args: argparse.Namespace) -> int:
 _WARMED: set[tuple[str, float, str]] = set()
 _PREPARED: set[str] = set()
 
+_WARM_UP_S: dict[str, float] = {}
+
+
+def _prepared(
+    path: str, payload: float, method: str, limits: tuple[float, bool], warm: tuple[str, str]
+) -> float:
+    """Make this process ready to time routes of (layout, payload, method); the seconds of the
+    layout's stage if this call did it (NaN otherwise).
+
+    Once per process and layout: the per-layout stage (the search heuristics to every station)
+    and the solvers of every size a route may need; once per (layout, payload, method): the
+    warm-up pair, uncounted.
+    """
+    from planner.errors import RouteError
+    from planner.search.route import RouteSettings, plan_route, prepare_goals
+    from planner.timing.min_time import build_solvers
+    from planner.vehicle.parameters import rbk
+
+    layout = _layout(path)
+    vehicle = rbk().with_payload(payload)
+    settings = RouteSettings(time_limit_s=limits[0], move_points=limits[1])
+    seconds = math.nan
+    if path not in _PREPARED:
+        _PREPARED.add(path)
+        began = time.perf_counter()
+        poses = [st.pose for _, st in sorted(layout.stations.items())]
+        prepare_goals(layout.world(), vehicle, poses)
+        build_solvers(settings.planner)
+        seconds = time.perf_counter() - began
+    key = (path, payload, method)
+    if key not in _WARMED:
+        _WARMED.add(key)
+        a, b = warm
+        try:
+            plan_route(
+                layout.route_world(a, b, vehicle),
+                vehicle,
+                layout.stations[a].pose,
+                layout.stations[b].pose,
+                method="seed" if method == "seed" else "graph",
+                settings=settings,
+                base_world=layout.world(),
+            )
+        except RouteError:
+            pass
+    return seconds
+
+
+Prepare = tuple[str, float, str, tuple[float, bool], tuple[str, str]]
+
+
+def _prepare_worker(plan: list[Prepare]) -> None:
+    """A worker's initializer: every (layout, payload, method) of the run made ready before
+    the first route is timed, so no route's compute shares the machine with another worker's
+    warm-up. The layout stages' seconds are reported by the worker's first route of each."""
+    for path, payload, method, limits, warm in plan:
+        seconds = _prepared(path, payload, method, limits, warm)
+        if math.isfinite(seconds):
+            _WARM_UP_S[path] = seconds
+
 
 @functools.lru_cache(maxsize=8)
 def _layout(path: str) -> Any:
@@ -159,19 +233,21 @@ def plan_pair(
 ) -> dict[str, Any]:
     """Plan one ordered station pair in its route world (a process-pool task).
 
-    The first task of a (layout, payload, method) in a process first plans the warm-up pair,
-    uncounted: it builds the CasADi solvers of the common sizes.
+    The process is made ready first where its initializer has not done so (:func:`_prepared`):
+    the layout's stage, the solvers, the warm-up pair, all uncounted.
     """
     from planner.errors import RouteError
     from planner.search.lower_bound import profile_time, zoned_profile_time
-    from planner.search.route import RouteSettings, plan_route, prepare_goals
+    from planner.search.route import RouteSettings, plan_route
     from planner.timing.feasibility import check_feasibility
-    from planner.timing.min_time import build_solvers
     from planner.timing.profile import speed_profile
     from planner.timing.zone_caps import zone_caps_at
     from planner.vehicle.parameters import rbk
 
     path, a, b, payload, method, (time_limit, move), warm = task
+    warm_up = _prepared(path, payload, method, (time_limit, move), warm)
+    if not math.isfinite(warm_up):  # done by this worker's initializer, reported once
+        warm_up = _WARM_UP_S.pop(path, math.nan)
     layout = _layout(path)
     vehicle = rbk().with_payload(payload)
     settings = RouteSettings(time_limit_s=time_limit, move_points=move)
@@ -188,22 +264,6 @@ def plan_pair(
             base_world=layout.world(),
         )
 
-    warm_up = math.nan
-    if path not in _PREPARED:
-        # Once per process: the per-layout stage (the search heuristics to every station) and
-        # the solvers of every size a route may need.
-        _PREPARED.add(path)
-        began = time.perf_counter()
-        prepare_goals(layout.world(), vehicle, [st.pose for _, st in sorted(stations.items())])
-        build_solvers(settings.planner)
-        warm_up = time.perf_counter() - began
-    key = (path, payload, method)
-    if key not in _WARMED:
-        _WARMED.add(key)
-        try:
-            plan(*warm, layout.route_world(*warm, vehicle))
-        except RouteError:
-            pass
     world = layout.route_world(a, b, vehicle)
     began = time.perf_counter()
     try:
