@@ -9,10 +9,11 @@ exceeds the steering limit at every speed: no time scaling makes such a spline f
 
 :func:`eased_path` fits a path whose curvature is piecewise linear in arc length (clothoid
 pieces), zero at both ends, within a curvature bound, to the lattice path's positions, with the
-end poses kept: a regularised least-squares fit (scipy's bounded trust-region solver) of the
-curvature at knots every ``knot_m``, plus the path length. The fit trades closeness to the
-lattice path (which is collision-free) against the curvature's rate of change; the result is
-collision-tested by the caller's test, and used only where the lattice path's own timing fails.
+end poses kept: a regularised least-squares fit (Levenberg-Marquardt within bounds,
+:mod:`planner.search.box_lm`) of the curvature at knots every ``knot_m``, plus the path
+length. The fit trades closeness to the lattice path (which is collision-free) against the
+curvature's rate of change; the result is collision-tested by the caller's test, and used only
+where the lattice path's own timing fails.
 A hand-written fit, because the libraries that fit clothoids (the G1/G2 Hermite solvers of the
 Clothoids library) join two poses with three pieces and bound neither the curvature nor the
 distance to an obstacle-free path.
@@ -25,8 +26,8 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
+from planner.search.box_lm import box_least_squares
 from planner.search.lattice_types import LatticePath
 
 PathTest = Callable[[NDArray[np.float64], NDArray[np.float64]], bool]
@@ -267,20 +268,7 @@ def _fitted(
 
     lower = np.concatenate([np.full(n - 1, -kappa_max), [0.5 * total]])
     upper = np.concatenate([np.full(n - 1, kappa_max), [1.5 * total]])
-    # (lsmr: the dense SVD of the default trust-region solver is slow on a busy machine;
-    # tolerances of 1e-6, not 1e-8: half the evaluations, the end pose still within a few
-    # millimetres, 3 mm at most on the paper site's routes, which the miss spread below takes)
-    sol = least_squares(
-        residuals,
-        x0,
-        jac=jacobian,
-        bounds=(lower, upper),
-        method="trf",
-        tr_solver="lsmr",
-        ftol=_FIT_TOL,
-        xtol=_FIT_TOL,
-        gtol=_FIT_TOL,
-    )
+    sol = box_least_squares(residuals, jacobian, x0, lower, upper, tol=_FIT_TOL)
     if not sol.success:
         return None
     kappa, length = split(sol.x)
