@@ -176,6 +176,7 @@ def _prepared(
     from planner.errors import RouteError
     from planner.search.route import RouteSettings, plan_route, prepare_goals
     from planner.timing.min_time import build_solvers
+    from planner.timing.move_points import build_move_solvers
     from planner.vehicle.parameters import rbk
 
     layout = _layout(path)
@@ -188,6 +189,8 @@ def _prepared(
         poses = [st.pose for _, st in sorted(layout.stations.items())]
         prepare_goals(layout.world(), vehicle, poses)
         build_solvers(settings.planner)
+        if settings.move_points:
+            build_move_solvers(settings.planner)
         seconds = time.perf_counter() - began
     key = (path, payload, method)
     if key not in _WARMED:

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from planner.errors import PlannerError
 from planner.timing.guess import base_samples
-from planner.timing.knots import bucket_size, padded_to
+from planner.timing.knots import BUCKETS, bucket_size, padded_to
 from planner.timing.min_time import MinTimeResult, dense_check, solve_min_time
 from planner.timing.min_time_model import LOG_TIME_UNIT, build_solver, parameter_vector
 from planner.timing.nlp_rows import vehicle_vector
@@ -36,6 +36,21 @@ from planner.vehicle.parameters import Vehicle
 _LOG_TIME_BOUND = 0.7
 #: A moved solution must be faster than the fixed one by at least this share to be kept.
 _MIN_GAIN = 1e-4
+#: SQP iterations of the moving solve (see :func:`move_points`).
+ITERATIONS = 10
+
+
+def build_move_solvers(
+    settings: PlannerSettings, max_intervals: int = 64, iterations: int = ITERATIONS
+) -> int:
+    """Build the moving solvers of every size bucket up to ``max_intervals`` ahead, with an
+    arrival heading (a process's warm-up where routes move their positions: a build takes
+    0.1-0.4 s). Returns how many were built or already there."""
+    spec = replace(settings.solver_spec(), max_iter=iterations)
+    sizes = [m for m in BUCKETS if m <= max_intervals]
+    for m in sizes:
+        build_solver(m, settings.samples_per_interval, True, spec, move=True)
+    return len(sizes)
 
 
 def move_points(
@@ -47,7 +62,7 @@ def move_points(
     settings: PlannerSettings,
     room_m: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     fixed_end_m: float = 1.5,
-    iterations: int = 10,
+    iterations: int = ITERATIONS,
 ) -> MinTimeResult | None:
     """The minimum-time trajectory with the interior passing positions moved, or None.
 
