@@ -37,6 +37,7 @@ MARGIN = 0.05
 _ROW_TOL = 1e-9  # a linearised row over its bound by more than this joins the QP
 _QP_TOL = 1e-6  # a QP's answer may break its rows or bounds by this and count as solved
 _MAX_ROUNDS = 8
+_ROW_STEP = 32
 _ARMIJO = 1e-4
 _BACKTRACK = 0.5
 _MERIT_MEMORY = 4
@@ -137,11 +138,9 @@ def _qp(n: int, rows: int) -> _DenseQP:
 
 
 def _padded(count: int, total: int) -> int:
-    """The QP size for ``count`` rows: the next power of two from 16, at most ``total``."""
-    size = 16
-    while size < count:
-        size *= 2
-    return min(size, total)
+    """The QP size for ``count`` rows: the next multiple of :data:`_ROW_STEP`, at most
+    ``total`` (padding rows cost the QP as much as real ones; a size's QP builds in 1 ms)."""
+    return min(max(_ROW_STEP, -(-count // _ROW_STEP) * _ROW_STEP), total)
 
 
 @dataclass
@@ -209,6 +208,9 @@ class ScreenedSQP:
         sigma = 0.0
         merits: list[float] = []
         equality = lbg == ubg
+        # rows a step broke though outside the margin: in every later QP of the run (the
+        # iterates move on in the same direction, and each round is a QP solved again)
+        added = np.zeros(lbg.size, dtype=bool)
         before: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         while True:
             if before is not None:  # the Lagrangian's gradients, both with the new multipliers
@@ -225,7 +227,9 @@ class ScreenedSQP:
             if stats.iter_count >= self.max_iter:
                 stats.return_status = "Maximum_Iterations_Exceeded"
                 break
-            step = self._step(hess, grad, g, jac, lbg, ubg, lbx - x, ubx - x, equality, stats)
+            step = self._step(
+                added, hess, grad, g, jac, lbg, ubg, lbx - x, ubx - x, equality, stats
+            )
             if step is None:
                 stats.return_status = "QP_Failed"
                 break
@@ -270,6 +274,7 @@ class ScreenedSQP:
 
     def _step(
         self,
+        added: NDArray[np.bool_],
         hess: NDArray[np.float64],
         grad: NDArray[np.float64],
         g: NDArray[np.float64],
@@ -282,7 +287,7 @@ class ScreenedSQP:
         stats: RunStats,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
         """The full QP's step and the multipliers of every row and bound; None if it fails."""
-        chosen = equality | (g > ubg - MARGIN) | (g < lbg + MARGIN)
+        chosen = equality | added | (g > ubg - MARGIN) | (g < lbg + MARGIN)
         for _ in range(_MAX_ROUNDS):
             idx = np.flatnonzero(chosen)
             qp = _qp(grad.size, _padded(idx.size, g.size))
@@ -299,6 +304,7 @@ class ScreenedSQP:
                 lam[idx] = lam_rows
                 return dx, lam, lam_x
             chosen |= broken
+            added |= broken
         return None
 
 
