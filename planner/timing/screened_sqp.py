@@ -41,6 +41,8 @@ _ROW_STEP = 32
 _ARMIJO = 1e-4
 _BACKTRACK = 0.5
 _MERIT_MEMORY = 4
+#: The status of a run whose QP had no solution (DAQP's answer broke its rows or bounds).
+QP_FAILED = "QP_Failed"
 _QP_OPTIONS: dict[str, Any] = {"error_on_fail": False, "daqp": {"primal_tol": 1e-10}}
 
 
@@ -231,7 +233,7 @@ class ScreenedSQP:
                 added, hess, grad, g, jac, lbg, ubg, lbx - x, ubx - x, equality, stats
             )
             if step is None:
-                stats.return_status = "QP_Failed"
+                stats.return_status = QP_FAILED
                 break
             dx, lam_qp, lam_x_qp = step
             stats.iter_count += 1

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from planner.errors import SearchLimitError
 from planner.timing.min_time_model import LOG_TIME_UNIT, BuiltSolver
+from planner.timing.screened_sqp import QP_FAILED
 from planner.timing.stall_stop import FEASIBLE
 from planner.timing.zone_caps import graded
 
@@ -34,8 +35,9 @@ _RESTARTS = 6
 # of iterations counts as converged ("acceptable level", as IPOPT calls it).
 STALL = 1e-4
 STALLED = "Solved_To_Acceptable_Level"
-#: The SQP's status where a QP's constraint rows are degenerate (its first step is garbage).
-_DEGENERATE = "Non_Regular_Sensitivities"
+#: The statuses where a run's QP has no solution: ``sqpmethod``'s where the rows are degenerate
+#: (its first step is garbage), and the screened SQP's (:mod:`planner.timing.screened_sqp`).
+_NO_QP_STEP = ("Non_Regular_Sensitivities", QP_FAILED)
 
 
 #: A run from the guess that ends above this multiple of the guess's total time is checked
@@ -148,10 +150,12 @@ def run_sqp(
                     if abs(np.sum(scale) - np.sum(t)) <= STALL * np.sum(t):
                         return (t, result[1], True, STALLED, iterations)
                     continue
-                if result[3] == _DEGENERATE and int(stats.get("iter_count", 0)) <= 1:
-                    # The first QP at the start failed (degenerate rows there): a smaller
-                    # trust region asks the same QP in a smaller box. Over the shipped layouts
-                    # no such run recovered with one (11 of 11 tried all three bounds in vain).
+                if result[3] in _NO_QP_STEP and int(stats.get("iter_count", 0)) <= 1:
+                    # The first QP at the start failed (degenerate or contradictory rows
+                    # there): a smaller trust region asks the same QP in a smaller box. Over
+                    # the shipped layouts no such run recovered with one (11 of 11 tried all
+                    # three bounds in vain with sqpmethod; 12 of 12 on the paper site with
+                    # the screened SQP).
                     return (*best, iterations)
                 break
             on_bound = ((x <= lbx + 1e-6) & (lbx > lo)) | ((x >= ubx - 1e-6) & (ubx < hi))
