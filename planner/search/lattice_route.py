@@ -279,9 +279,11 @@ def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: Pipelin
     at the widest radius, to the start of the full straight lead-in of each goal, where the
     middle search between the straights arrives (:func:`straight_lead_path`), of the kind a
     search asks for first; then, for every goal, the fields a search asks for next where that
-    one does not join its start or its straights do not fit (the optimistic field there, and the
-    field to the half lead-in's start); and the coarse lattices of those fields at every radius
-    and of both kinds, from which the fields other searches ask for are one Dijkstra each.
+    one does not join its start or its straights do not fit (the optimistic field there, the
+    field to the half lead-in's start, and the one to the pose itself, where the direct search
+    arrives); for the goals the widest radius's arcs cannot enter, every field of both kinds at
+    the widest radius and the next; and the coarse lattices of those fields at every radius and
+    of both kinds, from which the fields other searches ask for are one Dijkstra each.
     Returns how many fields were prepared."""
     first = planner.settings.heading_field_snug
     if planner.settings.heading_field_weight > 0.0:
@@ -296,12 +298,31 @@ def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: Pipelin
         return (gx - length_m * math.cos(gth), gy - length_m * math.sin(gth), gth)
 
     full, half = settings.straight_m, 0.5 * settings.straight_m
+
+    kinds = (True, False) if first else (False,)
     requests = [(lead_in(g, full), first) for g in goals]
     for g in goals:
         if first:
             requests.append((lead_in(g, full), False))
         requests.append((lead_in(g, half), first))
-    return search.prepare_goals(requests)
+    # the pose itself, where the direct search arrives (the straights do not fit)
+    requests.extend((g, first) for g in goals)
+    # The goals this radius's arcs cannot enter (the wider radius is refused there after its
+    # searches, :func:`straight_lead_path`): every field its searches ask for, at this radius
+    # and the next (on the paper site 8 fields were computed inside routes, about 40 ms each,
+    # as often as a process first asked for them).
+    refused = [g for g in goals if not _drives_on(search, g, -1.0, 5.0, search.radius_m)]
+    every = [
+        (p, snug)
+        for g in refused
+        for p in (lead_in(g, full), lead_in(g, half), g)
+        for snug in kinds
+    ]
+    requests.extend(r for r in every if r not in requests)
+    done = search.prepare_goals(requests)
+    if len(settings.radius_factors) > 1 and every:
+        done += planner.with_radius_factor(settings.radius_factors[1]).prepare_goals(every)
+    return done
 
 
 def lattice_paths(
