@@ -288,22 +288,35 @@ class ScreenedSQP:
         equality: NDArray[np.bool_],
         stats: RunStats,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
-        """The full QP's step and the multipliers of every row and bound; None if it fails."""
+        """The full QP's step and the multipliers of every row and bound; None if it fails.
+
+        Variables whose bounds hold them where they are (a moved position without room) are
+        left out of the QP: its cost grows with the square of its variables."""
         chosen = equality | added | (g > ubg - MARGIN) | (g < lbg + MARGIN)
+        free = hi > lo
+        every = bool(free.all())
+        h_free = hess if every else hess[np.ix_(free, free)]
+        g_free = grad if every else grad[free]
         for _ in range(_MAX_ROUNDS):
             idx = np.flatnonzero(chosen)
-            qp = _qp(grad.size, _padded(idx.size, g.size))
-            dx, lam_rows, lam_x, solved = qp.solve(
-                hess, grad, jac[idx], lbg[idx] - g[idx], ubg[idx] - g[idx], lo, hi
+            rows = jac[idx] if every else jac[np.ix_(idx, free)]
+            qp = _qp(g_free.size, _padded(idx.size, g.size))
+            step, lam_rows, lam_free, solved = qp.solve(
+                h_free, g_free, rows, lbg[idx] - g[idx], ubg[idx] - g[idx], lo[free], hi[free]
             )
             stats.qp_rows.append(idx.size)
-            if not solved or not np.all(np.isfinite(dx)):
+            if not solved or not np.all(np.isfinite(step)):
                 return None
+            dx = np.zeros(grad.size)
+            dx[free] = step
             lin = g + jac @ dx
             broken = ~chosen & ((lin > ubg + _ROW_TOL) | (lin < lbg - _ROW_TOL))
             if not broken.any():
                 lam = np.zeros(g.size)
                 lam[idx] = lam_rows
+                # a held variable's bound takes what the step leaves of its stationarity
+                lam_x = -(hess @ dx + grad + jac[idx].T @ lam_rows)
+                lam_x[free] = lam_free
                 return dx, lam, lam_x
             chosen |= broken
             added |= broken

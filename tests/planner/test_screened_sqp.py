@@ -70,3 +70,22 @@ def test_a_route_comes_out_as_with_casadis_sqpmethod(monkeypatch: pytest.MonkeyP
     )
     reference = solve()
     assert screened == pytest.approx(reference, rel=1e-4)
+
+
+def test_a_variable_held_by_its_bounds_stays_and_leaves_the_others_optimum() -> None:
+    """The disc problem with a third variable held at 0.3 by its bounds (it enters the disc
+    row): the optimum of the other two on the disc of radius √(1 − 0.09), closed form."""
+    z = ca.MX.sym("z", 3)
+    p = ca.MX.sym("p", 0)
+    g = ca.sumsqr(z) - 1.0
+    f = -z[0] - 2.0 * z[1] + z[2]
+    fg = ca.Function("fg", [z, p], [f, g])
+    jac_fg = ca.Function("jac_fg", [z, p], [f, ca.gradient(f, z), g, ca.jacobian(g, z)])
+    sqp = ScreenedSQP(fg, jac_fg, 50, 1e-10, 1e-8, 20, 1e-14)
+    lbx, ubx = np.array([-5.0, -5.0, 0.3]), np.array([5.0, 5.0, 0.3])
+    sol = sqp(np.array([0.1, 0.0, 0.3]), np.zeros(0), lbx, ubx, np.full(1, -np.inf), np.zeros(1))
+    assert sqp.stats()["success"], sqp.stats()
+    radius = math.sqrt(1.0 - 0.09)
+    np.testing.assert_allclose(
+        sol["x"], [radius / math.sqrt(5.0), 2.0 * radius / math.sqrt(5.0), 0.3], atol=1e-7
+    )
