@@ -55,6 +55,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.timing.chain_jacobian import ChainLayout
 from planner.timing.compiled import compiled
 from planner.timing.nlp_blocks import (
     N_CHAIN,
@@ -379,8 +380,14 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
 
     g_rows = ca.vertcat(*g_parts)
     g_jac = ca.vertcat(*jac_parts)
+    # The Jacobian's factors, for the screened SQP (planner.timing.chain_jacobian): the small
+    # rows' dense block, the rows' 8-wide blocks per interval and knot, and the chains.
+    knot_blocks = knot_jac[jerk_rows, :] if m > 1 else ca.MX(len(JERK_KINDS), 0)
+    factors = [ca.densify(jac_parts[0]), ca.densify(interval_jac), ca.densify(knot_blocks)]
+    factors.append(ca.densify(chain))
     constraints = ca.Function("constraints", [t, off, p], [g_rows])
     constraint_jacobian = ca.Function("constraint_jacobian", [t, off, p, w], [g_rows, g_jac])
+    jacobian_factors = ca.Function("jacobian_factors", [t, off, p, w], [g_rows, *factors])
 
     # The NLP works in log-times relative to a per-interval scale (the starting times):
     # t = scale · exp(x). Accelerations go like 1/t², so they are far closer to linear in x.
@@ -399,6 +406,11 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         [f_x, grad_f, g_x, jac_x],
         ["x", "p"],
         ["f", "grad_f_x", "g", "jac_g_x"],
+    )
+    factor_fg = ca.Function(
+        "nlp_jac_factors",
+        [x, p_all],
+        [f_x, grad_f, *jacobian_factors(t_x, off_x, p_all[:n_p], w_x)],
     )
     nlp = {"x": x, "p": p_all, "f": f_x, "g": constraints(t_x, off_x, p_all[:n_p])}
     stall = StallStop("stall_stop", m + n_off, np.array(lbg), np.zeros(len(lbg)), n_p + m)
@@ -457,13 +469,14 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         stall=stall,
         screened=ScreenedSQP(
             solver.get_function("nlp_fg"),
-            solver.get_function("nlp_jac_fg"),
+            factor_fg,
             spec.max_iter,
             spec.tol_pr,
             spec.tol_du,
             spec.max_iter_ls,
             spec.min_step_size,
             stall,
+            layout=ChainLayout(g_small.numel(), n_rows * k, len(JERK_KINDS), m, n_z),
         )
         if spec.screened and spec.hessian == "limited-memory"
         else None,

@@ -89,3 +89,40 @@ def test_a_variable_held_by_its_bounds_stays_and_leaves_the_others_optimum() -> 
     np.testing.assert_allclose(
         sol["x"], [radius / math.sqrt(5.0), 2.0 * radius / math.sqrt(5.0), 0.3], atol=1e-7
     )
+
+
+def test_the_jacobians_factors_give_the_assembled_jacobian() -> None:
+    """The chain rule's factors (the screened SQP's Jacobian) against the Jacobian CasADi
+    assembles for sqpmethod, on a 16-interval problem with moved positions: its rows, J·dx and
+    Jᵀλ, to rounding."""
+    from planner.timing.guess import base_samples
+    from planner.timing.min_time_model import SolverSpec, build_solver, parameter_vector
+    from planner.timing.nlp_rows import vehicle_vector
+
+    m, k = 16, 12
+    built = build_solver(m, k, True, SolverSpec(), move=True)
+    assert built.screened is not None
+    s = np.linspace(0.0, 1.0, m + 1)
+    points = np.column_stack([40.0 * s, 6.0 * np.sin(math.pi * s)])
+    normals = np.column_stack([np.zeros(m - 1), np.ones(m - 1)])
+    par = parameter_vector(
+        points,
+        vehicle_vector(rbk(), 8.0),
+        0.3,
+        -0.3,
+        0.2,
+        base_samples(m, k),
+        30.0,
+        normals=normals,
+    )
+    rng = np.random.default_rng(5)
+    p = np.concatenate([par, rng.uniform(0.6, 1.2, m)])
+    x = np.concatenate([0.1 * rng.standard_normal(m), 0.2 * rng.standard_normal(m - 1)])
+    _, _, g, factored = built.screened._jac(x, p)
+    assembled = np.array(built.solver.get_function("nlp_jac_fg")(x, p)[3])
+    scale = np.max(np.abs(assembled))
+    idx = np.arange(g.size)
+    np.testing.assert_allclose(factored.take(idx), assembled, atol=1e-12 * scale)
+    dx, lam = rng.standard_normal(x.size), rng.standard_normal(g.size)
+    np.testing.assert_allclose(factored.dot(dx), assembled @ dx, atol=1e-10 * scale)
+    np.testing.assert_allclose(factored.tdot(lam), assembled.T @ lam, atol=1e-10 * scale)
