@@ -120,41 +120,58 @@ def run(args: argparse.Namespace) -> int:
             pick = rng.choice(len(pairs), size=args.max_pairs, replace=False)
             pairs = [pairs[i] for i in sorted(pick)]
         runs.append((path, layout, pairs))
-    plan = [
-        (str(path), payload, method, limits, pairs[0])
-        for path, _, pairs in runs
-        for payload in payloads
-        for method in methods
-    ]
-    pool = (
-        ProcessPoolExecutor(args.workers, initializer=_prepare_worker, initargs=(plan,))
-        if args.workers > 1
-        else None
-    )
-    try:
-        for path, layout, pairs in runs:
+    for path, layout, pairs in runs:
+        # Each layout in processes of its own, readied for it alone (as `fleet run` plans one
+        # layout's routes): in workers that had planned the cell's 1,104 routes first, the
+        # paper site's routes took up to twice their compute (a worker's heap after another
+        # layout's routes; in one process the same sequence cost 15 %).
+        plan = [
+            (str(path), payload, method, limits, pairs[0])
+            for payload in payloads
+            for method in methods
+        ]
+        pool = (
+            ProcessPoolExecutor(args.workers, initializer=_prepare_worker, initargs=(plan,))
+            if args.workers > 1
+            else None
+        )
+        try:
             for payload in payloads:
                 for method in methods:
-                    tasks = [(str(path), a, b, payload, method, limits, pairs[0]) for a, b in pairs]
-                    rows = []
-                    for row in pool.map(plan_pair, tasks) if pool else map(plan_pair, tasks):
-                        rows.append(row)
-                        if args.verbose:  # as they arrive: a long row shows its progress
-                            state = "found" if row["ok"] else f"NOT FOUND: {row['message']}"
-                            print(
-                                f"  [{len(rows)}/{len(tasks)}] {row['from']} -> {row['to']}: "
-                                f"{row['compute_s']:.1f} s, {state}",
-                                file=sys.stderr,
-                                flush=True,
-                            )
-                    _print_row(layout.name, method, payload, rows)
-                    for row in rows:
-                        if not row["ok"] and args.verbose:
-                            print(f"    not found: {row['from']} -> {row['to']}: {row['message']}")
-    finally:
-        if pool is not None:
-            pool.shutdown()
+                    _run_rows(args, pool, layout.name, str(path), payload, method, limits, pairs)
+        finally:
+            if pool is not None:
+                pool.shutdown()
     return 0
+
+
+def _run_rows(
+    args: argparse.Namespace,
+    pool: Any,
+    name: str,
+    path: str,
+    payload: float,
+    method: str,
+    limits: tuple[float, bool],
+    pairs: list[tuple[str, str]],
+) -> None:
+    """Plan and print one row of the table (a layout, payload and method)."""
+    tasks = [(path, a, b, payload, method, limits, pairs[0]) for a, b in pairs]
+    rows = []
+    for row in pool.map(plan_pair, tasks) if pool else map(plan_pair, tasks):
+        rows.append(row)
+        if args.verbose:  # as they arrive: a long row shows its progress
+            state = "found" if row["ok"] else f"NOT FOUND: {row['message']}"
+            print(
+                f"  [{len(rows)}/{len(tasks)}] {row['from']} -> {row['to']}: "
+                f"{row['compute_s']:.1f} s, {state}",
+                file=sys.stderr,
+                flush=True,
+            )
+    _print_row(name, method, payload, rows)
+    for row in rows:
+        if not row["ok"] and args.verbose:
+            print(f"    not found: {row['from']} -> {row['to']}: {row['message']}")
 
 
 _WARMED: set[tuple[str, float, str]] = set()
