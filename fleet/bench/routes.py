@@ -191,7 +191,7 @@ def _prepared(
     warm-up pair, uncounted.
     """
     from planner.errors import RouteError
-    from planner.search.route import RouteSettings, plan_route, prepare_goals
+    from planner.search.route import RouteSettings, prepare_goals
     from planner.timing.min_time import build_solvers
     from planner.timing.move_points import build_move_solvers
     from planner.vehicle.parameters import rbk
@@ -214,18 +214,25 @@ def _prepared(
         _WARMED.add(key)
         a, b = warm
         try:
-            plan_route(
-                layout.route_world(a, b, vehicle),
-                vehicle,
-                layout.stations[a].pose,
-                layout.stations[b].pose,
-                method="seed" if method == "seed" else "graph",
-                settings=settings,
-                base_world=layout.world(),
-            )
+            _plan(layout, vehicle, settings, method, a, b, layout.route_world(a, b, vehicle))
         except RouteError:
             pass
     return seconds
+
+
+def _plan(layout: Any, vehicle: Any, settings: Any, method: str, a: str, b: str, world: Any) -> Any:
+    """The route from station ``a`` to ``b`` of ``layout`` in its route ``world``."""
+    from planner.search.route import plan_route
+
+    return plan_route(
+        world,
+        vehicle,
+        layout.stations[a].pose,
+        layout.stations[b].pose,
+        method="seed" if method == "seed" else "graph",
+        settings=settings,
+        base_world=layout.world(),
+    )
 
 
 Prepare = tuple[str, float, str, tuple[float, bool], tuple[str, str]]
@@ -258,7 +265,7 @@ def plan_pair(
     """
     from planner.errors import RouteError
     from planner.search.lower_bound import profile_time, zoned_profile_time
-    from planner.search.route import RouteSettings, plan_route
+    from planner.search.route import RouteSettings
     from planner.timing.feasibility import check_feasibility
     from planner.timing.profile import speed_profile
     from planner.timing.zone_caps import zone_caps_at
@@ -272,22 +279,10 @@ def plan_pair(
     vehicle = rbk().with_payload(payload)
     settings = RouteSettings(time_limit_s=time_limit, move_points=move)
     stations = layout.stations
-
-    def plan(x: str, y: str, world: Any) -> Any:
-        return plan_route(
-            world,
-            vehicle,
-            stations[x].pose,
-            stations[y].pose,
-            method="seed" if method == "seed" else "graph",
-            settings=settings,
-            base_world=layout.world(),
-        )
-
     world = layout.route_world(a, b, vehicle)
     began = time.perf_counter()
     try:
-        r = plan(a, b, world)
+        r = _plan(layout, vehicle, settings, method, a, b, world)
         ok, message = r.ok, r.message
     except RouteError as exc:
         ok, message, r = False, str(exc), None

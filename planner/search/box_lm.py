@@ -53,7 +53,7 @@ def box_least_squares(
     cost = 0.5 * float(r @ r)
     evaluations = 1
     jac = jacobian(x)
-    damping, grow = -1.0, 2.0
+    damping, grow = 1e-3, 2.0  # damping relative to the diagonal (Marquardt's scaling)
     while evaluations < max_evaluations:
         grad = jac.T @ r
         normal = jac.T @ jac
@@ -64,8 +64,6 @@ def box_least_squares(
             np.sqrt(2.0 * cost), 1e-300
         ):
             return BoxFit(x, cost, evaluations, True)
-        if damping < 0.0:
-            damping = 1e-3  # relative to the diagonal (Marquardt's scaling)
         step = _step_in_box(normal, grad, scale, damping, x, lower, upper, held)
         r_new = residuals(x + step)
         evaluations += 1

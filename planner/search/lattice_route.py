@@ -286,8 +286,8 @@ def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: Pipelin
     of both kinds, from which the fields other searches ask for are one Dijkstra each.
     Returns how many fields were prepared."""
     first = planner.settings.heading_field_snug
+    kinds = (True, False) if first else (False,)
     if planner.settings.heading_field_weight > 0.0:
-        kinds = (True, False) if first else (False,)
         for factor in settings.radius_factors:
             for snug in kinds:
                 planner.with_radius_factor(factor).heading_graph(snug)
@@ -298,8 +298,6 @@ def prepare_goals(planner: LatticePlanner, goals: list[Pose3], settings: Pipelin
         return (gx - length_m * math.cos(gth), gy - length_m * math.sin(gth), gth)
 
     full, half = settings.straight_m, 0.5 * settings.straight_m
-
-    kinds = (True, False) if first else (False,)
     requests = [(lead_in(g, full), first) for g in goals]
     for g in goals:
         if first:

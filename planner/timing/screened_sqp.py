@@ -118,8 +118,7 @@ class _DenseQP:
         lo[:used], hi[:used] = lba, uba
         args[at["lbx"]][:] = lbx
         args[at["ubx"]][:] = ubx
-        self.call._eval()
-        res = self.call.res
+        res = self.call()
         x = res[self._out["x"]].copy()
         lin = a @ x
         solved = bool(
@@ -228,14 +227,15 @@ class ScreenedSQP:
         added = np.zeros(lbg.size, dtype=bool)
         before: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         while True:
-            if before is not None:  # the Lagrangian's gradients, both with the new multipliers
-                hess = _damped_bfgs(hess, x - before[0], grad + jac.tdot(lam) + lam_x - before[1])
+            lagrangian = grad + jac.tdot(lam) + lam_x  # its gradient
+            if before is not None:  # both gradients with the new multipliers
+                hess = _damped_bfgs(hess, x - before[0], lagrangian - before[1])
             over = _violation(g, lbg, ubg)
             if self.stall is not None and self.stall.observe(f, g):
                 stats.return_status = "User_Requested_Stop"
                 break
             pr = float(np.max(over, initial=0.0))
-            du = float(np.max(np.abs(grad + jac.tdot(lam) + lam_x), initial=0.0))
+            du = float(np.max(np.abs(lagrangian), initial=0.0))
             if pr < self.tol_pr and du < self.tol_du:
                 stats.success, stats.return_status = True, "Solve_Succeeded"
                 break
@@ -322,7 +322,7 @@ class ScreenedSQP:
                 h_free, g_free, rows, lbg[idx] - g[idx], ubg[idx] - g[idx], lo[free], hi[free]
             )
             stats.qp_rows.append(idx.size)
-            if not solved or not np.all(np.isfinite(step)):
+            if not solved:
                 return None
             dx = np.zeros(grad.size)
             dx[free] = step
