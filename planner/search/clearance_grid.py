@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import weakref
 from typing import TYPE_CHECKING, Self
 
 import numpy as np
@@ -27,6 +28,13 @@ if TYPE_CHECKING:
     from planner.search.lattice import LatticeSettings
 
 _NO_GROUPS = np.zeros(0, dtype=np.intp)  # every pose its own group
+#: Grids of derived planners that were collected, by shape, for the next derived planner: a
+#: fresh grid (23 MB on the paper site) is first touched page by page, and the page faults of
+#: two processes at once cost tens of times their system time on the 2-core VMs measured
+#: (2-worker bench: 44,600 faults over the paper site's 20 routes, 81 % of them filling a fresh
+#: grid; 1.6-1.8 s of system time against 0.05 s in one process alone).
+_SPARE_GRIDS: dict[tuple[int, ...], list[NDArray[np.float64]]] = {}
+_MAX_SPARE = 2
 
 
 class ClearanceGrid:
@@ -66,7 +74,9 @@ class ClearanceGrid:
             raise ValueError("with_obstacles: the world must add polygons to this planner's")
         other = copy.copy(self)
         other.world = world
-        dist = np.minimum(self._dist, cap_m)
+        spare = _SPARE_GRIDS.setdefault(self._dist.shape, [])
+        dist = np.minimum(self._dist, cap_m, out=spare.pop() if spare else None)
+        weakref.finalize(other, _keep_spare, spare, dist)
         for o in extra:
             assert isinstance(o, PolygonObstacle)
             patch = self._polygon_patch(tuple(map(tuple, o.vertices)), cap_m)
@@ -328,3 +338,9 @@ def _polygon_distance(
         inside ^= crosses & (x < at)
     best[inside] = 0.0
     return best
+
+
+def _keep_spare(spare: list[NDArray[np.float64]], grid: NDArray[np.float64]) -> None:
+    """A collected derived planner's grid, kept for the next one (every value is rewritten)."""
+    if len(spare) < _MAX_SPARE:
+        spare.append(grid)

@@ -180,7 +180,7 @@ def _own_lattice_planner(world: World, geometry: Vehicle) -> LatticePlanner:
     return LatticePlanner(world, geometry)
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=2)
 def lattice_planner_for(
     world: World, geometry: Vehicle, base: World | None = None
 ) -> LatticePlanner:
