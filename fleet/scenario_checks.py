@@ -81,6 +81,7 @@ _ROUTE_SETTING_RANGES: dict[str, tuple[float, float]] = {
     "max_leg_m": (0.1, 1000.0),
     "min_spacing_m": (0.0, 100.0),
     "split_length_m": (0.1, 1000.0),
+    "move_above_profile": (0.0, 10.0),  # a share of the path's profile time; 0 moves every route
 }
 
 

@@ -34,6 +34,21 @@ PAPER = (
     ("example 3", "ex3-start", (81.5, 21.7), 59.34, 437.50, 6),
 )
 
+#: --move-points: as route_settings' default (routes slower than their path's profile), every
+#: route, none.
+MOVE_CHOICES = ("profile", "all", "off")
+
+
+def route_settings(time_limit_s: float, move: str) -> Any:
+    """The route settings of a bench run: the default ones but for the limit and the moving."""
+    from planner.search.route import RouteSettings
+
+    if move == "off":
+        return RouteSettings(time_limit_s=time_limit_s, move_points=False)
+    if move == "all":
+        return RouteSettings(time_limit_s=time_limit_s, move_above_profile=0.0)
+    return RouteSettings(time_limit_s=time_limit_s)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
@@ -64,8 +79,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--verbose", action="store_true", help="list the pairs not found")
     parser.add_argument(
         "--move-points",
-        action="store_true",
-        help="plan with route_settings.move_points (passing positions moved once timed)",
+        choices=MOVE_CHOICES,
+        default="profile",
+        help="moving the passing positions once timed: where a route is slower than the profile "
+        "along its lattice path (route_settings' default), on every route, or off [profile]",
     )
 
 
@@ -109,8 +126,8 @@ def run(args: argparse.Namespace) -> int:
     print(header)
     print("-" * len(header))
     limits = (args.time_limit, args.move_points)
-    if args.move_points:
-        print("route_settings.move_points: passing positions moved once the times are optimal")
+    if args.move_points != "profile":
+        print(f"passing positions moved: {args.move_points}")
     runs = []
     for path in paths:
         layout = load_layout(path)
@@ -152,7 +169,7 @@ def _run_rows(
     path: str,
     payload: float,
     method: str,
-    limits: tuple[float, bool],
+    limits: tuple[float, str],
     pairs: list[tuple[str, str]],
 ) -> None:
     """Plan and print one row of the table (a layout, payload and method)."""
@@ -181,7 +198,7 @@ _WARM_UP_S: dict[str, float] = {}
 
 
 def _prepared(
-    path: str, payload: float, method: str, limits: tuple[float, bool], warm: tuple[str, str]
+    path: str, payload: float, method: str, limits: tuple[float, str], warm: tuple[str, str]
 ) -> float:
     """Make this process ready to time routes of (layout, payload, method); the seconds of the
     layout's stage if this call did it (NaN otherwise).
@@ -191,14 +208,14 @@ def _prepared(
     warm-up pair, uncounted.
     """
     from planner.errors import RouteError
-    from planner.search.route import RouteSettings, prepare_goals
+    from planner.search.route import prepare_goals
     from planner.timing.min_time import build_solvers
     from planner.timing.move_points import build_move_solvers
     from planner.vehicle.parameters import rbk
 
     layout = _layout(path)
     vehicle = rbk().with_payload(payload)
-    settings = RouteSettings(time_limit_s=limits[0], move_points=limits[1])
+    settings = route_settings(*limits)
     seconds = math.nan
     if path not in _PREPARED:
         _PREPARED.add(path)
@@ -235,7 +252,7 @@ def _plan(layout: Any, vehicle: Any, settings: Any, method: str, a: str, b: str,
     )
 
 
-Prepare = tuple[str, float, str, tuple[float, bool], tuple[str, str]]
+Prepare = tuple[str, float, str, tuple[float, str], tuple[str, str]]
 
 
 def _prepare_worker(plan: list[Prepare]) -> None:
@@ -256,7 +273,7 @@ def _layout(path: str) -> Any:
 
 
 def plan_pair(
-    task: tuple[str, str, str, float, str, tuple[float, bool], tuple[str, str]],
+    task: tuple[str, str, str, float, str, tuple[float, str], tuple[str, str]],
 ) -> dict[str, Any]:
     """Plan one ordered station pair in its route world (a process-pool task).
 
@@ -265,7 +282,6 @@ def plan_pair(
     """
     from planner.errors import RouteError
     from planner.search.lower_bound import profile_time, zoned_profile_time
-    from planner.search.route import RouteSettings
     from planner.timing.feasibility import check_feasibility
     from planner.timing.profile import speed_profile
     from planner.timing.zone_caps import zone_caps_at
@@ -277,7 +293,7 @@ def plan_pair(
         warm_up = _WARM_UP_S.pop(path, math.nan)
     layout = _layout(path)
     vehicle = rbk().with_payload(payload)
-    settings = RouteSettings(time_limit_s=time_limit, move_points=move)
+    settings = route_settings(time_limit, move)
     stations = layout.stations
     world = layout.route_world(a, b, vehicle)
     began = time.perf_counter()
@@ -385,14 +401,14 @@ def run_paper(args: argparse.Namespace) -> int:
     from fleet.layout import load_layout
     from planner.errors import RouteError
     from planner.search.lower_bound import lower_bound
-    from planner.search.route import RouteSettings, plan_route
+    from planner.search.route import plan_route
     from planner.timing.min_time import build_solvers
     from planner.vehicle.parameters import rbk
 
     layout = load_layout(args.layout[0] if args.layout else LAYOUT_DIR / "paper-site.yaml")
     world = layout.world()
     vehicle = rbk()
-    settings = RouteSettings(time_limit_s=args.time_limit, move_points=args.move_points)
+    settings = route_settings(args.time_limit, args.move_points)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     header = (
         f"{'example':<10} {'method':<6} {'time s':>8} {'paper s':>8} {'compute ms':>11} "

@@ -49,6 +49,20 @@ def path_positions(
     return np.column_stack([x, y])
 
 
+def path_profile_time(
+    path: LatticePath, vehicle: Vehicle, settings: PlannerSettings, zones: ZoneMap | None = None
+) -> float:
+    """Time (s) of the forward-backward speed profile along ``path`` (stage 3's, the zones'
+    limits included): the path-velocity plan a route along this path should not be slower than."""
+    caps = path_caps(path.poses, vehicle, zones) if zones else None
+    if caps is not None and not np.any(np.isfinite(caps)):
+        caps = None
+    profile = speed_profile(
+        path.arc_m, path.curvature, vehicle, speed_limit(vehicle, settings), caps
+    )
+    return float(profile.total_time_s)
+
+
 def timed_points(
     path: LatticePath,
     arcs: NDArray[np.float64],

@@ -19,10 +19,12 @@ Each stage does one thing, in the order of the data:
 6. **Dense checks**: feasibility (inside the solve) and collision; where the spline cuts into an
    obstacle, the lattice path's position nearest the hit is inserted and the route timed again
    from stage 3.
-7. **Moving the passing positions** (``move_points``, off by default: it costs several solves'
-   compute): from the optimum, one more SQP moves the interior positions within the room the
-   distance grid leaves the body there (:mod:`planner.timing.move_points`); kept when faster,
-   dense-feasible and collision-free.
+7. **Moving the passing positions** (``move_points``), where the timed route is slower than
+   the forward-backward profile along its own path (the spline through the fixed positions
+   left time there; a route at or under the profile is kept as timed): from the optimum, one
+   more SQP moves the interior positions within the room the distance grid leaves the body
+   there (:mod:`planner.timing.move_points`); kept when faster, dense-feasible and
+   collision-free.
 
 Everything is deterministic: no stage's outcome depends on wall time or on what the process
 solved before, so the same inputs give the same route in any process and any order.
@@ -46,7 +48,7 @@ from planner.geometry.zones import ZoneMap
 from planner.search.lattice import LatticePath, LatticePlanner
 from planner.search.lattice_route import Goal, lattice_paths
 from planner.search.lattice_seed import seed_arcs
-from planner.search.passing_points import insert_arc, timed_points
+from planner.search.passing_points import insert_arc, path_profile_time, timed_points
 from planner.timing.feasibility import check_feasibility
 from planner.timing.leads import end_directions
 from planner.timing.min_time import MinTimeResult, solve_min_time
@@ -106,6 +108,9 @@ class PipelineSettings:
     move_points : bool
         Whether the passing positions are moved within the free corridor once the times are
         optimal (:mod:`planner.timing.move_points`).
+    move_above_profile : float
+        Only routes slower than this share of the forward-backward profile's time along their
+        lattice path are moved (0: every route).
     shortcuts : bool
         Whether stretches of the lattice path are replaced by shorter free Dubins paths
         (:mod:`planner.search.lattice_shortcut`).
@@ -131,7 +136,8 @@ class PipelineSettings:
     heuristic_weight: float = 3.0
     widen_share: float = 0.5
     widen_cap_m: float = 0.5
-    move_points: bool = False
+    move_points: bool = True
+    move_above_profile: float = 1.0
     shortcuts: bool = True
     eased_share: float = 0.93
     eased_lead_m: float = 0.2
@@ -296,11 +302,33 @@ def route_through_lattice(
         repairs += route.repairs
         if route.ok:
             moves = 0
-            if cfg.move_points and own:
+            if (
+                cfg.move_points
+                and own
+                and _leaves_time(route, path, vehicle, world, cfg, planner_settings)
+            ):
                 route, moves = _moved(route, planner, world, vehicle, start, goal, planner_settings)
             return replace(route, solves=solves + moves, repairs=repairs)
         last = route.message
     return PipelineRoute("failed", path, np.zeros((0, 2)), None, solves, repairs, last)
+
+
+def _leaves_time(
+    route: PipelineRoute,
+    path: LatticePath,
+    vehicle: Vehicle,
+    world: World,
+    cfg: PipelineSettings,
+    settings: PlannerSettings,
+) -> bool:
+    """Whether the timed route is slower than ``cfg.move_above_profile`` of the profile along
+    its path: moving the positions costs about as much compute as the route took so far, and
+    wins little on a route that is already as fast as the path allows."""
+    if cfg.move_above_profile <= 0.0:
+        return True
+    assert route.min_time is not None
+    baseline = path_profile_time(path, vehicle, settings, world.zone_map)
+    return route.min_time.total_time > cfg.move_above_profile * baseline
 
 
 def _moved(

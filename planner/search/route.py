@@ -96,9 +96,12 @@ class RouteSettings:
         Refinement tries to split intervals longer than this (m).
     move_points : bool
         Once the times of a lattice route are optimal, move its passing positions within the
-        free corridor and solve again (:mod:`planner.timing.move_points`): routes about 5 %
-        faster on the shipped cell (on top of the widened corners), at several times the
-        compute.
+        free corridor and solve again (:mod:`planner.timing.move_points`) where the route is
+        slower than ``move_above_profile`` of the forward-backward profile along its lattice
+        path.
+    move_above_profile : float
+        The share of that profile's time above which a route's positions are moved (0: every
+        route's).
     planner : PlannerSettings
         Settings of every minimum-time solve.
     """
@@ -116,7 +119,8 @@ class RouteSettings:
     min_spacing_m: float = 1.5
     refine: bool = True
     split_length_m: float = 10.0
-    move_points: bool = False
+    move_points: bool = True
+    move_above_profile: float = 1.0
     planner: PlannerSettings = field(default_factory=PlannerSettings)
 
 
@@ -375,6 +379,7 @@ def _lattice_first(
         max_expansions=search.settings.lattice_expansions,
         time_limit_s=search.settings.time_limit_s,
         move_points=search.settings.move_points,
+        move_above_profile=search.settings.move_above_profile,
     )
     try:
         route = route_through_lattice(

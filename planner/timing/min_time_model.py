@@ -88,6 +88,12 @@ _QP_OPTIONS: dict[str, dict[str, Any]] = {
 #: slow (the zones' guess) took 15-25 iterations of a few per cent each; with 2.5 the zoned
 #: runs take half the iterations to the same routes, the others about as many.
 LOG_TIME_UNIT = 2.5
+#: BFGS's first curvature of a moved position's offset (per m², against 1 for a scaled log
+#: time): the identity kept the offsets' first steps short, and the moving solve spent its
+#: iterations getting there. Measured on the paper site's 20 routes, empty: 5 iterations from
+#: 0.03 save what 10 from the identity did (270.48 against 270.64 s, without moving 284.84 s),
+#: at three quarters of the compute; 0.01-0.1 alike, 10 and 100 save less.
+OFFSET_CURVATURE = 0.03
 
 
 @dataclass(frozen=True)
@@ -477,6 +483,7 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
             spec.min_step_size,
             stall,
             layout=ChainLayout(g_small.numel(), n_rows * k, len(JERK_KINDS), m, n_z),
+            initial_hessian=np.concatenate([np.ones(m), np.full(n_off, OFFSET_CURVATURE)]),
         )
         if spec.screened and spec.hessian == "limited-memory"
         else None,

@@ -37,7 +37,7 @@ _LOG_TIME_BOUND = 0.7
 #: A moved solution must be faster than the fixed one by at least this share to be kept.
 _MIN_GAIN = 1e-4
 #: SQP iterations of the moving solve (see :func:`move_points`).
-ITERATIONS = 10
+ITERATIONS = 5
 
 
 def build_move_solvers(
@@ -78,10 +78,12 @@ def move_points(
         positions that make the spline leave and arrive straight along the headings.
     iterations : int
         SQP iterations of the moving solve. Where it ends just outside the sampled rows, the
-        fixed-position solve times the moved positions from its last iterate (measured on 60
-        seeded cell pairs, empty: 10 iterations give 94 % of the route time that 20 save, at
-        two thirds of the compute; 5 give 87 % at about as much as 10; 20 give nearly all of
-        what 60 give).
+        fixed-position solve times the moved positions from its last iterate. BFGS starts the
+        offsets at :data:`planner.timing.min_time_model.OFFSET_CURVATURE`: from there 5
+        iterations save what 10 from the identity did (the paper site's 20 routes, empty:
+        270.48 against 270.64 s, 284.84 s unmoved); 4 save slightly less (276.38 against
+        275.58 s where only the routes slower than their path's profile move), at about the
+        same median compute.
 
     Returns
     -------

@@ -177,7 +177,8 @@ class ScreenedSQP:
     p, lbx, ubx, lbg, ubg.
 
     ``stall`` (:class:`planner.timing.stall_stop.StallStop`) sees every iterate and may stop the
-    run, as ``sqpmethod``'s iteration callback does.
+    run, as ``sqpmethod``'s iteration callback does. ``initial_hessian`` is the diagonal BFGS
+    starts from (the identity if None).
     """
 
     def __init__(
@@ -191,12 +192,14 @@ class ScreenedSQP:
         min_step_size: float,
         stall: Any = None,
         layout: ChainLayout | None = None,
+        initial_hessian: NDArray[np.float64] | None = None,
     ) -> None:
         self._fg, self._jac_fg = _Buffered(fg), _Buffered(jac_fg)
         self.layout = layout
         self.max_iter, self.tol_pr, self.tol_du = max_iter, tol_pr, tol_du
         self.max_iter_ls, self.min_step_size = max_iter_ls, min_step_size
         self.stall = stall
+        self.initial_hessian = initial_hessian
         self.last = RunStats()
 
     def stats(self) -> dict[str, Any]:
@@ -218,7 +221,7 @@ class ScreenedSQP:
         f, grad, g, jac = self._jac(x, p)
         lam = np.zeros(g.size)
         lam_x = np.zeros(x.size)
-        hess = np.eye(x.size)
+        hess = np.eye(x.size) if self.initial_hessian is None else np.diag(self.initial_hessian)
         sigma = 0.0
         merits: list[float] = []
         equality = lbg == ubg

@@ -137,10 +137,11 @@ def test_a_dock_that_cannot_be_entered_forward_is_an_error_before_any_solve() ->
 
 
 def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_route() -> None:
-    """Stage 7 (route_settings.move_points): the same pair, the positions moved once the times
-    are optimal. The moved route passes both dense checks (run here, independently of the
-    pipeline's own: shapely's polygon test), keeps the stations' poses and is faster than the
-    fixed-position route by more than noise; the positions did move off the fixed route."""
+    """Stage 7 (route_settings.move_points, here on every route): the same pair, the positions
+    moved once the times are optimal. The moved route passes both dense checks (run here,
+    independently of the pipeline's own: shapely's polygon test), keeps the stations' poses
+    and is faster than the fixed-position route by more than noise; the positions did move off
+    the fixed route."""
     import numpy as np
 
     layout = load_layout(CELL)
@@ -148,8 +149,10 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
     a, b = "M3-out", "M6-out"
     world = layout.route_world(a, b, vehicle)
     start, goal = layout.stations[a].pose, layout.stations[b].pose
-    fixed = plan_route(world, vehicle, start, goal).require()
-    moved = plan_route(world, vehicle, start, goal, settings=RouteSettings(move_points=True))
+    fixed = plan_route(
+        world, vehicle, start, goal, settings=RouteSettings(move_points=False)
+    ).require()
+    moved = plan_route(world, vehicle, start, goal, settings=RouteSettings(move_above_profile=0.0))
     traj = moved.require()
     feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
     assert feas.feasible, feas.violated()
@@ -162,6 +165,41 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
         for p in traj.points
     ]
     assert max(off) > 0.02
+
+
+@pytest.mark.parametrize(
+    ("a", "b"), [("M5-out", "unload"), ("charge-2", "M4-out"), ("M2-in", "M1-out")]
+)
+def test_positions_move_only_where_the_route_is_slower_than_its_paths_profile(
+    a: str, b: str
+) -> None:
+    """By default a route's positions move only where its timed total exceeds the forward-
+    backward profile along its lattice path (computed here from the path, with the limits of
+    the profile's own module): a route at or under it is the fixed-position route to the bit;
+    one over it comes out no slower, and both dense checks pass (shapely's polygon test)."""
+    import numpy as np
+
+    from planner.timing.profile import speed_profile
+
+    layout = load_layout(CELL)
+    vehicle = rbk()
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    fixed = plan_route(world, vehicle, start, goal, settings=RouteSettings(move_points=False))
+    auto = plan_route(world, vehicle, start, goal)
+    path = fixed.seed_path
+    assert path is not None and auto.seed_path is not None
+    assert np.array_equal(auto.seed_path.arc_m, path.arc_m)  # the same lattice path
+    baseline = speed_profile(path.arc_m, path.curvature, vehicle).total_time_s
+    one, two = fixed.require(), auto.require()
+    if one.total_time <= baseline:
+        assert np.array_equal(two.points, one.points)
+        assert np.array_equal(two.durations, one.durations)
+    else:
+        assert two.total_time <= one.total_time
+    feas = check_feasibility(two, vehicle, start_heading=start[2], goal_heading=goal[2])
+    assert feas.feasible, feas.violated()
+    assert not check_trajectory(world, vehicle, two).collides
 
 
 def test_a_moved_route_does_not_depend_on_what_the_solvers_ran_before() -> None:
@@ -178,7 +216,7 @@ def test_a_moved_route_does_not_depend_on_what_the_solvers_ran_before() -> None:
     a, b = "M3-out", "M6-out"
     world = layout.route_world(a, b, vehicle)
     start, goal = layout.stations[a].pose, layout.stations[b].pose
-    settings = RouteSettings(move_points=True)
+    settings = RouteSettings(move_above_profile=0.0)
     first = plan_route(world, vehicle, start, goal, settings=settings).require()
     names = [str(n) for n in ca.nlpsol_out()]
     for built in min_time_model._SOLVERS.values():
