@@ -167,6 +167,40 @@ def test_planner_derived_for_added_obstacles_decides_collisions_as_its_own() -> 
     )
 
 
+def test_a_derived_planner_on_a_recycled_grid_is_the_planner_on_a_fresh_one() -> None:
+    """A route world's planner takes the distance grid of one collected before (every value is
+    rewritten): its grid and its answers are those of a planner built on the whole world,
+    whichever pair's grid it took."""
+    import gc
+
+    from planner.search import clearance_grid
+
+    layout = load_layout(CELL)
+    base = LatticePlanner(layout.world(), V)
+    gc.collect()  # planners left by other tests give their grids back first
+    clearance_grid._SPARE_GRIDS.clear()
+    first = base.with_obstacles(layout.route_world("park-1", "M6-out", V))
+    first_grid = first._dist
+    del first
+    gc.collect()
+    assert any(g is first_grid for g in clearance_grid._SPARE_GRIDS[first_grid.shape])
+    world = layout.route_world("load", "M1-in", V)
+    recycled = base.with_obstacles(world)
+    assert recycled._dist is first_grid  # the collected planner's buffer, taken again
+    own = LatticePlanner(world, V)
+    clearance_grid._SPARE_GRIDS.clear()
+    fresh = base.with_obstacles(world)
+    assert fresh._dist is not first_grid
+    assert np.array_equal(recycled._dist, fresh._dist)
+    rng = np.random.default_rng(5)
+    x0, y0, x1, y1 = world.bounds
+    poses = np.column_stack(
+        [rng.uniform(x0, x1, 3000), rng.uniform(y0, y1, 3000), rng.uniform(-np.pi, np.pi, 3000)]
+    )
+    kappa = rng.uniform(-0.3, 0.3, 3000)
+    assert np.array_equal(recycled.collides(poses, kappa, 0.1), own.collides(poses, kappa, 0.1))
+
+
 def test_distance_grid_collision_test_equals_the_polygon_test() -> None:
     """The grid-accelerated footprint test the dense route check uses gives exactly the answers
     of the shapely polygon test, on random poses and on a trajectory driven through a machine."""
