@@ -185,6 +185,37 @@ def test_creep_speed_allowed_only_near_the_ends() -> None:
         assert ("creep" in report.violated()) == (reach > 0.3 + 0.01), (length, reach)
 
 
+def test_below_creep_speed_the_first_0_3_m_may_turn_a_quarter() -> None:
+    """docs/model.md's creep rule exempts the lateral limits below 0.2 m/s within the first and
+    last 0.3 m of travel: a route that leaves east, turns north within its first 0.3 m at about
+    creep speed and drives on north passes the dense check, though at the turning radius
+    (δ_max / L: 3.2 m) a quarter turn needs 5 m of arc. Why the lower bound ignores the
+    stations' headings: a bound from the turning radius is not a bound of this model. The same
+    turn 1 m farther out, after the creep zone, fails on the steering limit."""
+    from planner.timing.leads import meet_headings
+
+    vehicle = rbk()
+    for shift, feasible in ((0.0, True), (1.0, False)):
+        straight_out = [[0.0, 0.0]] + ([[0.5 * shift, 0.0]] if shift else [])
+        bend = [[0.04 + shift, 0.0], [0.08 + shift, 0.06], [0.09 + shift, 0.16]]
+        north = [[0.09 + shift, y] for y in (1.5, 5.0, 9.0, 12.0)]
+        points = np.array(straight_out + bend + north)
+        durations = np.full(points.shape[0] - 1, 1.0)
+        durations[-4:] = (3.0, 2.5, 1.6, 2.2)
+        points = meet_headings(points, durations, 0.0, math.pi / 2, flat=False)
+        traj = Trajectory.from_points(points, durations)
+        report = check_feasibility(traj, vehicle, start_heading=0.0, goal_heading=math.pi / 2)
+        assert report.feasible == feasible, report.worst
+        if feasible:  # heading north after 0.3 m of travel
+            t = traj.dense_times(0.01)
+            pos, vel = traj.evaluate(t, 0), traj.evaluate(t, 1)
+            travelled = np.r_[0.0, np.cumsum(np.hypot(*np.diff(pos, axis=0).T))]
+            at = int(np.searchsorted(travelled, 0.3))
+            assert math.atan2(vel[at, 1], vel[at, 0]) == pytest.approx(math.pi / 2, abs=0.02)
+        else:
+            assert "steering" in report.violated()
+
+
 def test_wide_circle_is_feasible() -> None:
     report = check_feasibility(arc(10.0, 1.5), rbk())
     assert report.feasible, report.worst
