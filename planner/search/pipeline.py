@@ -49,7 +49,6 @@ from planner.search.lattice import LatticePath, LatticePlanner
 from planner.search.lattice_route import Goal, lattice_paths
 from planner.search.lattice_seed import seed_arcs
 from planner.search.passing_points import insert_arc, path_profile_time, timed_points
-from planner.timing.feasibility import check_feasibility
 from planner.timing.leads import end_directions
 from planner.timing.min_time import MinTimeResult, solve_min_time
 from planner.timing.move_points import corridor_room, move_points
@@ -355,31 +354,14 @@ def _moved(
             goal_heading=th1,
             settings=settings,
             room_m=corridor_room(planner.body_distance, world.clearance_m, share),
+            zones=world.zone_map,
         )
         if moved is None or moved.trajectory is None:
             break
-        if world.zone_map and not _within_zones(moved, vehicle, world, settings):
-            break  # (moving the positions times them without the zones' limits)
         hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
         if not hit.collides:
             return replace(route, points=moved.trajectory.points, min_time=moved), tries
     return route, tries
-
-
-def _within_zones(
-    result: MinTimeResult, vehicle: Vehicle, world: World, settings: PlannerSettings
-) -> bool:
-    """Whether a moved route keeps the speed zones' limits (the dense check with the zones)."""
-    assert result.trajectory is not None
-    report = check_feasibility(
-        result.trajectory,
-        vehicle,
-        spacing_m=settings.spacing_m,
-        creep_speed_mps=settings.creep_speed_mps,
-        tolerance=settings.feasibility_tolerance,
-        zones=world.zone_map,
-    )
-    return report.worst["speed"] <= 1.0 + settings.feasibility_tolerance
 
 
 def _time_path(

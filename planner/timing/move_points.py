@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import PlannerError
+from planner.geometry.zones import ZoneMap
 from planner.timing.guess import base_samples
 from planner.timing.knots import BUCKETS, bucket_size, padded_to
 from planner.timing.min_time import MinTimeResult, dense_check, solve_min_time
@@ -30,6 +31,7 @@ from planner.timing.nlp_rows import vehicle_vector
 from planner.timing.settings import PlannerSettings, speed_limit
 from planner.timing.sqp import MET, violation
 from planner.timing.trajectory import Trajectory
+from planner.timing.zone_caps import sample_caps
 from planner.vehicle.parameters import Vehicle
 
 #: Largest change of a log interval time in the moving solve (a trust region, as in run_sqp).
@@ -63,6 +65,7 @@ def move_points(
     room_m: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     fixed_end_m: float = 1.5,
     iterations: int = ITERATIONS,
+    zones: ZoneMap | None = None,
 ) -> MinTimeResult | None:
     """The minimum-time trajectory with the interior passing positions moved, or None.
 
@@ -73,6 +76,11 @@ def move_points(
     room_m : callable
         Poses (n, 3: x, y, heading of travel) → radius (m, ≥ 0) of the disc each position may
         move within.
+    zones : ZoneMap, optional
+        Speed zones: the moving solve keeps the samples' zone limits on the unmoved spline (the
+        fixed-position solve's rows, :func:`planner.timing.zone_caps.sample_caps`), the polish
+        and the dense check keep the zones (a moved spline's footprint may meet a zone its
+        samples' limits do not cover: the dense check refuses it).
     fixed_end_m : float
         Positions within this distance of the start or the goal stay put: they are the lead
         positions that make the spline leave and arrive straight along the headings.
@@ -113,14 +121,21 @@ def move_points(
     v_lim = speed_limit(vehicle, settings)
     spec = replace(settings.solver_spec(), max_iter=iterations)
     built = build_solver(m, k, goal_heading is not None, spec, move=True)
+    samples = base_samples(m, k)
+    caps = None
+    if zones:
+        caps = sample_caps(
+            Trajectory.from_points(points, durations), samples, vehicle, zones, v_lim
+        )
     par = parameter_vector(
         points,
         vehicle_vector(vehicle, v_lim),
         start_heading,
         goal_heading,
         settings.creep_speed_mps,
-        base_samples(m, k),
+        samples,
         float(np.sum(durations)),
+        caps,
         normals=normals,
     )
     lo_t = np.maximum(np.log(settings.min_interval_time_s / durations), -_LOG_TIME_BOUND)
@@ -157,6 +172,7 @@ def move_points(
             goal_heading=goal_heading,
             settings=settings,
             initial_durations=t,
+            zones=zones,
         )
         if not polished.ok or polished.total_time >= (1.0 - _MIN_GAIN) * result.total_time:
             return None
@@ -168,7 +184,7 @@ def move_points(
         )
     new = Trajectory.from_points(moved, t)
     try:
-        report = dense_check(new, vehicle, start_heading, goal_heading, settings)
+        report = dense_check(new, vehicle, start_heading, goal_heading, settings, zones)
     except PlannerError:  # refused by the dynamics (e.g. the critical speed): keep the fixed one
         return None
     if not report.feasible:

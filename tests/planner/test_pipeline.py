@@ -167,6 +167,31 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
     assert max(off) > 0.02
 
 
+def test_moved_positions_keep_the_speed_zones_limits() -> None:
+    """In the zoned cell the moving solve keeps the samples' zone limits: the moved route
+    passes the dense check with the zones and the polygon collision test, and is faster than
+    the fixed-position route by more than noise (a moving solve timed without the zones was
+    refused on most such routes)."""
+    layout = load_layout(ROOT / "layouts" / "fmc-cell-zones.yaml")
+    vehicle = rbk()
+    a, b = "park-4", "M6-in"
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    base = layout.world()
+    fixed = plan_route(
+        world, vehicle, start, goal, settings=RouteSettings(move_points=False), base_world=base
+    ).require()
+    moved = plan_route(
+        world, vehicle, start, goal, settings=RouteSettings(move_above_profile=0.0), base_world=base
+    ).require()
+    feas = check_feasibility(
+        moved, vehicle, start_heading=start[2], goal_heading=goal[2], zones=world.zone_map
+    )
+    assert feas.feasible, feas.violated()
+    assert not check_trajectory(world, vehicle, moved).collides
+    assert moved.total_time < 0.99 * fixed.total_time
+
+
 @pytest.mark.parametrize(
     ("a", "b"), [("M5-out", "unload"), ("charge-2", "M4-out"), ("M2-in", "M1-out")]
 )
