@@ -110,7 +110,8 @@ def move_points(
         np.minimum(np.hypot(*(inner - points[0]).T), np.hypot(*(inner - points[-1]).T))
         < fixed_end_m
     )
-    vel = Trajectory.from_points(points, durations).evaluate(np.cumsum(durations)[:-1], 1)
+    unmoved = Trajectory.from_points(points, durations)  # (the padded points: their knot times)
+    vel = unmoved.evaluate(np.cumsum(durations)[:-1], 1)
     heading = np.arctan2(vel[:, 1], vel[:, 0])
     poses = np.column_stack([inner, heading])
     normals = np.column_stack([-np.sin(heading), np.cos(heading)])  # left of travel
@@ -124,9 +125,7 @@ def move_points(
     samples = base_samples(m, k)
     caps = None
     if zones:
-        caps = sample_caps(
-            Trajectory.from_points(points, durations), samples, vehicle, zones, v_lim
-        )
+        caps = sample_caps(unmoved, samples, vehicle, zones, v_lim)
     par = parameter_vector(
         points,
         vehicle_vector(vehicle, v_lim),
