@@ -106,7 +106,7 @@ def timed_points(
     kappa_max = 0.95 * vehicle.max_steering_angle_rad / vehicle.wheelbase_m
     arcs = np.asarray(arcs, dtype=float)
     if capped is not None and caps is not None:
-        arcs = with_zone_edges(arcs, profile, capped, caps, tangent_m)
+        arcs = with_zone_edges(arcs, profile, capped, tangent_m)
 
     def timed(arcs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         durations = np.maximum(np.diff(profile.time_at(arcs)), 1e-3)
@@ -147,35 +147,61 @@ def with_zone_edges(
     arcs: NDArray[np.float64],
     free: SpeedProfile,
     capped: SpeedProfile,
-    caps: NDArray[np.float64],
     tangent_m: float,
     min_gap_m: float = 0.8,
+    ramp_m: float = 0.6,
+    jump_mps2: float = 1.0,
+    window_m: float = 0.3,
 ) -> NDArray[np.float64]:
-    """``arcs`` with the arc lengths added where the zones bend the speed profile (m).
+    """``arcs`` with passing positions where the zones bend the speed profile (m).
 
-    Where the profile that keeps to the zones (``capped``) leaves the one without them
-    (``free``) to brake for a zone and where it is back on it, and where it reaches and leaves
-    a zone's limit ``caps`` (per path sample, m/s): a cubic spline's speed follows such a bend
-    only near a passing position, and without one there the first solve's optimum misses the
-    zone's limit between its samples (the dense check then refines it, solve after solve).
-    Not within ``tangent_m`` + ``min_gap_m`` of the ends (the leads) nor within ``min_gap_m``
-    of another passing position.
+    A cubic spline's acceleration is linear within an interval and continuous across the
+    positions, so it changes fast only across short intervals: where the profile that keeps to
+    the zones (``capped``) changes its acceleration by more than ``jump_mps2`` (its mean over
+    ``window_m`` before and after; it starts braking for a zone, reaches a zone's limit, leaves
+    it, meets the final braking), a spline with intervals of metres brakes early and
+    accelerates late, and the minimum-time solve cannot make up for it (an optimum of fixed
+    positions). Such a bend gets a passing position (the nearest one within ``min_gap_m`` is
+    moved onto it) and one ``ramp_m`` before and after it. Only where the zones shape the
+    profile (it differs from the one without them, ``free``, within 0.5 m): the bends of
+    the free profile are the turns', where the seed is dense already. Not within
+    ``tangent_m`` + ``min_gap_m`` of the ends (the leads).
     """
     s = capped.arc_m
-    slowed = capped.speed_mps < free.speed_mps - 1e-6
-    held = np.isfinite(caps) & (capped.speed_mps >= caps - 1e-6) & (caps < free.cap_mps - 1e-6)
+    v2 = capped.speed_mps**2
+    before = (v2 - np.interp(s - window_m, s, v2)) / (2.0 * window_m)
+    after = (np.interp(s + window_m, s, v2) - v2) / (2.0 * window_m)
+    bent = np.abs(after - before) > jump_mps2
+    slowed = capped.speed_mps < free.speed_mps - 1e-3
+    # slowed anywhere within 0.5 m: the running count over the samples' arc lengths
+    count = np.concatenate([[0], np.cumsum(slowed)])
+    lo = np.searchsorted(s, s - 0.5, side="left")
+    hi = np.searchsorted(s, s + 0.5, side="right")
     marks: list[float] = []
-    for mask in (slowed, held):
-        edges = np.flatnonzero(np.diff(mask.astype(np.int8)))
-        marks.extend(float(s[i]) for i in edges)
-    total = float(s[-1])
-    out = list(np.asarray(arcs, dtype=float))
-    for a in sorted(marks):
-        if a <= tangent_m + min_gap_m or a >= total - tangent_m - min_gap_m:
+    idx = np.flatnonzero(bent & (count[hi] > count[lo]))
+    if idx.size:
+        jump = np.abs(after - before)
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            marks.append(float(s[run[int(np.argmax(jump[run]))]]))
+    first, last = tangent_m + min_gap_m, float(s[-1]) - tangent_m - min_gap_m
+    out = [float(a) for a in np.asarray(arcs, dtype=float)]
+    placed: list[float] = []
+    for a in marks:
+        if not first < a < last:
             continue
-        if np.min(np.abs(np.asarray(out) - a)) >= min_gap_m:
+        k = int(np.argmin(np.abs(np.asarray(out) - a)))
+        if abs(out[k] - a) >= min_gap_m:
             out.append(a)
-    return np.sort(np.asarray(out))
+        elif first < out[k] < last and out[k] not in placed:
+            out[k] = a
+        else:
+            continue
+        placed.append(a)
+    for a in placed:
+        for b in (a - ramp_m, a + ramp_m):
+            if first < b < last and np.min(np.abs(np.asarray(out) - b)) >= 0.5 * ramp_m:
+                out.append(b)
+    return np.unique(np.asarray(out))
 
 
 def insert_arc(

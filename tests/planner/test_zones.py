@@ -261,7 +261,7 @@ def test_zone_guess_slows_by_the_capped_profile_graded_per_interval() -> None:
 def test_passing_positions_where_the_zone_bends_the_speed_profile() -> None:
     # a straight 30 m path with a 1.0 m/s zone for CG positions in [e0, e1]: the closed forms
     # put the bends at the braking start s_b, at e0 and e1, and where full drive from the zone
-    # meets the final braking to rest (s_a)
+    # meets the final braking to rest (s_a); each gets a position 0.6 m before and after too
     vehicle = rbk()
     accelerate, _ = _drive_and_brake(vehicle)
     e0, e1, length = 12.0, 18.0, 30.0
@@ -271,11 +271,18 @@ def test_passing_positions_where_the_zone_bends_the_speed_profile() -> None:
     capped = speed_profile(s, np.zeros_like(s), vehicle, None, caps)
     s_b = accelerate(0.0, _peak(vehicle, e0, 0.0, 1.0))[0]
     s_a = e1 + accelerate(1.0, _peak(vehicle, length - e1, 1.0, 0.0))[0]
-    arcs = with_zone_edges(np.array([0.0, length]), free, capped, caps, tangent_m=0.0)
-    np.testing.assert_allclose(arcs, [0.0, s_b, e0, e1, s_a, length], atol=0.1)
-    # none within the leads or next to a passing position
-    near = with_zone_edges(np.array([0.0, e0 + 0.5, length]), free, capped, caps, e1 - 1.0)
+    bends = [s_b, e0, e1, s_a]
+    ramps = sorted(b + d for b in bends for d in (-0.6, 0.0, 0.6))
+    arcs = with_zone_edges(np.array([0.0, length]), free, capped, tangent_m=0.0)
+    np.testing.assert_allclose(arcs, [0.0, *ramps, length], atol=0.1)
+    # a passing position within 0.8 m of a bend is moved onto it
+    moved = with_zone_edges(np.array([0.0, e0 + 0.5, length]), free, capped, tangent_m=0.0)
+    np.testing.assert_allclose(moved, arcs, atol=1e-9)
+    # none within the leads (and 0.8 m beyond them)
+    near = with_zone_edges(np.array([0.0, e0 + 0.5, length]), free, capped, e1 - 1.0)
     assert near.tolist() == [0.0, e0 + 0.5, length]
+    # a profile the zones do not shape gets none
+    assert with_zone_edges(np.array([0.0, length]), free, free, 0.0).tolist() == [0.0, length]
 
 
 class _AccelerationRows:
