@@ -2,7 +2,8 @@
 # from the cell's DXF floor plan (layouts/dxf/fmc-cell.dxf, see docs/import.md):
 #   fleet layout import layouts/dxf/fmc-cell.dxf --map layouts/dxf/fmc-cell.map.yaml --out layouts/fmc-cell-dxf.yaml
 #   fleet run experiments/fmc-cell-dxf.yaml
-# The import gives the cell's geometry exactly, so its routes come from the same cache entries.
+# The import gives the cell's geometry exactly but no speed zones (the drawing holds none), so its
+# routes come from the cache entries of experiments/no-zones.yaml.
 name: fmc-cell-dxf
 layout: ../layouts/fmc-cell-dxf.yaml
 fleet:

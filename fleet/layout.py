@@ -24,7 +24,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
@@ -177,6 +177,10 @@ class Layout:
         if self.keep_out:
             data["keep_out_margin_m"] = round(self.keep_out_margin_m, 9)
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+    def without_zones(self) -> Layout:
+        """The layout with no speed zones (a different route cache key)."""
+        return replace(self, zones=())
 
     def stations_of_kind(self, *kinds: str) -> list[Station]:
         return [s for s in self.stations.values() if s.kind in kinds]

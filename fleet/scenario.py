@@ -252,6 +252,7 @@ class ScenarioSpec(_Model):
     route_method: Literal["graph", "seed"] = "graph"
     route_settings: dict[str, float | int | bool] = Field(default_factory=dict)
     traffic: TrafficSpec = TrafficSpec()
+    speed_zones: bool = True
 
     @field_validator("name")
     @classmethod
@@ -414,6 +415,8 @@ def scenario_from_data(data: Any, path: Path) -> Scenario:
     if not (base / spec.layout).is_file():
         raise InputFileError(path, "layout", f"no layout file {base / spec.layout}")
     layout = load_layout(base / spec.layout)
+    if not spec.speed_zones:  # the same run without the layout's zones: what they cost
+        layout = layout.without_zones()
     vehicle_file = (
         base / spec.fleet.vehicles_file if spec.fleet.vehicles_file else DEFAULT_VEHICLE_FILE
     )

@@ -27,6 +27,28 @@ obstacles:
   - {name: column-s2, kind: pillar, circle: {center: [40, 5], radius: 0.3}}
   - {name: column-n1, kind: pillar, circle: {center: [30, 32], radius: 0.3}}
   - {name: column-n2, kind: pillar, circle: {center: [40, 32], radius: 0.3}}
+# Speed zones (an AGV keeps to a zone's limit while any part of its footprint is inside):
+# 1.0 m/s in the dock box of every machine station and of the two conveyor stations, where an
+# operator loads and unloads beside the AGV: at a machine, the docked footprint and 0.085 m on
+# every side, out to the machine face (a route passing a docked AGV at the clearance stays out
+# of the box); at a conveyor, its width and 1.7 m deep;
+# 1.5 m/s on the pedestrian walkway across the cell between the machines and the parking area.
+zones:
+  - {name: M1-in-dock, max_speed_mps: 1.0, polygon: [[23.585, 21.8], [26.415, 21.8], [26.415, 23.5], [23.585, 23.5]]}
+  - {name: M1-out-dock, max_speed_mps: 1.0, polygon: [[23.585, 27], [26.415, 27], [26.415, 28.7], [23.585, 28.7]]}
+  - {name: M2-in-dock, max_speed_mps: 1.0, polygon: [[33.585, 21.8], [36.415, 21.8], [36.415, 23.5], [33.585, 23.5]]}
+  - {name: M2-out-dock, max_speed_mps: 1.0, polygon: [[33.585, 27], [36.415, 27], [36.415, 28.7], [33.585, 28.7]]}
+  - {name: M3-in-dock, max_speed_mps: 1.0, polygon: [[43.585, 21.8], [46.415, 21.8], [46.415, 23.5], [43.585, 23.5]]}
+  - {name: M3-out-dock, max_speed_mps: 1.0, polygon: [[43.585, 27], [46.415, 27], [46.415, 28.7], [43.585, 28.7]]}
+  - {name: M4-in-dock, max_speed_mps: 1.0, polygon: [[23.585, 13.5], [26.415, 13.5], [26.415, 15.2], [23.585, 15.2]]}
+  - {name: M4-out-dock, max_speed_mps: 1.0, polygon: [[23.585, 8.3], [26.415, 8.3], [26.415, 10], [23.585, 10]]}
+  - {name: M5-in-dock, max_speed_mps: 1.0, polygon: [[33.585, 13.5], [36.415, 13.5], [36.415, 15.2], [33.585, 15.2]]}
+  - {name: M5-out-dock, max_speed_mps: 1.0, polygon: [[33.585, 8.3], [36.415, 8.3], [36.415, 10], [33.585, 10]]}
+  - {name: M6-in-dock, max_speed_mps: 1.0, polygon: [[43.585, 13.5], [46.415, 13.5], [46.415, 15.2], [43.585, 15.2]]}
+  - {name: M6-out-dock, max_speed_mps: 1.0, polygon: [[43.585, 8.3], [46.415, 8.3], [46.415, 10], [43.585, 10]]}
+  - {name: conveyor-in-dock, max_speed_mps: 1.0, polygon: [[56.8, 15], [58.5, 15], [58.5, 20], [56.8, 20]]}
+  - {name: conveyor-out-dock, max_speed_mps: 1.0, polygon: [[56.8, 6], [58.5, 6], [58.5, 11], [56.8, 11]]}
+  - {name: walkway, max_speed_mps: 1.5, polygon: [[15, 0], [17, 0], [17, 37], [15, 37]]}
 stations:
   # Row A (north): inputs on the central aisle, outputs on the north aisle, heading west.
   - {name: M1-in, kind: machine-input, machine: M1, pose: [25.275, 22.5, 3.14159]}

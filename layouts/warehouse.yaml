@@ -26,6 +26,14 @@ obstacles:
   - {name: rack-6, kind: rack, polygon: [[25.6, 7], [28.0, 7], [28.0, 20], [25.6, 20]]}
   - {name: rack-7, kind: rack, polygon: [[31.0, 7], [32.2, 7], [32.2, 20], [31.0, 20]]}
   - {name: dock, kind: fixture, polygon: [[41.5, 7], [43, 7], [43, 20], [41.5, 20]]}
+# Speed zones: an AGV keeps to a zone's limit while any part of its footprint is inside.
+# 1.5 m/s in the rack block (its narrow aisles, 2.8-3.0 m, are where the pickers walk: an AGV
+# entering one has slowed before its front crosses the rack ends); 1.0 m/s in the dock lane,
+# where operators load and unload beside the docked AGVs. The cross aisles (7 m) keep the
+# vehicle's own limits.
+zones:
+  - {name: rack-aisles, max_speed_mps: 1.5, polygon: [[0, 7], [32.2, 7], [32.2, 20], [0, 20]]}
+  - {name: dock-lane, max_speed_mps: 1.0, polygon: [[32.2, 7], [41.5, 7], [41.5, 20], [32.2, 20]]}
 stations:
   - {name: A1-13, kind: storage, pose: [2.7, 13.5, 1.5708]}
   - {name: A2-13, kind: storage, pose: [8.1, 13.5, -1.5708]}

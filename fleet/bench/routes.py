@@ -37,6 +37,8 @@ PAPER = (
 #: --move-points: as route_settings' default (routes slower than their path's profile), every
 #: route, none.
 MOVE_CHOICES = ("profile", "all", "off")
+#: A run's route time limit (s), --move-points and whether the layouts keep their speed zones.
+Limits = tuple[float, str, bool]
 
 
 def route_settings(time_limit_s: float, move: str) -> Any:
@@ -84,6 +86,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="moving the passing positions once timed: where a route is slower than the profile "
         "along its lattice path (route_settings' default), on every route, or off [profile]",
     )
+    parser.add_argument(
+        "--without-zones",
+        action="store_true",
+        help="leave the layouts' speed zones out (what they cost, beside a run with them)",
+    )
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -99,7 +106,6 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from fleet.layout import load_layout
     from planner.vehicle.parameters import rbk
 
     paths = args.layout or [LAYOUT_DIR / f"{n}.yaml" for n in SHIPPED]
@@ -125,12 +131,14 @@ def run(args: argparse.Namespace) -> int:
     )
     print(header)
     print("-" * len(header))
-    limits = (args.time_limit, args.move_points)
+    limits = (args.time_limit, args.move_points, not args.without_zones)
     if args.move_points != "profile":
         print(f"passing positions moved: {args.move_points}")
+    if args.without_zones:
+        print("speed zones: left out (the layouts' routes as if they had none)")
     runs = []
     for path in paths:
-        layout = load_layout(path)
+        layout = _layout(str(path), not args.without_zones)
         pairs = list(itertools.permutations(sorted(layout.stations), 2))
         if args.max_pairs and len(pairs) > args.max_pairs:
             rng = np.random.default_rng(args.seed)
@@ -169,7 +177,7 @@ def _run_rows(
     path: str,
     payload: float,
     method: str,
-    limits: tuple[float, str],
+    limits: Limits,
     pairs: list[tuple[str, str]],
 ) -> None:
     """Plan and print one row of the table (a layout, payload and method)."""
@@ -198,7 +206,7 @@ _WARM_UP_S: dict[str, float] = {}
 
 
 def _prepared(
-    path: str, payload: float, method: str, limits: tuple[float, str], warm: tuple[str, str]
+    path: str, payload: float, method: str, limits: Limits, warm: tuple[str, str]
 ) -> float:
     """Make this process ready to time routes of (layout, payload, method); the seconds of the
     layout's stage if this call did it (NaN otherwise).
@@ -213,9 +221,9 @@ def _prepared(
     from planner.timing.move_points import build_move_solvers
     from planner.vehicle.parameters import rbk
 
-    layout = _layout(path)
+    layout = _layout(path, limits[2])
     vehicle = rbk().with_payload(payload)
-    settings = route_settings(*limits)
+    settings = route_settings(*limits[:2])
     seconds = math.nan
     if path not in _PREPARED:
         _PREPARED.add(path)
@@ -252,7 +260,7 @@ def _plan(layout: Any, vehicle: Any, settings: Any, method: str, a: str, b: str,
     )
 
 
-Prepare = tuple[str, float, str, tuple[float, str], tuple[str, str]]
+Prepare = tuple[str, float, str, Limits, tuple[str, str]]
 
 
 def _prepare_worker(plan: list[Prepare]) -> None:
@@ -266,14 +274,16 @@ def _prepare_worker(plan: list[Prepare]) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def _layout(path: str) -> Any:
+def _layout(path: str, zones: bool = True) -> Any:
+    """The layout of ``path``, without its speed zones unless ``zones``."""
     from fleet.layout import load_layout
 
-    return load_layout(Path(path))
+    layout = load_layout(Path(path))
+    return layout if zones else layout.without_zones()
 
 
 def plan_pair(
-    task: tuple[str, str, str, float, str, tuple[float, str], tuple[str, str]],
+    task: tuple[str, str, str, float, str, Limits, tuple[str, str]],
 ) -> dict[str, Any]:
     """Plan one ordered station pair in its route world (a process-pool task).
 
@@ -287,11 +297,12 @@ def plan_pair(
     from planner.timing.zone_caps import zone_caps_at
     from planner.vehicle.parameters import rbk
 
-    path, a, b, payload, method, (time_limit, move), warm = task
-    warm_up = _prepared(path, payload, method, (time_limit, move), warm)
+    path, a, b, payload, method, limits, warm = task
+    time_limit, move, zoned = limits
+    warm_up = _prepared(path, payload, method, limits, warm)
     if not math.isfinite(warm_up):  # done by this worker's initializer, reported once
         warm_up = _WARM_UP_S.pop(path, math.nan)
-    layout = _layout(path)
+    layout = _layout(path, zoned)
     vehicle = rbk().with_payload(payload)
     settings = route_settings(time_limit, move)
     stations = layout.stations

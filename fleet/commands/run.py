@@ -136,6 +136,7 @@ def write_results(
             "scenario": scenario.name,
             "scenario_file": str(scenario.path.resolve()),
             "layout": str(Path(scenario.layout.path).resolve()),
+            "speed_zones": scenario.spec.speed_zones,
             "seed": result.seed,
             "horizon_s": scenario.spec.horizon_s,
             "warmup_s": scenario.spec.warmup_s,

@@ -184,7 +184,9 @@ def _layout_from(folder: RunFolder, layout: Layout | str | Path | None) -> Layou
     path = Path(spec)
     if not path.is_absolute() and layout is None:
         path = folder.path / path
-    return load_layout(path)
+    loaded = load_layout(path)
+    # a run with speed_zones: false drove without the layout's zones
+    return loaded if folder.meta.get("speed_zones", True) else loaded.without_zones()
 
 
 def route_page_name(key: rd.RouteKey) -> str:

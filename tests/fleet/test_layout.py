@@ -6,16 +6,19 @@ import copy
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 
 from fleet.errors import InputFileError
 from fleet.layout import STATION_KINDS, Layout, load_layout, parse_layout
-from planner.geometry.collision import pose_obstacles
+from fleet.scenario import load_scenario
+from planner.geometry.collision import Footprint, pose_obstacles
 from planner.geometry.world import CircleObstacle, PolygonObstacle, World
 from planner.vehicle.parameters import Vehicle
 
-LAYOUTS = Path(__file__).resolve().parents[2] / "layouts"
+ROOT = Path(__file__).resolve().parents[2]
+LAYOUTS = ROOT / "layouts"
 BASE: dict[str, Any] = {
     "name": "t",
     "bounds": [0, 0, 20, 10],
@@ -34,7 +37,7 @@ def _with(**changes: Any) -> dict[str, Any]:
 
 
 @pytest.mark.parametrize(
-    "name", ["fmc-cell", "fmc-cell-zones", "paper-site", "warehouse", "warehouse-zones"]
+    "name", ["fmc-cell", "fmc-cell-b", "fmc-cell-holding", "paper-site", "warehouse"]
 )
 def test_shipped_layouts_load_and_every_station_is_free(name: str) -> None:
     layout = load_layout(LAYOUTS / f"{name}.yaml")
@@ -46,16 +49,34 @@ def test_shipped_layouts_load_and_every_station_is_free(name: str) -> None:
         assert pose_obstacles(world, Vehicle(), st.pose) == []
 
 
-@pytest.mark.parametrize("base", ["fmc-cell", "warehouse"])
-def test_zoned_variants_are_their_layouts_with_zones_added(base: str) -> None:
-    plain = load_layout(LAYOUTS / f"{base}.yaml")
-    zoned = load_layout(LAYOUTS / f"{base}-zones.yaml")
-    a, b = plain.world(), zoned.world()
-    assert a.bounds == b.bounds and a.obstacles == b.obstacles
-    assert plain.stations == zoned.stations
-    assert not a.zones and b.zones
+@pytest.mark.parametrize("name", ["fmc-cell", "fmc-cell-b", "fmc-cell-holding", "warehouse"])
+def test_shipped_layouts_zones_hold_their_docks_and_no_other_stations_keep_out(name: str) -> None:
+    # every dock station's docked footprint is in a zone, and every station's footprint grown
+    # by the clearance (its keep-out for the other routes) touches the same zones as the
+    # footprint itself: the dock boxes end inside the clearance, never in another dock's box
+    layout = load_layout(LAYOUTS / f"{name}.yaml")
+    zones = layout.world().zone_map
+    assert zones
+    fp = Footprint.of(Vehicle())
+
+    def touched(pose: tuple[float, float, float], grow_m: float = 0.0) -> set[str]:
+        _, j = zones.contacts(fp, np.array([pose]), grow_m)
+        return {zones.zones[int(k)].name for k in j}
+
+    for st in layout.stations.values():
+        if st.kind in ("machine-input", "machine-output", "load", "unload"):
+            assert touched(st.pose), st.name
+        assert touched(st.pose, layout.clearance_m) == touched(st.pose), st.name
+
+
+def test_a_scenario_without_its_layouts_speed_zones() -> None:
+    with_zones = load_scenario(ROOT / "experiments" / "default.yaml")
+    without = load_scenario(ROOT / "experiments" / "no-zones.yaml")
+    a, b = with_zones.layout, without.layout
+    assert a.zones and not b.zones
+    assert a.world().obstacles == b.world().obstacles and a.stations == b.stations
     # the zones change the route cache's key (routes through them differ)
-    assert plain.content_hash() != zoned.content_hash()
+    assert a.content_hash() != b.content_hash()
 
 
 def test_fmc_cell_has_the_stations_a_cell_needs() -> None:
@@ -234,3 +255,29 @@ def test_route_cache_key_changes_with_a_zone_not_with_its_name() -> None:
     renamed[0]["name"] = "dock-7"
     assert geometry_hash(world(renamed)) == base
     assert geometry_hash(world(list(reversed(copy.deepcopy(ZONES))))) == base
+
+
+@pytest.mark.parametrize(
+    ("a", "b"), [("M4-out", "M5-in"), ("M6-out", "unload"), ("M1-out", "unload")]
+)
+def test_cell_routes_past_other_docks_keep_out_of_their_zones(a: str, b: str) -> None:
+    # routes that pass other machines' docks (and turn round their machines' corners) meet
+    # only the zones of their own two stations: the dock boxes lie inside the keep-outs of the
+    # docked AGVs, where no other route goes
+    from planner.search.route import plan_route
+    from planner.timing.feasibility import check_feasibility
+    from planner.timing.zone_caps import zones_met
+    from planner.vehicle.parameters import rbk
+
+    layout = load_layout(LAYOUTS / "fmc-cell.yaml")
+    vehicle = rbk()
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    traj = plan_route(world, vehicle, start, goal, base_world=layout.world()).require()
+    feas = check_feasibility(
+        traj, vehicle, start_heading=start[2], goal_heading=goal[2], zones=world.zone_map
+    )
+    assert feas.feasible, feas.violated()
+    own = {"unload": "conveyor-out-dock"}
+    expected = [f"{a}-dock", own.get(b, f"{b}-dock")]
+    assert zones_met(traj, vehicle, world.zone_map) == expected

@@ -118,7 +118,7 @@ def test_widened_corners_make_a_cell_route_faster_and_it_passes_the_dense_checks
     passes the dense feasibility check (creep rule) and the dense polygon collision check, and
     is faster by more than noise. Positions 4 m apart, as on a long route (this 28 m route's
     own spacing is denser, and its denser spline already follows the arcs about as fast)."""
-    layout = load_layout(CELL)
+    layout = load_layout(CELL).without_zones()  # the bends' speed, not the zones', decides
     vehicle = rbk()
     a, b = "M3-out", "M6-out"
     world = layout.route_world(a, b, vehicle)

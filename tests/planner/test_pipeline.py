@@ -40,7 +40,9 @@ CRAWLED = [
 def _assert_passes_the_dense_checks(traj, world, vehicle, start, goal) -> None:
     """The dense feasibility check with the creep rule, the dense collision check, and a time
     not below the lower bound of docs/model.md."""
-    feas = check_feasibility(traj, vehicle, start_heading=start[2], goal_heading=goal[2])
+    feas = check_feasibility(
+        traj, vehicle, start_heading=start[2], goal_heading=goal[2], zones=world.zone_map
+    )
     assert feas.feasible, feas.violated()
     assert feas.worst["creep"] <= 1.0
     assert not check_trajectory(world, vehicle, traj).collides
@@ -67,7 +69,8 @@ def _plan_and_check(layout_path: Path, a: str, b: str, kg: float) -> None:
 def test_routes_that_crawled_now_pass_the_creep_rule(
     a: str, b: str, kg: float, crawled_s: float
 ) -> None:
-    layout = load_layout(CELL)
+    # on the cell they crawled in: without the speed zones it has since
+    layout = load_layout(CELL).without_zones()
     vehicle = rbk().with_payload(kg)
     world = layout.route_world(a, b, rbk())
     start, goal = layout.stations[a].pose, layout.stations[b].pose
@@ -172,7 +175,7 @@ def test_moved_positions_keep_the_speed_zones_limits() -> None:
     passes the dense check with the zones and the polygon collision test, and is faster than
     the fixed-position route by more than noise (a moving solve timed without the zones was
     refused on most such routes)."""
-    layout = load_layout(ROOT / "layouts" / "fmc-cell-zones.yaml")
+    layout = load_layout(ROOT / "layouts" / "fmc-cell.yaml")
     vehicle = rbk()
     a, b = "park-4", "M6-in"
     world = layout.route_world(a, b, vehicle)

@@ -1,11 +1,10 @@
-# The default experiment (experiments/default.yaml) on the cell with speed zones,
-# layouts/fmc-cell-zones.yaml: the same fleet, machines, parts and horizon. `fleet run
-# experiments/zones.yaml` beside `fleet run experiments/default.yaml` shows what the zones cost.
-name: fmc-default-zones
-layout: ../layouts/fmc-cell-zones.yaml
-# Routes through speed zones cost several times the compute of routes without: a wider safety
-# net than the default 20 s per route (it does not change which route a search returns).
-route_settings: {time_limit_s: 120}
+# The default experiment (experiments/default.yaml) without the cell's speed zones: the same
+# layout, fleet, machines, parts and horizon, the zones of layouts/fmc-cell.yaml left out.
+# `fleet run experiments/no-zones.yaml` beside `fleet run experiments/default.yaml` shows what the
+# zones cost.
+name: fmc-default-no-zones
+layout: ../layouts/fmc-cell.yaml
+speed_zones: false
 fleet:
   agvs: {rbk: 6}
   # Ten homes (the first six used by six AGVs), so every fleet size of the studies and benchmarks
