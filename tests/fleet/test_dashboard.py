@@ -291,3 +291,16 @@ def test_the_floor_pages_frames_are_those_plotly_writes_for_its_graph_objects(
     plotly_s = page_frames(PageSection("floor", "The floor", reference))
     assert ours == plotly_s
     assert ours[1]["data"][1]["x"]["dtype"] == "f8"  # typed arrays, as plotly writes them
+
+
+def test_run_dashboard_of_a_run_without_its_layouts_zones_draws_none(tmp_path: Path) -> None:
+    # run.json's speed_zones: false (a scenario that left the layout's zones out): the
+    # dashboard, which reads the layout from its file, leaves them out too
+    shown = {}
+    for zones in (True, False):
+        folder = write_results(tmp_path / f"zones-{zones}")
+        meta = json.loads((folder / "run.json").read_text(encoding="utf-8"))
+        (folder / "run.json").write_text(json.dumps({**meta, "speed_zones": zones}))
+        page = write_run_dashboard(folder).read_text(encoding="utf-8")
+        shown[zones] = "M1-in-dock: 1 m\\u002fs" in page  # (plotly escapes the slash)
+    assert shown == {True: True, False: False}
