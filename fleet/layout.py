@@ -179,7 +179,7 @@ class Layout:
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     def without_zones(self) -> Layout:
-        """The layout with no speed zones (a different route cache key)."""
+        """The layout with no speed zones (another route cache key where it had some)."""
         return replace(self, zones=())
 
     def stations_of_kind(self, *kinds: str) -> list[Station]:

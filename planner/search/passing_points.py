@@ -171,7 +171,8 @@ def with_zone_edges(
     v2 = capped.speed_mps**2
     before = (v2 - np.interp(s - window_m, s, v2)) / (2.0 * window_m)
     after = (np.interp(s + window_m, s, v2) - v2) / (2.0 * window_m)
-    bent = np.abs(after - before) > jump_mps2
+    jump = np.abs(after - before)
+    bent = jump > jump_mps2
     slowed = capped.speed_mps < free.speed_mps - 1e-3
     # slowed anywhere within 0.5 m: the running count over the samples' arc lengths
     count = np.concatenate([[0], np.cumsum(slowed)])
@@ -180,7 +181,6 @@ def with_zone_edges(
     marks: list[float] = []
     idx = np.flatnonzero(bent & (count[hi] > count[lo]))
     if idx.size:
-        jump = np.abs(after - before)
         for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
             marks.append(float(s[run[int(np.argmax(jump[run]))]]))
     first, last = tangent_m + min_gap_m, float(s[-1]) - tangent_m - min_gap_m

@@ -53,7 +53,8 @@ def test_shipped_layouts_load_and_every_station_is_free(name: str) -> None:
 def test_shipped_layouts_zones_hold_their_docks_and_no_other_stations_keep_out(name: str) -> None:
     # every dock station's docked footprint is in a zone, and every station's footprint grown
     # by the clearance (its keep-out for the other routes) touches the same zones as the
-    # footprint itself: the dock boxes end inside the clearance, never in another dock's box
+    # footprint itself: no docked AGV's keep-out reaches into a zone of another station (the
+    # routes past other docks are the test below)
     layout = load_layout(LAYOUTS / f"{name}.yaml")
     zones = layout.world().zone_map
     assert zones
