@@ -19,11 +19,13 @@ intervals).
 
 The QP solver is DAQP, as in ``sqpmethod``, with its primal tolerance tightened: DAQP scales
 each row to unit norm, and the rows' gradients reach a few hundred, so its default tolerance
-let the QP's steps break rows by 1e-4 of their limits and the iterates never settled.
+let the QP's steps break rows by 1e-4 of their limits and the iterates never settled. It is
+called through its own package, not CasADi's ``conic``: that takes no warm start and a fixed
+number of rows (padded), and the QPs of a zoned route, most of their rows near a speed cap, cost
+three times an unzoned one's when each builds its active set from nothing.
 
-Same inputs, same outputs: the rows chosen, their order and the QP sizes depend only on the
-iterate, and the functions (one QP per variables x rows size, built on first use) keep no state
-from one call to the next that enters a result.
+Same inputs, same outputs: the rows chosen, their order, the QPs and their warm starts depend
+only on the run's iterates; nothing is kept from one run to the next.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import casadi as ca
+import daqp
 import numpy as np
 from numpy.typing import NDArray
 
@@ -46,13 +48,13 @@ MARGIN = 0.05
 _ROW_TOL = 1e-9  # a linearised row over its bound by more than this joins the QP
 _QP_TOL = 1e-6  # a QP's answer may break its rows or bounds by this and count as solved
 _MAX_ROUNDS = 8
-_ROW_STEP = 32
 _ARMIJO = 1e-4
 _BACKTRACK = 0.5
 _MERIT_MEMORY = 4
 #: The status of a run whose QP had no solution (DAQP's answer broke its rows or bounds).
 QP_FAILED = "QP_Failed"
-_QP_OPTIONS: dict[str, Any] = {"error_on_fail": False, "daqp": {"primal_tol": 1e-10}}
+_PRIMAL_TOL = 1e-10
+_EQUALITY = 5  # DAQP's sense of a row held at its bound (an equality), active from the start
 
 
 class _Buffered:
@@ -74,83 +76,39 @@ class _Buffered:
         return self.res
 
 
-class _DenseQP:
-    """DAQP over n variables and a fixed number of dense rows (padded with rows 0 ≤ 1)."""
+def _solve_qp(
+    hess: NDArray[np.float64],
+    grad: NDArray[np.float64],
+    a: NDArray[np.float64],
+    lba: NDArray[np.float64],
+    uba: NDArray[np.float64],
+    lbx: NDArray[np.float64],
+    ubx: NDArray[np.float64],
+    dual_start: NDArray[np.float64] | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], bool]:
+    """(step, row multipliers, bound multipliers, solved) of the QP over the rows of ``a``.
 
-    def __init__(self, n: int, rows: int) -> None:
-        fn = ca.conic(
-            "screened_qp",
-            "daqp",
-            {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity.dense(rows, n)},
-            _QP_OPTIONS,
-        )
-        self.fn = fn
-        self.call = _Buffered(fn)
-        self.rows = rows
-        names = [fn.name_in(i) for i in range(fn.n_in())]
-        self._at = {name: i for i, name in enumerate(names)}
-        self._out = {fn.name_out(i): i for i in range(fn.n_out())}
-
-    def solve(
-        self,
-        hess: NDArray[np.float64],
-        grad: NDArray[np.float64],
-        a: NDArray[np.float64],
-        lba: NDArray[np.float64],
-        uba: NDArray[np.float64],
-        lbx: NDArray[np.float64],
-        ubx: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], bool]:
-        """(step, row multipliers, bound multipliers, solved) for the first ``len(lba)`` rows.
-
-        Evaluated in place, DAQP reports no status: solved means a finite step that meets the
-        rows and the bounds (an infeasible QP's answer does not)."""
-        used = lba.size
-        args = self.call.args
-        at = self._at
-        args[at["h"]][:] = hess.ravel(order="F")
-        args[at["g"]][:] = grad
-        full = args[at["a"]].reshape(a.shape[1], self.rows)  # column-major (rows x n)
-        full[:] = 0.0
-        full[:, :used] = a.T
-        lo, hi = args[at["lba"]], args[at["uba"]]
-        lo[:], hi[:] = -1.0, 1.0
-        lo[:used], hi[:used] = lba, uba
-        args[at["lbx"]][:] = lbx
-        args[at["ubx"]][:] = ubx
-        res = self.call()
-        x = res[self._out["x"]].copy()
-        lin = a @ x
-        solved = bool(
-            np.all(np.isfinite(x))
-            and np.all(lin <= uba + _QP_TOL)
-            and np.all(lin >= lba - _QP_TOL)
-            and np.all(x <= ubx + _QP_TOL)
-            and np.all(x >= lbx - _QP_TOL)
-        )
-        return (
-            x,
-            res[self._out["lam_a"]][:used].copy(),
-            res[self._out["lam_x"]].copy(),
-            solved,
-        )
-
-
-_QPS: dict[tuple[int, int], _DenseQP] = {}
-
-
-def _qp(n: int, rows: int) -> _DenseQP:
-    """The QP of n variables and ``rows`` rows, built once per size and process."""
-    key = (n, rows)
-    if key not in _QPS:
-        _QPS[key] = _DenseQP(n, rows)
-    return _QPS[key]
-
-
-def _padded(count: int, total: int) -> int:
-    """The QP size for ``count`` rows: the next multiple of :data:`_ROW_STEP`, at most
-    ``total`` (padding rows cost the QP as much as real ones; a size's QP builds in 1 ms)."""
-    return min(max(_ROW_STEP, -(-count // _ROW_STEP) * _ROW_STEP), total)
+    ``dual_start`` (the bounds' then the rows' multipliers of the run's last QP) is DAQP's warm
+    start: its signs name the working set it starts from, so that the QP of an iterate near the
+    last one takes a few active-set changes instead of building its active set again (46 rows
+    active at the median QP of a zoned route). Solved means a finite step that meets the rows
+    and the bounds."""
+    n = grad.size
+    upper, lower = np.concatenate([ubx, uba]), np.concatenate([lbx, lba])
+    sense = np.where(upper == lower, _EQUALITY, 0).astype(np.int32)
+    x, _, _, info = daqp.solve(
+        hess, grad, a, upper, lower, sense, primal_tol=_PRIMAL_TOL, dual_start=dual_start
+    )
+    lam = info["lam"]
+    lin = a @ x
+    solved = bool(
+        np.all(np.isfinite(x))
+        and np.all(lin <= uba + _QP_TOL)
+        and np.all(lin >= lba - _QP_TOL)
+        and np.all(x <= ubx + _QP_TOL)
+        and np.all(x >= lbx - _QP_TOL)
+    )
+    return x, lam[n:], lam[:n], solved
 
 
 @dataclass
@@ -229,6 +187,7 @@ class ScreenedSQP:
         # iterates move on in the same direction, and each round is a QP solved again)
         added = np.zeros(lbg.size, dtype=bool)
         before: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        warm: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         while True:
             lagrangian = grad + jac.tdot(lam) + lam_x  # its gradient
             if before is not None:  # both gradients with the new multipliers
@@ -246,12 +205,13 @@ class ScreenedSQP:
                 stats.return_status = "Maximum_Iterations_Exceeded"
                 break
             step = self._step(
-                added, hess, grad, g, jac, lbg, ubg, lbx - x, ubx - x, equality, stats
+                added, hess, grad, g, jac, lbg, ubg, lbx - x, ubx - x, equality, stats, warm
             )
             if step is None:
                 stats.return_status = QP_FAILED
                 break
             dx, lam_qp, lam_x_qp = step
+            warm = lam_qp, lam_x_qp
             stats.iter_count += 1
             if float(np.max(np.abs(dx), initial=0.0)) < self.min_step_size:
                 stats.return_status = "Search_Direction_Becomes_Too_Small"
@@ -306,9 +266,12 @@ class ScreenedSQP:
         hi: NDArray[np.float64],
         equality: NDArray[np.bool_],
         stats: RunStats,
+        warm: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
         """The full QP's step and the multipliers of every row and bound; None if it fails.
 
+        ``warm`` holds the multipliers of every row and bound of the run's last QP: each QP
+        starts from their working set (a round's QP from the round before's).
         Variables whose bounds hold them where they are (a moved position without room) are
         left out of the QP: its cost grows with the square of its variables."""
         chosen = equality | added | (g > ubg - MARGIN) | (g < lbg + MARGIN)
@@ -320,26 +283,26 @@ class ScreenedSQP:
             idx = np.flatnonzero(chosen)
             whole = jac.take(idx)
             rows = whole if every else whole[:, free]
-            qp = _qp(g_free.size, _padded(idx.size, g.size))
-            step, lam_rows, lam_free, solved = qp.solve(
-                h_free, g_free, rows, lbg[idx] - g[idx], ubg[idx] - g[idx], lo[free], hi[free]
-            )
+            args = (h_free, g_free, rows, lbg[idx] - g[idx], ubg[idx] - g[idx], lo[free], hi[free])
+            start = None if warm is None else np.concatenate([warm[1][free], warm[0][idx]])
+            step, lam_rows, lam_free, solved = _solve_qp(*args, start)
             stats.qp_rows.append(idx.size)
             if not solved:
                 return None
             dx = np.zeros(grad.size)
             dx[free] = step
+            lam = np.zeros(g.size)
+            lam[idx] = lam_rows
+            # a held variable's bound takes what the step leaves of its stationarity
+            lam_x = -(hess @ dx + grad + whole.T @ lam_rows)
+            lam_x[free] = lam_free
             lin = g + jac.dot(dx)
             broken = ~chosen & ((lin > ubg + _ROW_TOL) | (lin < lbg - _ROW_TOL))
             if not broken.any():
-                lam = np.zeros(g.size)
-                lam[idx] = lam_rows
-                # a held variable's bound takes what the step leaves of its stationarity
-                lam_x = -(hess @ dx + grad + whole.T @ lam_rows)
-                lam_x[free] = lam_free
                 return dx, lam, lam_x
             chosen |= broken
             added |= broken
+            warm = lam, lam_x
         return None
 
 
