@@ -61,6 +61,13 @@ Positions = NDArray[np.float64]
 Room = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 #: Positions within this arc length of either end are not widened (the leads are in it).
 _FIXED_END_M = 1.5
+#: Share of the body's distance to the obstacles (beyond the clearance) a position may move.
+_MOVE_SHARE = 0.5
+#: Moving solves of a route at most: the first, then again for each spline that hit something.
+_MOVE_TRIES = 3
+#: Positions within this distance (m) of a pose that hit something stay put in the next try
+#: (0.8 against 1.5 m: 40 zoned cell pairs 695.43 against 695.92 s, about as many solves).
+_HELD_RADIUS_M = 0.8
 
 
 @dataclass(frozen=True)
@@ -340,20 +347,25 @@ def _moved(
     settings: PlannerSettings,
 ) -> tuple[PipelineRoute, int]:
     """``route`` with its passing positions moved within the free corridor (stage 7), when
-    that is faster, feasible and collision-free, and the moving solves run; a spline that hits
-    something is tried once more with half the room."""
+    that is faster, feasible and collision-free, and the moving solves run.
+
+    The room bounds the positions, not the spline between them: a moved spline that hits
+    something is moved again with the positions near the poses that hit held in place, the
+    others as before (at most :data:`_MOVE_TRIES` solves; halving every position's room
+    instead gave up most of the gain where one stretch hit)."""
     assert route.min_time is not None
     th1 = None if goal[2] is None else float(goal[2])
+    corridor = corridor_room(planner.body_distance, world.clearance_m, _MOVE_SHARE)
+    held_near = np.zeros((0, 2))
     tries = 0
-    for share in (0.5, 0.25):
-        tries += 1
+    for tries in range(1, _MOVE_TRIES + 1):
         moved = move_points(
             route.min_time,
             vehicle,
             start_heading=float(start[2]),
             goal_heading=th1,
             settings=settings,
-            room_m=corridor_room(planner.body_distance, world.clearance_m, share),
+            room_m=_held_near(corridor, held_near),
             zones=world.zone_map,
         )
         if moved is None or moved.trajectory is None:
@@ -361,7 +373,24 @@ def _moved(
         hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
         if not hit.collides:
             return replace(route, points=moved.trajectory.points, min_time=moved), tries
+        hits = planner.body_collisions(hit.poses, hit.poses[:, 2], world.clearance_m)
+        held_near = np.vstack([held_near, hit.poses[hits, :2]])
     return route, tries
+
+
+def _held_near(room: Room, places: NDArray[np.float64]) -> Room:
+    """``room``, but none for positions within :data:`_HELD_RADIUS_M` of ``places`` (n, 2)."""
+    if not places.size:
+        return room
+
+    def held_room(poses: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.asarray(room(poses), dtype=float)
+        gap = np.hypot(
+            poses[:, None, 0] - places[None, :, 0], poses[:, None, 1] - places[None, :, 1]
+        )
+        return np.where(gap.min(axis=1) < _HELD_RADIUS_M, 0.0, out)
+
+    return held_room
 
 
 def _time_path(

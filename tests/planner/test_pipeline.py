@@ -195,6 +195,26 @@ def test_moved_positions_keep_the_speed_zones_limits() -> None:
     assert moved.total_time < 0.99 * fixed.total_time
 
 
+def test_a_moved_spline_that_hits_a_machine_moves_again_with_the_positions_there_held() -> None:
+    """M2-out -> M3-in in the zoned cell: the moved spline (positions within half the room to
+    the obstacles) hits M3 on the way into its dock, as does one with half that room everywhere.
+    Moved again with the positions near the hit held, the route keeps most of the moving's gain:
+    faster than the fixed-position route by over 2 %, both dense checks (shapely's polygon test)
+    passing."""
+    layout = load_layout(CELL)
+    vehicle = rbk()
+    a, b = "M2-out", "M3-in"
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    base = layout.world()
+    fixed = plan_route(
+        world, vehicle, start, goal, settings=RouteSettings(move_points=False), base_world=base
+    ).require()
+    moved = plan_route(world, vehicle, start, goal, base_world=base).require()
+    _assert_passes_the_dense_checks(moved, world, vehicle, start, goal)
+    assert moved.total_time < 0.98 * fixed.total_time
+
+
 @pytest.mark.parametrize(
     ("a", "b"), [("M5-out", "unload"), ("charge-2", "M4-out"), ("M2-in", "M1-out")]
 )
