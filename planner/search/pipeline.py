@@ -61,12 +61,11 @@ Positions = NDArray[np.float64]
 Room = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 #: Positions within this arc length of either end are not widened (the leads are in it).
 _FIXED_END_M = 1.5
-#: Share of the body's distance to the obstacles (beyond the clearance) a position may move.
-_MOVE_SHARE = 0.5
-#: Moving solves of a route at most: the first, then again for each spline that hit something.
-_MOVE_TRIES = 3
-#: Positions within this distance (m) of a pose that hit something stay put in the next try
-#: (0.8 against 1.5 m: 40 zoned cell pairs 695.43 against 695.92 s, about as many solves).
+#: Share of the body's distance to the obstacles (beyond the clearance) a position may move,
+#: in each moving solve of a route: the first, then again for each spline that hit something.
+_MOVE_SHARES = (0.5, 0.5, 0.25)
+#: Positions within this distance (m) of the moved ends of an interval that hit something stay
+#: put in the next tries (a moved position is at most 0.5 m from where it was).
 _HELD_RADIUS_M = 0.8
 
 
@@ -350,15 +349,15 @@ def _moved(
     that is faster, feasible and collision-free, and the moving solves run.
 
     The room bounds the positions, not the spline between them: a moved spline that hits
-    something is moved again with the positions near the poses that hit held in place, the
-    others as before (at most :data:`_MOVE_TRIES` solves; halving every position's room
-    instead gave up most of the gain where one stretch hit)."""
+    something is moved again with the positions at the ends of the intervals that hit held in
+    place, the others as before, and a third time with half the room (:data:`_MOVE_SHARES`;
+    halving every position's room at once gave up most of the gain where one stretch hit)."""
     assert route.min_time is not None
     th1 = None if goal[2] is None else float(goal[2])
-    corridor = corridor_room(planner.body_distance, world.clearance_m, _MOVE_SHARE)
     held_near = np.zeros((0, 2))
     tries = 0
-    for tries in range(1, _MOVE_TRIES + 1):
+    for tries, share in enumerate(_MOVE_SHARES, start=1):
+        corridor = corridor_room(planner.body_distance, world.clearance_m, share)
         moved = move_points(
             route.min_time,
             vehicle,
@@ -370,11 +369,16 @@ def _moved(
         )
         if moved is None or moved.trajectory is None:
             break
-        hit = check_trajectory(world, vehicle, moved.trajectory, pose_test=planner.body_collisions)
+        traj = moved.trajectory
+        hit = check_trajectory(world, vehicle, traj, pose_test=planner.body_collisions)
         if not hit.collides:
-            return replace(route, points=moved.trajectory.points, min_time=moved), tries
+            return replace(route, points=traj.points, min_time=moved), tries
+        # the positions at both ends of every interval that hit (each within its room of
+        # where it was before the move, so within the radius)
         hits = planner.body_collisions(hit.poses, hit.poses[:, 2], world.clearance_m)
-        held_near = np.vstack([held_near, hit.poses[hits, :2]])
+        at = np.searchsorted(traj.knot_times, hit.times[hits], side="right") - 1
+        ends = np.unique(np.concatenate([at, at + 1]).clip(0, traj.points.shape[0] - 1))
+        held_near = np.vstack([held_near, traj.points[ends]])
     return route, tries
 
 

@@ -195,15 +195,24 @@ def test_moved_positions_keep_the_speed_zones_limits() -> None:
     assert moved.total_time < 0.99 * fixed.total_time
 
 
-def test_a_moved_spline_that_hits_a_machine_moves_again_with_the_positions_there_held() -> None:
-    """M2-out -> M3-in in the zoned cell: the moved spline (positions within half the room to
-    the obstacles) hits M3 on the way into its dock, as does one with half that room everywhere.
-    Moved again with the positions near the hit held, the route keeps most of the moving's gain:
-    faster than the fixed-position route by over 2 %, both dense checks (shapely's polygon test)
-    passing."""
-    layout = load_layout(CELL)
+@pytest.mark.parametrize(
+    ("layout_name", "zones", "a", "b", "share"),
+    [("fmc-cell", True, "M2-out", "M3-in", 0.98), ("warehouse", False, "A5-13", "A6-13", 0.95)],
+)
+def test_a_moved_spline_that_hits_something_is_moved_again_and_keeps_its_gain(
+    layout_name: str, zones: bool, a: str, b: str, share: float
+) -> None:
+    """The moved spline (positions within half the room to the obstacles) hits something:
+    M2-out -> M3-in in the zoned cell hits M3 on the way into its dock (as does a spline with
+    half that room everywhere); A5-13 -> A6-13 in the warehouse without zones hits a rack
+    between positions that have no room (holding positions changes nothing there). Moved again
+    with the positions at the ends of the intervals that hit held, then with half the room
+    too, each route keeps most of the moving's gain against the fixed-position route, and
+    both dense checks (shapely's polygon test) pass."""
+    layout = load_layout(ROOT / "layouts" / f"{layout_name}.yaml")
+    if not zones:
+        layout = layout.without_zones()
     vehicle = rbk()
-    a, b = "M2-out", "M3-in"
     world = layout.route_world(a, b, vehicle)
     start, goal = layout.stations[a].pose, layout.stations[b].pose
     base = layout.world()
@@ -212,7 +221,7 @@ def test_a_moved_spline_that_hits_a_machine_moves_again_with_the_positions_there
     ).require()
     moved = plan_route(world, vehicle, start, goal, base_world=base).require()
     _assert_passes_the_dense_checks(moved, world, vehicle, start, goal)
-    assert moved.total_time < 0.98 * fixed.total_time
+    assert moved.total_time < share * fixed.total_time
 
 
 @pytest.mark.parametrize(
