@@ -10,9 +10,11 @@ straights stay straight (their second differences are already zero), and the tim
 times the moved positions like any others (the collision check of the timed spline decides, as
 for every route).
 
-A bounded linear least squares per coordinate (SciPy's ``lsq_linear``, bounded-variable least
-squares): deterministic, a millisecond for the 20-60 positions of a route, where moving the
-positions inside the minimum-time NLP (:mod:`planner.timing.move_points`) costs a second SQP.
+A bounded linear least squares per coordinate, solved as the QP of its normal equations by
+DAQP (the pull back makes the Hessian positive definite): deterministic, tens of microseconds
+for the 20-60 positions of a route (SciPy's ``lsq_linear``, bounded-variable least squares in
+Python loops, took 2.4 ms a coordinate), where moving the positions inside the minimum-time NLP
+(:mod:`planner.timing.move_points`) costs a second SQP.
 """
 
 from __future__ import annotations
@@ -20,10 +22,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import daqp
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import lsq_linear
 
+from planner.errors import PlannerError
 from planner.search.lattice import LatticePath
 
 #: Weight of the pull back to the path's positions (against the squared second differences,
@@ -65,11 +68,16 @@ def widened_corners(
     free, half = free[movable], half[movable]
     second = _second_differences(np.maximum(np.diff(a), 1e-3))
     design = np.vstack([second[:, free], math.sqrt(PULL_WEIGHT) * np.eye(free.size)])
+    hess = design.T @ design
+    no_rows = np.zeros((0, free.size))
+    plain = np.zeros(free.size, dtype=np.int32)
     out = positions.copy()
     for c in range(2):
         target = np.concatenate([-second @ positions[:, c], np.zeros(free.size)])
-        fit = lsq_linear(design, target, bounds=(-half, half), method="bvls")
-        out[free, c] += np.clip(fit.x, -half, half)
+        x, _, flag, _ = daqp.solve(hess, -design.T @ target, no_rows, half, -half, plain)
+        if flag < 1:
+            raise PlannerError(f"corner widening: DAQP found no bounded least squares ({flag})")
+        out[free, c] += np.clip(x, -half, half)
     return out
 
 
