@@ -170,6 +170,20 @@ def test_moving_the_passing_positions_gives_a_faster_feasible_collision_free_rou
     assert max(off) > 0.02
 
 
+def _fixed_and_moved(layout, a: str, b: str, moving: RouteSettings):
+    """(world, start, goal, fixed-position route, route planned with ``moving``) of a -> b,
+    empty."""
+    vehicle = rbk()
+    world = layout.route_world(a, b, vehicle)
+    start, goal = layout.stations[a].pose, layout.stations[b].pose
+    base = layout.world()
+    fixed = plan_route(
+        world, vehicle, start, goal, settings=RouteSettings(move_points=False), base_world=base
+    ).require()
+    moved = plan_route(world, vehicle, start, goal, settings=moving, base_world=base).require()
+    return world, start, goal, fixed, moved
+
+
 def test_moved_positions_keep_the_speed_zones_limits() -> None:
     """In the zoned cell the moving solve keeps the samples' zone limits: the moved route
     passes the dense check with the zones and the polygon collision test, and is faster than
@@ -177,16 +191,9 @@ def test_moved_positions_keep_the_speed_zones_limits() -> None:
     refused on most such routes)."""
     layout = load_layout(ROOT / "layouts" / "fmc-cell.yaml")
     vehicle = rbk()
-    a, b = "park-4", "M6-in"
-    world = layout.route_world(a, b, vehicle)
-    start, goal = layout.stations[a].pose, layout.stations[b].pose
-    base = layout.world()
-    fixed = plan_route(
-        world, vehicle, start, goal, settings=RouteSettings(move_points=False), base_world=base
-    ).require()
-    moved = plan_route(
-        world, vehicle, start, goal, settings=RouteSettings(move_above_profile=0.0), base_world=base
-    ).require()
+    world, start, goal, fixed, moved = _fixed_and_moved(
+        layout, "park-4", "M6-in", RouteSettings(move_above_profile=0.0)
+    )
     feas = check_feasibility(
         moved, vehicle, start_heading=start[2], goal_heading=goal[2], zones=world.zone_map
     )
@@ -212,15 +219,8 @@ def test_a_moved_spline_that_hits_something_is_moved_again_and_keeps_its_gain(
     layout = load_layout(ROOT / "layouts" / f"{layout_name}.yaml")
     if not zones:
         layout = layout.without_zones()
-    vehicle = rbk()
-    world = layout.route_world(a, b, vehicle)
-    start, goal = layout.stations[a].pose, layout.stations[b].pose
-    base = layout.world()
-    fixed = plan_route(
-        world, vehicle, start, goal, settings=RouteSettings(move_points=False), base_world=base
-    ).require()
-    moved = plan_route(world, vehicle, start, goal, base_world=base).require()
-    _assert_passes_the_dense_checks(moved, world, vehicle, start, goal)
+    world, start, goal, fixed, moved = _fixed_and_moved(layout, a, b, RouteSettings())
+    _assert_passes_the_dense_checks(moved, world, rbk(), start, goal)
     assert moved.total_time < share * fixed.total_time
 
 
