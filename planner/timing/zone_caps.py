@@ -127,7 +127,7 @@ def sample_caps(
     # lowest limit met between consecutive samples (the dense poses between them and one beyond)
     lo = np.clip(np.searchsorted(dense, times[:-1], side="left") - 1, 0, dense.size - 1)
     hi = np.clip(np.searchsorted(dense, times[1:], side="right") + 1, 1, dense.size)
-    gaps = np.array([caps[a:b].min() if b > a else math.inf for a, b in zip(lo, hi, strict=True)])
+    gaps = _range_mins(caps, lo, hi)
     per_sample = np.full(n, math.inf)
     if n > 1:
         per_sample[:-1] = gaps
@@ -137,6 +137,33 @@ def sample_caps(
     result = np.empty(n)
     result[order] = np.minimum(per_sample, speed_limit_mps)
     return result.reshape(m, k)
+
+
+def _range_mins(
+    values: NDArray[np.float64], lo: NDArray[np.intp], hi: NDArray[np.intp]
+) -> NDArray[np.float64]:
+    """min(values[lo[i]:hi[i]]) for every i (inf for an empty range), from a sparse table of
+    the minima over windows of 2^k values: two lookups a range (a Python loop over the ranges
+    cost 0.7 ms a call, the largest part of the samples' limits)."""
+    out = np.full(lo.size, math.inf)
+    span = hi - lo
+    some = span > 0
+    if not np.any(some) or values.size == 0:
+        return out
+    levels = [values]
+    while 2 ** len(levels) <= int(span.max()):
+        prev, half = levels[-1], 2 ** (len(levels) - 1)
+        levels.append(np.minimum(prev[:-half], prev[half:]))
+    a, width = lo[some], span[some]
+    k = np.floor(np.log2(width)).astype(np.intp)
+    reach = a + width - (1 << k)
+    mins = np.empty(a.size)
+    for level in np.unique(k):
+        at = k == level
+        table = levels[level]
+        mins[at] = np.minimum(table[a[at]], table[reach[at]])
+    out[some] = mins
+    return out
 
 
 def zones_met(

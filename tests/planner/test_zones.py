@@ -22,7 +22,7 @@ from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings
 from planner.timing.sqp import slowed_where_failing
 from planner.timing.trajectory import Trajectory
-from planner.timing.zone_caps import graded, zone_guess
+from planner.timing.zone_caps import _range_mins, graded, zone_guess
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 
@@ -310,3 +310,17 @@ def test_slowed_where_failing_by_the_factor_asked_graded_over_the_neighbours() -
     assert out is not None
     np.testing.assert_allclose(out, [1.0, 1.28, 2.0, 1.28, 1.0])
     assert slowed_where_failing(rows, np.zeros(0), out, PlannerSettings()) is None  # type: ignore[arg-type]
+
+
+def test_range_minima_of_the_samples_limits_are_those_of_each_range() -> None:
+    """The sparse table's minimum over every range (the samples' zone limits take the lowest
+    limit between neighbouring samples) against numpy's minimum of each slice, on random
+    limits with inf outside the zones, empty ranges included."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n = int(rng.integers(1, 400))
+        values = rng.choice([math.inf, 1.0, 1.5, 0.5], size=n) + rng.random(n)
+        lo = np.sort(rng.integers(0, n, size=60))
+        hi = np.minimum(lo + rng.integers(0, 40, size=60), n)
+        expected = [values[a:b].min() if b > a else math.inf for a, b in zip(lo, hi, strict=True)]
+        assert np.array_equal(_range_mins(values, lo, hi), np.array(expected))
