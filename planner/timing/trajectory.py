@@ -354,12 +354,11 @@ class Trajectory:
         vmax = self.max_interval_speeds()
         counts = np.maximum(1, np.ceil(vmax * self.durations / spacing_m).astype(int))
         knots = self.knot_times
-        parts = [
-            knots[j] + self.durations[j] * np.arange(counts[j]) / counts[j]
-            for j in range(self.n_intervals)
-        ]
-        parts.append(knots[-1:])
-        return np.concatenate(parts)
+        # every interval's samples at once, in the same arithmetic as knot + h · i / count
+        j = np.repeat(np.arange(self.n_intervals), counts)
+        i = np.arange(j.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        inner = knots[j] + self.durations[j] * i / counts[j]
+        return np.concatenate([inner, knots[-1:]])
 
     def length(self) -> float:
         """Path length (m): the integral of the speed, by composite Gauss-Legendre quadrature."""
