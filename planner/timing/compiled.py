@@ -3,7 +3,7 @@
 The minimum-time NLP maps one function over its intervals: the k samples' rows of an interval
 and their derivatives (:func:`planner.timing.nlp_blocks.interval_function`). In CasADi's
 virtual machine that function is about two thirds of an SQP iteration. Here CasADi generates
-its C code, the machine's C compiler builds it once (about 3 s at 12 samples; the library is
+its C code, the machine's C compiler builds it once (about 6 s at 12 samples; the library is
 kept under a name that hashes the code, the compiler and its flags, so a changed function gets a
 new one) and every later process loads it. The compiled function computes the same operations in
 the same order: the routes are the same to the bit (checked on every interval time of 80 cell
@@ -30,9 +30,10 @@ from typing import Any
 
 import casadi as ca
 
-#: Compiler flags: -O1 builds the 12-sample function in about 3 s and runs it 2.5x faster than
-#: the virtual machine; no -ffast-math (it would reorder the arithmetic).
-FLAGS = ("-shared", "-fPIC", "-O1")
+#: Compiler flags: -O2 builds the 12-sample function in about 6 s (-O1: 2.2 s) and runs it
+#: enough faster to take 4 % off a zoned route's compute (40 cell pairs: mean 143.5 -> 137.5
+#: ms, the same routes to the bit); no -ffast-math (it would reorder the arithmetic).
+FLAGS = ("-shared", "-fPIC", "-O2")
 
 
 def compiler() -> str | None:
