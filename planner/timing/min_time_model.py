@@ -49,6 +49,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import casadi as ca
@@ -59,6 +60,7 @@ from planner.timing.chain_jacobian import ChainLayout
 from planner.timing.compiled import compiled
 from planner.timing.nlp_blocks import (
     N_CHAIN,
+    N_COEF,
     REST_KINDS,
     chained,
     interval_function,
@@ -171,6 +173,66 @@ class BuiltSolver:
         return dict(self.solver.stats())
 
 
+@dataclass(frozen=True, eq=False)
+class SmallRows:
+    """The small rows as an SX function of (first interval's chain quantities (8), last
+    interval's (8), last time, start direction (2), [goal direction (2)], vehicle) → (rows,
+    ∂rows/∂(first, last, last time)), and each row's (kind, equality)."""
+
+    function: Any
+    labels: tuple[tuple[str, bool], ...]
+
+
+@cache
+def _small_rows_function(has_goal: bool) -> SmallRows:
+    """The heading, rest-point and creep-stretch rows (:func:`build_solver`) from the first and
+    last intervals: coefficients (b, d, e of x and y), lo, hi of each, and the last time."""
+    q_first = ca.SX.sym("q_first", N_CHAIN)
+    q_last = ca.SX.sym("q_last", N_CHAIN)
+    t_last = ca.SX.sym("t_last")
+    u_start = ca.SX.sym("u_start", 2).T
+    u_goal = ca.SX.sym("u_goal", 2).T if has_goal else None
+    veh = ca.SX.sym("veh", N_VEHICLE + 1)
+    c_first, c_last = q_first[0:N_COEF], q_last[0:N_COEF]
+    tau_c = q_first[N_COEF]  # lo of the first interval: the creep crossing after the start
+    sig_e = t_last - q_last[N_COEF + 1]  # the last time less hi of the last interval
+    d_first = c_first[2:4].T
+    d_last, e_last = c_last[2:4].T, c_last[4:6].T
+    rows: list[Any] = []
+    labels: list[tuple[str, bool]] = []
+    # Headings.
+    nd0 = ca.sqrt(ca.sumsqr(d_first) + EPS_H**2)
+    rows.append((d_first[0] * u_start[1] - d_first[1] * u_start[0]) / nd0)
+    labels.append(("start_heading", True))
+    rows.append(0.5 - (d_first[0] * u_start[0] + d_first[1] * u_start[1]) / nd0)
+    labels.append(("start_heading", False))
+    acc_end = 2.0 * d_last + 6.0 * e_last * t_last
+    if u_goal is not None:
+        ne = ca.sqrt(ca.sumsqr(acc_end) + EPS_H**2)
+        rows.append((acc_end[0] * u_goal[1] - acc_end[1] * u_goal[0]) / ne)
+        labels.append(("goal_heading", True))
+        rows.append(0.5 + (acc_end[0] * u_goal[0] + acc_end[1] * u_goal[1]) / ne)
+        labels.append(("goal_heading", False))
+    # Below creep: the rest points (direction from the acceleration) and the middle of the
+    # start-up and stopping stretches.
+    rest_acc = ca.horzcat(2.0 * d_first.T, acc_end.T)
+    rest_dir = ca.horzcat(u_start.T, (-acc_end if u_goal is None else u_goal).T)
+    rows.append(ca.vec(rest_function().map(2)(rest_acc, rest_dir, veh)))
+    labels.extend([(kind, False) for kind in REST_KINDS] * 2)
+    creep_coef = ca.horzcat(c_first, c_last)
+    creep_tau = ca.horzcat(0.5 * tau_c, t_last - 0.5 * sig_e)
+    rows.append(ca.vec(sample_function().map(2)(creep_coef, creep_tau, veh)))
+    labels.extend([(kind, False) for kind in CREEP_KINDS] * 2)
+    g = ca.vertcat(*rows)
+    inputs = [q_first, q_last, t_last, u_start.T] + ([u_goal.T] if u_goal is not None else [])
+    fn = ca.Function(
+        "small_rows",
+        [*inputs, veh],
+        [g, ca.jacobian(g, ca.vertcat(q_first, q_last, t_last))],
+    )
+    return SmallRows(fn, tuple(labels))
+
+
 def parameter_vector(
     points: NDArray[np.float64],
     vehicle_vec: NDArray[np.float64],
@@ -248,8 +310,8 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
     ``move``, the unit normals (m − 1, 2) row-major of the interior points.
 
     The problem is an MX graph of the symbolic spline (O(m)) and per-interval row functions
-    mapped over the intervals; the Jacobian of the sample rows is assembled by the chain rule,
-    that of the few other rows by CasADi's forward mode.
+    mapped over the intervals; the Jacobian of every row is assembled by the chain rule (the
+    few rows at the ends through the first and last intervals' chains).
     """
     t = ca.MX.sym("t", m)
     n_p = 2 * (m + 1) + N_VEHICLE + 2 + (2 if has_goal else 0) + 2 + 2 * m * k
@@ -284,14 +346,12 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         normals = ca.reshape(p[pos : pos + 2 * n_off], 2, n_off).T
         moved = ca.horzcat(off * normals[:, 0], off * normals[:, 1])
         pts = pts + ca.vertcat(ca.MX.zeros(1, 2), moved, ca.MX.zeros(1, 2))
-    z = ca.vertcat(t, off)  # what the constraint Jacobian is taken in
-    n_z = m + n_off
+    n_z = m + n_off  # the constraint Jacobian is taken in z = (t, off)
     values, chain_fn = spline_functions(m, move)
     coef, stretch, cross = values(t, pts, creep)
     tau_c, sig_e = cross[0], cross[1]
     d_first = coef[2:4, 0].T
     d_last, e_last = coef[2:4, m - 1].T, coef[4:6, m - 1].T
-    small: list[Any] = []  # rows whose Jacobian CasADi's forward mode gives
     kinds: list[str] = []
     where: list[int] = []
     lbg: list[float] = []
@@ -301,40 +361,28 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         where.extend(intervals)
         lbg.extend([0.0 if equality else -math.inf] * len(sample_kinds))
 
-    def add(expr: Any, kind: str, equality: bool = False) -> None:
-        small.append(expr)
+    # The small rows (headings, rest points, creep stretches) depend on the times and points
+    # only through the first and last intervals' chain quantities (coefficients, lo, hi) and
+    # the last time: their Jacobian is their own 17 columns times those chains, as for the
+    # sampled rows (CasADi's differentiation of them through the spline took 0.47 of a 0.83 ms
+    # evaluation at 40 intervals).
+    small_fn = _small_rows_function(u_goal is not None)
+    for kind, equality in small_fn.labels:
         label([kind], [-1], equality)
-
-    # Headings.
-    d0 = d_first
-    nd0 = ca.sqrt(ca.sumsqr(d0) + EPS_H**2)
-    add((d0[0] * u_start[1] - d0[1] * u_start[0]) / nd0, "start_heading", equality=True)
-    add(0.5 - (d0[0] * u_start[0] + d0[1] * u_start[1]) / nd0, "start_heading")
-    acc_end = 2.0 * d_last + 6.0 * e_last * t[m - 1]
-    if u_goal is not None:
-        ne = ca.sqrt(ca.sumsqr(acc_end) + EPS_H**2)
-        add((acc_end[0] * u_goal[1] - acc_end[1] * u_goal[0]) / ne, "goal_heading", True)
-        add(0.5 + (acc_end[0] * u_goal[0] + acc_end[1] * u_goal[1]) / ne, "goal_heading")
+    q_first = ca.vertcat(coef[:, 0], stretch[:, 0])
+    q_last = ca.vertcat(coef[:, m - 1], stretch[:, m - 1])
+    u_args = [u_start.T] + ([u_goal.T] if u_goal is not None else [])
+    g_small, d_small = small_fn.function(q_first, q_last, t[m - 1], *u_args, veh)
 
     # Heading errors as angles (rad, zero only in the forward direction): for the initial guess.
+    d0 = d_first
+    acc_end = 2.0 * d_last + 6.0 * e_last * t[m - 1]
     errors = [ca.atan2(d0[0] * u_start[1] - d0[1] * u_start[0], ca.dot(d0, u_start))]
     if u_goal is not None:
         errors.append(
             ca.atan2(acc_end[1] * u_goal[0] - acc_end[0] * u_goal[1], -ca.dot(acc_end, u_goal))
         )
     heading_err = ca.vertcat(*errors)
-
-    # Below creep: the rest points (direction from the acceleration) and the middle of the
-    # start-up and stopping stretches.
-    rest_acc = ca.horzcat(2.0 * d_first.T, acc_end.T)
-    rest_dir = ca.horzcat(u_start.T, (-acc_end if u_goal is None else u_goal).T)
-    small.append(ca.vec(rest_function().map(2)(rest_acc, rest_dir, veh)))
-    label(list(REST_KINDS) * 2, [-1] * 2 * len(REST_KINDS))
-    creep_coef = ca.horzcat(coef[:, 0], coef[:, m - 1])
-    creep_tau = ca.horzcat(0.5 * tau_c, t[m - 1] - 0.5 * sig_e)
-    small.append(ca.vec(sample_function().map(2)(creep_coef, creep_tau, veh)))
-    label(list(CREEP_KINDS) * 2, [-1] * 2 * len(CREEP_KINDS))
-    g_small = ca.vertcat(*small)
 
     # Every interval above creep, kind by kind over its k samples; then the left limits at the
     # interior knots: the jerk (so ω̇, β, δ and the lateral forces) jumps at a knot, and the
@@ -366,8 +414,17 @@ def _build(m: int, k: int, has_goal: bool, spec: SolverSpec, move: bool = False)
         rows_fn, knot_fn = machine
     interval_rows, interval_jac = rows_fn.map(m)(coef, lo, hi, sam, caps, veh)
     g_parts = [g_small, ca.vec(interval_rows)]
+    # d small / d z: through the first and last intervals' chains (already in x's scale) and,
+    # explicitly, the last time (column m - 1 of z, scaled by its w)
+    last_time = ca.MX(1, n_z)
+    last_time[0, m - 1] = w[m - 1]
+    small_jac = (
+        ca.mtimes(d_small[:, 0:N_CHAIN], chain[:, 0:n_z])
+        + ca.mtimes(d_small[:, N_CHAIN : 2 * N_CHAIN], chain[:, (m - 1) * n_z : m * n_z])
+        + ca.mtimes(d_small[:, 2 * N_CHAIN], last_time)
+    )
     jac_parts = [
-        ca.jacobian(g_small, z) * ca.repmat(w.T, g_small.numel(), 1),
+        small_jac,
         chained(interval_jac, chain, n_rows * k, n_z, m),
     ]
     for j in range(m):
