@@ -31,8 +31,15 @@ from planner.vehicle.parameters import Vehicle
 
 #: Travel between the poses whose zone limits are looked up (m).
 CAP_SPACING_M = 0.05
-#: Growth of the footprint for the samples' limits (m).
-CAP_MARGIN_M = 0.05
+#: Growth of the footprint for the samples' limits (m). Route sums over 40 seeded pairs each of
+#: the cell (empty, 500 kg) and the warehouse, the edges located to 5 mm: 0.05 m 0.8 / 0.7 /
+#: 0.4 % slower than 0.01 m (the routes brake that much earlier for a zone), 0.02 m 0.5 / 0.3
+#: / 0.0 %, 0.005 m and 0 as fast as 0.01 m.
+CAP_MARGIN_M = 0.01
+#: Where two neighbouring dense poses have different limits (a zone's edge lies between
+#: them), the gap is split into this many steps, so the samples' limits hold from within
+#: 5 mm of the edge, not from up to one spacing before it.
+EDGE_STEPS = 10
 
 
 def trajectory_poses(
@@ -104,6 +111,7 @@ def sample_caps(
     speed_limit_mps: float,
     spacing_m: float = CAP_SPACING_M,
     margin_m: float = CAP_MARGIN_M,
+    edge_steps: int = EDGE_STEPS,
 ) -> NDArray[np.float64]:
     """The speed limit (m/s) of every NLP sample, shape (m, k) like ``samples``.
 
@@ -119,6 +127,7 @@ def sample_caps(
     caps = zone_caps_at(zones, vehicle, trajectory_poses(traj, vehicle, dense), margin_m)
     if not np.any(np.isfinite(caps)):
         return out
+    dense, caps = _refined_at_edges(traj, vehicle, zones, dense, caps, margin_m, edge_steps)
     at = traj.knot_times[:m, None] + samples * traj.durations[:m, None]
     flat = at.ravel()
     order = np.argsort(flat, kind="stable")
@@ -137,6 +146,29 @@ def sample_caps(
     result = np.empty(n)
     result[order] = np.minimum(per_sample, speed_limit_mps)
     return result.reshape(m, k)
+
+
+def _refined_at_edges(
+    traj: Trajectory,
+    vehicle: Vehicle,
+    zones: ZoneMap,
+    dense: NDArray[np.float64],
+    caps: NDArray[np.float64],
+    margin_m: float,
+    steps: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``dense`` times and their ``caps`` with ``steps`` − 1 more poses between every two
+    neighbours whose limits differ (a zone's edge lies between them): the samples' limits then
+    hold from within ``spacing_m / steps`` of the edge, not from up to one spacing before it."""
+    edges = np.flatnonzero(caps[1:] != caps[:-1])
+    if steps < 2 or edges.size == 0:
+        return dense, caps
+    share = np.arange(1, steps) / steps
+    fine = (dense[edges, None] + (dense[edges + 1] - dense[edges])[:, None] * share).ravel()
+    fine_caps = zone_caps_at(zones, vehicle, trajectory_poses(traj, vehicle, fine), margin_m)
+    times = np.concatenate([dense, fine])
+    order = np.argsort(times, kind="stable")
+    return times[order], np.concatenate([caps, fine_caps])[order]
 
 
 def _range_mins(

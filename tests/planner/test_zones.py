@@ -17,12 +17,19 @@ from planner.geometry.zones import SpeedZone, ZoneMap
 from planner.search.passing_points import with_zone_edges
 from planner.search.route import plan_route
 from planner.timing.feasibility import check_feasibility
+from planner.timing.guess import base_samples
 from planner.timing.min_time import dense_check, solve_min_time
 from planner.timing.profile import speed_profile
 from planner.timing.settings import PlannerSettings
 from planner.timing.sqp import slowed_where_failing
 from planner.timing.trajectory import Trajectory
-from planner.timing.zone_caps import _range_mins, graded, zone_guess
+from planner.timing.zone_caps import (
+    CAP_MARGIN_M,
+    _range_mins,
+    graded,
+    sample_caps,
+    zone_guess,
+)
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
 
 
@@ -324,3 +331,30 @@ def test_range_minima_of_the_samples_limits_are_those_of_each_range() -> None:
         hi = np.minimum(lo + rng.integers(0, 40, size=60), n)
         expected = [values[a:b].min() if b > a else math.inf for a, b in zip(lo, hi, strict=True)]
         assert np.array_equal(_range_mins(values, lo, hi), np.array(expected))
+
+
+def test_samples_hold_a_zones_limit_from_their_neighbour_at_the_edge_and_not_before() -> None:
+    """On a straight line east into a zone, closed form: the footprint (grown by the margin)
+    meets the zone once the CG passes e0 = edge − front − margin. A sample must hold the limit
+    if its next neighbour is past e0 (the speed is monotone in between), and must not if its
+    neighbour is 1 cm or more short of e0: braking earlier costs time. Edges 2-4 cm beyond a
+    sample's neighbour, where poses 5 cm apart would cap it."""
+    vehicle = rbk()
+    fp = Footprint.of(vehicle)
+    xs = np.linspace(0.0, 20.0, 11)
+    traj = Trajectory.from_points(np.column_stack([xs, np.zeros(xs.size)]), np.ones(10))
+    samples = base_samples(10, 12)
+    at = (traj.knot_times[:10, None] + samples * traj.durations[:, None]).ravel()
+    order = np.argsort(at, kind="stable")
+    x = traj.evaluate(at[order])[:, 0]
+    nxt = np.append(x[1:], x[-1])
+    for start in (6.0, 9.0, 11.0, 14.0):
+        j = int(np.searchsorted(x, start))
+        for gap in (0.02, 0.03, 0.04):
+            e0 = x[j + 1] + gap
+            edge = e0 + fp.front_m + CAP_MARGIN_M
+            zones = ZoneMap((_box("dock", 1.0, edge, -5.0, 100.0, 5.0),))
+            caps = sample_caps(traj, samples, vehicle, zones, 8.0).ravel()[order]
+            assert np.all(caps[nxt >= e0] == 1.0)  # every sample next to the zone holds it
+            assert np.all(caps[nxt < e0 - 0.01] == 8.0)  # none 1 cm or more before
+            assert caps[j] == 8.0 and caps[j + 1] == 1.0
