@@ -294,7 +294,7 @@ def plan_pair(
     from planner.search.lower_bound import profile_time, zoned_profile_time
     from planner.timing.feasibility import check_feasibility
     from planner.timing.profile import speed_profile
-    from planner.timing.zone_caps import zone_caps_at
+    from planner.timing.zone_caps import path_at_zone_edges
     from planner.vehicle.parameters import rbk
 
     path, a, b, payload, method, limits, warm = task
@@ -341,9 +341,14 @@ def plan_pair(
         baseline = math.nan
         if r.seed_path is not None:
             p = r.seed_path
-            # the same limits, the speed zones' included (the footprint along the path)
-            caps = zone_caps_at(world.zone_map, vehicle, p.poses) if world.zones else None
-            baseline = speed_profile(p.arc_m, p.curvature, vehicle, None, caps).total_time_s
+            # the same limits, the speed zones' included (the footprint along the path, its
+            # edges between the path's samples sampled 1 cm apart)
+            arc, curvature, caps = p.arc_m, p.curvature, None
+            if world.zones:
+                arc, curvature, caps = path_at_zone_edges(
+                    arc, p.poses, curvature, vehicle, world.zone_map, grow_m=0.0
+                )
+            baseline = speed_profile(arc, curvature, vehicle, None, caps).total_time_s
         row.update(
             route_s=r.total_time,
             ratio=r.total_time / bound,

@@ -40,6 +40,9 @@ CAP_MARGIN_M = 0.01
 #: them), the gap is split into this many steps, so the samples' limits hold from within
 #: 5 mm of the edge, not from up to one spacing before it.
 EDGE_STEPS = 10
+#: Largest travel between the samples of a path's speed profile either side of a zone's edge
+#: (m): see :func:`path_at_zone_edges`.
+PATH_EDGE_STEP_M = 0.01
 
 
 def trajectory_poses(
@@ -101,6 +104,45 @@ def path_caps(
     shipped dock boxes, and a wider margin would slow its guess there for nothing.
     """
     return zone_caps_at(zones, vehicle, poses, grow_m)
+
+
+def path_at_zone_edges(
+    arc_m: NDArray[np.float64],
+    poses: NDArray[np.float64],
+    curvature: NDArray[np.float64],
+    vehicle: Vehicle,
+    zones: ZoneMap,
+    grow_m: float = CAP_MARGIN_M,
+    step_m: float = PATH_EDGE_STEP_M,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A path's samples (arc m, curvature 1/m) with more between the two either side of every
+    change of the zones' limit, at most ``step_m`` apart, and the limit (m/s) at each (the
+    footprint grown by ``grow_m``, at the path heading).
+
+    A speed profile's limits hold at its samples, its acceleration constant in between: on a
+    lattice path's samples (0.25 m apart) it would reach a zone's limit only at the first sample
+    inside the zone, up to a sample's travel after the footprint has met the zone, at up to
+    twice the limit (braking from the sample before). A new sample takes the curvature of the
+    sample that ends its stretch (a lattice path's curvature is that of the motion arriving at
+    a sample)."""
+    caps = zone_caps_at(zones, vehicle, poses, grow_m)
+    edges = np.flatnonzero(caps[1:] != caps[:-1])
+    if edges.size == 0:
+        return arc_m, curvature, caps
+    gap = arc_m[edges + 1] - arc_m[edges]
+    counts = np.maximum(np.ceil(gap / step_m).astype(np.intp), 1)
+    # the k-th new sample of a gap split into c steps lies at share k / c of it (0 < k < c)
+    extra = counts - 1
+    at = np.repeat(edges, extra)
+    k = np.arange(at.size) - np.repeat(np.cumsum(extra) - extra, extra) + 1
+    share = k / np.repeat(counts, extra)
+    unwrapped = np.column_stack([poses[:, :2], np.unwrap(poses[:, 2])])
+    new = unwrapped[at] + share[:, None] * (unwrapped[at + 1] - unwrapped[at])
+    new_caps = zone_caps_at(zones, vehicle, new, grow_m)
+    arc = np.concatenate([arc_m, arc_m[at] + share * np.repeat(gap, extra)])
+    order = np.argsort(arc, kind="stable")
+    curv = np.concatenate([curvature, curvature[at + 1]])
+    return arc[order], curv[order], np.concatenate([caps, new_caps])[order]
 
 
 def sample_caps(

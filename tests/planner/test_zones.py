@@ -27,7 +27,9 @@ from planner.timing.zone_caps import (
     CAP_MARGIN_M,
     _range_mins,
     graded,
+    path_at_zone_edges,
     sample_caps,
+    zone_caps_at,
     zone_guess,
 )
 from planner.vehicle.parameters import GRAVITY_MPS2, Vehicle, rbk
@@ -358,3 +360,35 @@ def test_samples_hold_a_zones_limit_from_their_neighbour_at_the_edge_and_not_bef
             assert np.all(caps[nxt >= e0] == 1.0)  # every sample next to the zone holds it
             assert np.all(caps[nxt < e0 - 0.01] == 8.0)  # none 1 cm or more before
             assert caps[j] == 8.0 and caps[j + 1] == 1.0
+
+
+def test_a_path_profile_keeps_a_zone_between_the_paths_samples() -> None:
+    """A straight path east through a zone, sampled 0.25 m apart like a lattice path, its
+    zone edges between samples. The profile with the zone's limits at the path's samples only
+    reaches the limit at the first sample inside and is faster than the closed form (no
+    trajectory that keeps the limit can be); with the edges sampled 1 cm apart it keeps the
+    limit wherever the footprint is in the zone (to within one step of the edges, like the
+    dense check) and matches the closed form."""
+    vehicle = rbk()
+    fp = Footprint.of(vehicle)
+    zones = ZoneMap((_box("walkway", 1.0, 12.13, -3, 18.07, 3),))
+    e0, e1 = 12.13 - fp.front_m, 18.07 + fp.rear_m
+    arc = np.arange(0.0, 30.0 + 1e-9, 0.25)
+    poses = np.column_stack([arc, np.zeros(arc.size), np.zeros(arc.size)])
+    closed = _straight_closed_form(vehicle, 30.0, e0, e1, 1.0)
+    coarse = speed_profile(
+        arc, np.zeros(arc.size), vehicle, None, zone_caps_at(zones, vehicle, poses)
+    )
+    assert coarse.total_time_s < closed * (1 - 1e-3)
+    fine_arc, curvature, caps = path_at_zone_edges(
+        arc, poses, np.zeros(arc.size), vehicle, zones, 0.0
+    )
+    assert np.all(np.diff(fine_arc) > 0) and np.all(curvature == 0.0)
+    assert np.all(np.isin(arc, fine_arc))  # the path's own samples kept
+    fine = speed_profile(fine_arc, curvature, vehicle, None, caps)
+    inside = (fine_arc >= e0) & (fine_arc <= e1)
+    assert np.all(caps[inside] == 1.0) and np.all(fine.speed_mps[inside] <= 1.0 + 1e-12)
+    # between the samples too (constant acceleration), from one step inside the edges
+    s = np.linspace(e0 + 0.01, e1 - 0.01, 2001)
+    assert np.all(np.sqrt(np.interp(s, fine_arc, fine.speed_mps**2)) <= 1.0 + 1e-9)
+    assert fine.total_time_s == pytest.approx(closed, rel=2e-3)
