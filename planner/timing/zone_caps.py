@@ -201,7 +201,8 @@ def _refined_at_edges(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``dense`` times and their ``caps`` with ``steps`` − 1 more poses between every two
     neighbours whose limits differ (a zone's edge lies between them): the samples' limits then
-    hold from within ``spacing_m / steps`` of the edge, not from up to one spacing before it."""
+    hold from within the lookups' spacing / ``steps`` of the edge, not from up to one spacing
+    before it."""
     edges = np.flatnonzero(caps[1:] != caps[:-1])
     if steps < 2 or edges.size == 0:
         return dense, caps
